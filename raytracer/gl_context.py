@@ -1,0 +1,79 @@
+"""A headless OpenGL 3.3+ core context through EGL on Mesa's surfaceless platform."""
+
+from __future__ import annotations
+
+import ctypes
+
+from . import platform  # noqa: F401  (PYOPENGL_PLATFORM before OpenGL)
+from .errors import GLEnvironmentError
+
+EGL_PLATFORM_SURFACELESS_MESA = 0x31DD
+INSTALL_HINT = "install Mesa's EGL and OpenGL drivers (Debian: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri)"
+
+
+class HeadlessContext:
+    """Owns an EGL display and context with no surface; rendering goes into framebuffer objects."""
+
+    def __init__(self, major: int = 3, minor: int = 3) -> None:
+        try:
+            from OpenGL import EGL
+        except Exception as e:  # PyOpenGL without libEGL raises from deep inside
+            raise GLEnvironmentError(f"cannot load EGL ({e}); {INSTALL_HINT}") from None
+        self._egl = EGL
+        self.display = self._display()
+        major_v, minor_v = EGL.EGLint(), EGL.EGLint()
+        if not EGL.eglInitialize(self.display, ctypes.pointer(major_v), ctypes.pointer(minor_v)):
+            raise GLEnvironmentError(f"eglInitialize failed; {INSTALL_HINT}")
+        config = self._config()
+        if not EGL.eglBindAPI(EGL.EGL_OPENGL_API):
+            raise GLEnvironmentError(f"EGL has no desktop OpenGL; {INSTALL_HINT}")
+        attribs = (EGL.EGLint * 7)(
+            EGL.EGL_CONTEXT_MAJOR_VERSION, major,
+            EGL.EGL_CONTEXT_MINOR_VERSION, minor,
+            EGL.EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL.EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+            EGL.EGL_NONE,
+        )  # fmt: skip
+        self.context = EGL.eglCreateContext(self.display, config, EGL.EGL_NO_CONTEXT, attribs)
+        if not self.context:
+            raise GLEnvironmentError(f"no OpenGL {major}.{minor} core context could be created; {INSTALL_HINT}")
+        if not EGL.eglMakeCurrent(self.display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, self.context):
+            raise GLEnvironmentError(f"eglMakeCurrent failed; {INSTALL_HINT}")
+
+    def _display(self):
+        EGL = self._egl
+        try:
+            display = EGL.eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL.EGL_DEFAULT_DISPLAY, None)
+        except Exception:
+            display = None
+        if not display:
+            display = EGL.eglGetDisplay(EGL.EGL_DEFAULT_DISPLAY)
+        if not display:
+            raise GLEnvironmentError(f"no EGL display; {INSTALL_HINT}")
+        return display
+
+    def _config(self):
+        EGL = self._egl
+        # Surfaceless Mesa matches no config unless a pbuffer-capable one is asked for.
+        attribs = (EGL.EGLint * 5)(EGL.EGL_SURFACE_TYPE, EGL.EGL_PBUFFER_BIT, EGL.EGL_RENDERABLE_TYPE,
+                                   EGL.EGL_OPENGL_BIT, EGL.EGL_NONE)  # fmt: skip
+        config = EGL.EGLConfig()
+        count = EGL.EGLint()
+        if not EGL.eglChooseConfig(self.display, attribs, ctypes.pointer(config), 1, ctypes.pointer(count)) or (
+            count.value < 1
+        ):
+            raise GLEnvironmentError(f"no EGL config with desktop OpenGL; {INSTALL_HINT}")
+        return config
+
+    def close(self) -> None:
+        EGL = self._egl
+        if self.context:
+            EGL.eglMakeCurrent(self.display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, EGL.EGL_NO_CONTEXT)
+            EGL.eglDestroyContext(self.display, self.context)
+            self.context = None
+        EGL.eglTerminate(self.display)
+
+    def __enter__(self) -> HeadlessContext:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

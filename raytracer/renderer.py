@@ -1,0 +1,289 @@
+"""The GPU path: upload the scene, draw the ray-tracing quad into a float target, read it back.
+
+The same `RayTracer.draw` serves the window and headless renders; only the target differs.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from dataclasses import dataclass
+
+import numpy as np
+from OpenGL import GL
+
+from .camera import FlyCamera
+from .gl_program import Uniforms, link_program
+from .scene import Scene, Vec3
+from .shader_source import ShaderConfig, assemble, ray_tracer_source
+
+_F32 = np.float32
+
+
+class FullscreenQuad:
+    """Two triangles covering clip space, given as 2D corners (the paper's fullscreen quad)."""
+
+    def __init__(self) -> None:
+        corners = np.array([-1, -1, 1, -1, -1, 1, 1, 1], dtype=_F32)
+        self.vao = GL.glGenVertexArrays(1)
+        self.vbo = GL.glGenBuffers(1)
+        GL.glBindVertexArray(self.vao)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.vbo)
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, corners.nbytes, corners, GL.GL_STATIC_DRAW)
+        GL.glEnableVertexAttribArray(0)
+        GL.glVertexAttribPointer(0, 2, GL.GL_FLOAT, GL.GL_FALSE, 0, ctypes.c_void_p(0))
+        GL.glBindVertexArray(0)
+
+    def draw(self) -> None:
+        GL.glBindVertexArray(self.vao)
+        GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
+        GL.glBindVertexArray(0)
+
+    def delete(self) -> None:
+        GL.glDeleteBuffers(1, [self.vbo])
+        GL.glDeleteVertexArrays(1, [self.vao])
+
+
+class RenderTarget:
+    """An offscreen RGBA32F framebuffer holding linear radiance."""
+
+    def __init__(self, width: int, height: int) -> None:
+        self.width, self.height = width, height
+        self.texture = GL.glGenTextures(1)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self.texture)
+        GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA32F, width, height, 0, GL.GL_RGBA, GL.GL_FLOAT, None)
+        for param in (GL.GL_TEXTURE_MIN_FILTER, GL.GL_TEXTURE_MAG_FILTER):
+            GL.glTexParameteri(GL.GL_TEXTURE_2D, param, GL.GL_NEAREST)
+        for param in (GL.GL_TEXTURE_WRAP_S, GL.GL_TEXTURE_WRAP_T):
+            GL.glTexParameteri(GL.GL_TEXTURE_2D, param, GL.GL_CLAMP_TO_EDGE)
+        self.fbo = GL.glGenFramebuffers(1)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
+        GL.glFramebufferTexture2D(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_TEXTURE_2D, self.texture, 0)
+        status = GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+        if status != GL.GL_FRAMEBUFFER_COMPLETE:
+            self.delete()
+            raise RuntimeError(f"float framebuffer {width}x{height} incomplete (status 0x{status:x})")
+
+    def read(self) -> np.ndarray:
+        """Linear radiance as float32 (H, W, 3), row 0 = top (GL rows run bottom-up: flipped once here)."""
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
+        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
+        data = GL.glReadPixels(0, 0, self.width, self.height, GL.GL_RGB, GL.GL_FLOAT)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+        image = np.frombuffer(data, dtype=_F32).reshape(self.height, self.width, 3)
+        return np.ascontiguousarray(image[::-1])
+
+    def delete(self) -> None:
+        GL.glDeleteFramebuffers(1, [self.fbo])
+        GL.glDeleteTextures(1, [self.texture])
+
+
+@dataclass(frozen=True)
+class SceneArrays:
+    """The scene as float64 arrays, prepared once; per frame only the camera is subtracted."""
+
+    sphere_centres: np.ndarray
+    sphere_radii: np.ndarray
+    plane_normals: np.ndarray
+    plane_points: np.ndarray
+    plane_tangents: np.ndarray
+    plane_bitangents: np.ndarray
+
+    @classmethod
+    def of(cls, scene: Scene) -> SceneArrays:
+        frames = [p.tangent_frame() for p in scene.planes]
+        return cls(
+            np.array([s.position for s in scene.spheres], dtype=np.float64).reshape(-1, 3),
+            np.array([s.radius for s in scene.spheres], dtype=np.float64),
+            np.array([p.unit_normal for p in scene.planes], dtype=np.float64).reshape(-1, 3),
+            np.array([p.position for p in scene.planes], dtype=np.float64).reshape(-1, 3),
+            np.array([t for t, _ in frames], dtype=np.float64).reshape(-1, 3),
+            np.array([b for _, b in frames], dtype=np.float64).reshape(-1, 3),
+        )
+
+
+def _required_uniforms(config: ShaderConfig) -> list[str]:
+    names = ["uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution", "uSkyZenith", "uSkyHorizon"]
+    if config.counts_are_uniforms:
+        names += ["uSphereCount", "uPlaneCount", "uLightCount", "uMaxBounces"]
+    if config.spheres or config.planes:
+        names.append("uAmbient")
+    if config.spheres:
+        names += ["uSphereGeom", "uSphereColor", "uSphereTau"]
+        names += [] if config.naive_intersect else ["uSphereC"]
+        names += ["uSphereMedium"] if config.transparent else []
+    if config.planes:
+        names += ["uPlaneGeom", "uPlaneColor"]
+        names += ["uPlaneChecker", "uPlaneTangent", "uPlaneBitangent", "uPlaneUV"] if config.checker else []
+    if config.lights:
+        names += ["uLightPos", "uLightColor"]
+    return names
+
+
+class RayTracer:
+    """The ray-tracing program for one ShaderConfig, fed from one Scene."""
+
+    def __init__(self, scene: Scene, config: ShaderConfig, quad: FullscreenQuad) -> None:
+        self.config = config
+        self.quad = quad
+        self.program = link_program(assemble("fullscreen.vert"), ray_tracer_source(config))
+        self.uniforms = Uniforms(self.program, _required_uniforms(config), "raytrace.frag")
+        self.set_scene(scene)
+
+    def _set(self, name: str, setter, *args) -> None:
+        loc = self.uniforms.locations.get(name, -1)
+        if loc >= 0:
+            setter(loc, *args)
+
+    def _vec4s(self, name: str, rows: np.ndarray) -> None:
+        if len(rows):
+            self._set(name, GL.glUniform4fv, len(rows), np.ascontiguousarray(rows, dtype=_F32))
+
+    def _vec3s(self, name: str, rows: np.ndarray) -> None:
+        if len(rows):
+            self._set(name, GL.glUniform3fv, len(rows), np.ascontiguousarray(rows, dtype=_F32))
+
+    def _floats(self, name: str, values: np.ndarray) -> None:
+        if len(values):
+            self._set(name, GL.glUniform1fv, len(values), np.ascontiguousarray(values, dtype=_F32))
+
+    def set_scene(self, scene: Scene) -> None:
+        """Upload what does not change per frame: materials, colours, sky, counts."""
+        self.scene = scene
+        self.arrays = SceneArrays.of(scene)
+        s, p = scene.spheres, scene.planes
+        GL.glUseProgram(self.program)
+        self._vec4s("uSphereColor", np.array([(*o.color, o.reflectivity) for o in s]).reshape(-1, 4))
+        self._vec4s("uSphereMedium", np.array([(*o.absorption, o.ior) for o in s]).reshape(-1, 4))
+        self._floats("uSphereTau", np.array([o.transparency for o in s]))
+        self._vec4s("uPlaneColor", np.array([(*o.color, o.reflectivity) for o in p]).reshape(-1, 4))
+        checker = [(*(o.checker_color or o.color), o.checker_size if o.checker_color else 0.0) for o in p]
+        self._vec4s("uPlaneChecker", np.array(checker).reshape(-1, 4))
+        self._vec3s("uPlaneTangent", self.arrays.plane_tangents)
+        self._vec3s("uPlaneBitangent", self.arrays.plane_bitangents)
+        self._vec3s("uLightColor", np.array([o.color for o in scene.lights]).reshape(-1, 3))
+        self._set("uAmbient", GL.glUniform3f, *scene.render.ambient)
+        self._set("uSkyZenith", GL.glUniform3f, *scene.sky.zenith)
+        self._set("uSkyHorizon", GL.glUniform3f, *scene.sky.horizon)
+        self._set("uSphereCount", GL.glUniform1i, len(s))
+        self._set("uPlaneCount", GL.glUniform1i, len(p))
+        self._set("uLightCount", GL.glUniform1i, len(scene.lights))
+        self._set("uMaxBounces", GL.glUniform1i, scene.render.max_bounces)
+        GL.glUseProgram(0)
+
+    def _upload_frame(self, camera: FlyCamera, lights: tuple[Vec3, ...], width: int, height: int) -> None:
+        """Camera and lights, with every position made camera-relative in float64 first."""
+        cam = camera.position
+        a = self.arrays
+        f, r, u = camera.basis()
+        self._set("uCamForward", GL.glUniform3f, *f)
+        self._set("uCamRight", GL.glUniform3f, *r)
+        self._set("uCamUp", GL.glUniform3f, *u)
+        self._set("uTanHalfFov", GL.glUniform1f, camera.tan_half_fov)
+        self._set("uResolution", GL.glUniform2f, width, height)
+        if len(a.sphere_radii):
+            rel = a.sphere_centres - cam
+            dist = np.linalg.norm(rel, axis=1)
+            self._vec4s("uSphereGeom", np.column_stack([rel, a.sphere_radii]))
+            self._floats("uSphereC", (dist - a.sphere_radii) * (dist + a.sphere_radii))  # |f|^2 - r^2, no cancellation
+        if len(a.plane_normals):
+            offset = cam - a.plane_points
+            w = np.einsum("ij,ij->i", a.plane_normals, offset)
+            self._vec4s("uPlaneGeom", np.column_stack([a.plane_normals, w]))
+            uv = np.column_stack([np.einsum("ij,ij->i", a.plane_tangents, offset),
+                                  np.einsum("ij,ij->i", a.plane_bitangents, offset)])  # fmt: skip
+            self._set("uPlaneUV", GL.glUniform2fv, len(uv), np.ascontiguousarray(uv, dtype=_F32))
+        if lights:
+            self._vec3s("uLightPos", np.array(lights, dtype=np.float64) - cam)
+
+    def draw(self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget) -> None:
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, target.fbo)
+        GL.glViewport(0, 0, target.width, target.height)
+        GL.glUseProgram(self.program)
+        self._upload_frame(camera, lights, target.width, target.height)
+        self.quad.draw()
+        GL.glUseProgram(0)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+
+    def delete(self) -> None:
+        GL.glDeleteProgram(self.program)
+
+
+class Presenter:
+    """Draws a target's linear radiance to the window, sRGB-encoded, scaled to the window size."""
+
+    def __init__(self, quad: FullscreenQuad) -> None:
+        self.quad = quad
+        self.program = link_program(assemble("fullscreen.vert"), assemble("present.frag"))
+        self.uniforms = Uniforms(self.program, ["uImage", "uWindowSize"], "present.frag")
+
+    def draw(self, target: RenderTarget, width: int, height: int) -> None:
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+        GL.glViewport(0, 0, width, height)
+        GL.glUseProgram(self.program)
+        GL.glActiveTexture(GL.GL_TEXTURE0)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, target.texture)
+        GL.glUniform1i(self.uniforms["uImage"], 0)
+        GL.glUniform2f(self.uniforms["uWindowSize"], width, height)
+        self.quad.draw()
+        GL.glUseProgram(0)
+
+    def delete(self) -> None:
+        GL.glDeleteProgram(self.program)
+
+
+class Renderer:
+    """Owns the GL objects of one context: the quad, compiled ray tracers (cached per config), targets."""
+
+    def __init__(self, scene: Scene, general: bool = False, naive_intersect: bool = False) -> None:
+        self.general = general
+        self.naive_intersect = naive_intersect
+        self.quad = FullscreenQuad()
+        self._programs: dict[ShaderConfig, RayTracer] = {}
+        self.scene = scene
+        self.tracer = self._tracer_for(scene)
+        self._presenter: Presenter | None = None
+
+    def config_for(self, scene: Scene) -> ShaderConfig:
+        if self.general:
+            return ShaderConfig.general(self.naive_intersect)
+        return ShaderConfig.for_scene(scene, self.naive_intersect)
+
+    def _tracer_for(self, scene: Scene) -> RayTracer:
+        config = self.config_for(scene)
+        tracer = self._programs.get(config)
+        if tracer is None:
+            tracer = self._programs[config] = RayTracer(scene, config, self.quad)
+        elif tracer.scene is not scene:
+            tracer.set_scene(scene)
+        return tracer
+
+    def set_scene(self, scene: Scene) -> None:
+        """Switch scenes; a new feature set compiles once, a known one reuses its program."""
+        self.scene = scene
+        self.tracer = self._tracer_for(scene)
+
+    def draw(self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget) -> None:
+        self.tracer.draw(camera, lights, target)
+
+    def present(self, target: RenderTarget, width: int, height: int) -> None:
+        if self._presenter is None:
+            self._presenter = Presenter(self.quad)
+        self._presenter.draw(target, width, height)
+
+    def render(self, camera: FlyCamera, lights: tuple[Vec3, ...], width: int, height: int) -> np.ndarray:
+        """One offscreen frame as float32 (H, W, 3) linear radiance."""
+        target = RenderTarget(width, height)
+        try:
+            self.draw(camera, lights, target)
+            return target.read()
+        finally:
+            target.delete()
+
+    def delete(self) -> None:
+        for tracer in self._programs.values():
+            tracer.delete()
+        self._programs.clear()
+        if self._presenter:
+            self._presenter.delete()
+        self.quad.delete()

@@ -1,0 +1,148 @@
+"""Assemble GLSL from shaders/: resolve #include, insert generated #defines, keep line numbers true.
+
+Each file becomes its own GLSL source-string number through `#line LINE FILE`, so a driver
+message such as Mesa's ``3:12(5): error: ...`` maps back to ``shaders/lib/query.glsl:12``.
+Only integers produced by `ShaderConfig` are ever formatted into the source: no scene text.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+SHADER_DIR = Path(__file__).resolve().parent.parent / "shaders"
+_INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
+_MESA_LOCATION = re.compile(r"^(\d+):(\d+)\((\d+)\)")  # source:line(column)
+_NVIDIA_LOCATION = re.compile(r"^(\d+)\((\d+)\)")  # source(line)
+
+
+@dataclass(frozen=True)
+class Source:
+    text: str
+    files: tuple[str, ...]  # GLSL source-string number -> path relative to the repo
+
+    def map_log(self, log: str) -> str:
+        """Rewrite driver locations ``N:L(C)`` into ``file:L:C``."""
+
+        def name(n: str) -> str:
+            i = int(n)
+            return self.files[i] if i < len(self.files) else f"<source {i}>"
+
+        out = []
+        for line in log.splitlines():
+            m = _MESA_LOCATION.match(line)
+            if m:
+                line = f"{name(m[1])}:{m[2]}:{m[3]}{line[m.end():]}"
+            else:
+                m = _NVIDIA_LOCATION.match(line)
+                if m:
+                    line = f"{name(m[1])}:{m[2]}{line[m.end():]}"
+            out.append(line)
+        return "\n".join(out)
+
+
+def _relative(path: Path) -> str:
+    try:
+        return path.relative_to(SHADER_DIR.parent).as_posix()
+    except ValueError:
+        return path.as_posix()
+
+
+def assemble(name: str, defines: dict[str, int] | None = None, shader_dir: Path = SHADER_DIR) -> Source:
+    """Read shaders/<name>, splice includes once each, and put `defines` right after #version."""
+    files: list[str] = []
+    seen: set[Path] = set()
+
+    def expand(path: Path) -> list[str]:
+        index = len(files)
+        files.append(_relative(path))
+        lines = path.read_text(encoding="utf-8").splitlines()
+        out: list[str] = []
+        for number, line in enumerate(lines, start=1):
+            m = _INCLUDE.match(line)
+            if m:
+                target = (path.parent / m[1]).resolve()
+                if target not in seen:
+                    seen.add(target)
+                    out.extend(expand(target))
+                out.append(f"#line {number + 1} {index}")
+            elif number == 1 and line.startswith("#version"):
+                out.append(line)
+                out.extend(f"#define {key} {int(value)}" for key, value in (defines or {}).items())
+                out.append(f"#line 2 {index}")
+            else:
+                out.append(line)
+        if not (lines and lines[0].startswith("#version")):
+            out.insert(0, f"#line 1 {index}")
+        return out
+
+    root = (shader_dir / name).resolve()
+    seen.add(root)
+    return Source("\n".join(expand(root)) + "\n", tuple(files))
+
+
+@dataclass(frozen=True)
+class ShaderConfig:
+    """What the ray-tracing shader is compiled for; hashable, so compiled programs can be cached.
+
+    In a specialised shader the counts are literals and unused features compile out; the general
+    shader (`general()`) reads counts from uniforms and has every feature on.
+    """
+
+    spheres: int
+    planes: int
+    lights: int
+    max_bounces: int
+    reflective: bool = True
+    transparent: bool = True
+    absorption: bool = True
+    checker: bool = True
+    counts_are_uniforms: bool = False
+    naive_intersect: bool = False
+
+    @classmethod
+    def for_scene(cls, scene, naive_intersect: bool = False) -> ShaderConfig:
+        s, p = scene.spheres, scene.planes
+        return cls(
+            spheres=len(s),
+            planes=len(p),
+            lights=len(scene.lights),
+            max_bounces=scene.render.max_bounces,
+            reflective=any(o.reflectivity > 0.0 for o in (*s, *p)),
+            transparent=any(o.transparency > 0.0 for o in s),
+            absorption=any(o.transparency > 0.0 and max(o.absorption) > 0.0 for o in s),
+            checker=any(o.checker_color is not None for o in p),
+            naive_intersect=naive_intersect,
+        )
+
+    @classmethod
+    def general(cls, naive_intersect: bool = False) -> ShaderConfig:
+        from .scene_loader import MAX_BOUNCES, MAX_LIGHTS, MAX_PLANES, MAX_SPHERES
+
+        return cls(MAX_SPHERES, MAX_PLANES, MAX_LIGHTS, MAX_BOUNCES, counts_are_uniforms=True,
+                   naive_intersect=naive_intersect)  # fmt: skip
+
+    def defines(self) -> dict[str, int]:
+        counts = {
+            "SPHERE": self.spheres, "PLANE": self.planes, "LIGHT": self.lights,
+        }  # fmt: skip
+        d: dict[str, int] = {"COUNTS_ARE_UNIFORMS": int(self.counts_are_uniforms)}
+        for key, n in counts.items():
+            d[f"{key}_CAP"] = max(n, 1)  # GLSL arrays cannot be empty
+        d["MAX_BOUNCES_CAP"] = self.max_bounces
+        d["HAS_PLANES"] = int(self.planes > 0)
+        d["HAS_LIGHTS"] = int(self.lights > 0)
+        d["HAS_REFLECTIVE"] = int(self.reflective)
+        d["HAS_TRANSPARENT"] = int(self.transparent)
+        d["HAS_ABSORPTION"] = int(self.absorption and self.transparent)
+        d["HAS_CHECKER"] = int(self.checker and self.planes > 0)
+        d["NAIVE_INTERSECT"] = int(self.naive_intersect)
+        if not self.counts_are_uniforms:
+            d.update({f"{key}_COUNT": n for key, n in counts.items()})
+            d["MAX_BOUNCES"] = self.max_bounces
+        return d
+
+
+def ray_tracer_source(config: ShaderConfig) -> Source:
+    return assemble("raytrace.frag", config.defines())

@@ -1,0 +1,43 @@
+// ============================================================================
+// Scene data: uniforms uploaded by raytracer/renderer.py.
+// All positions are camera-relative (the host subtracts the camera in float64).
+// ============================================================================
+// Counts: literals in a specialised shader, uniforms in the general one.
+//   SPHERE_COUNT, PLANE_COUNT, LIGHT_COUNT, MAX_BOUNCES and their *_CAP array sizes.
+// Features (0/1): HAS_REFLECTIVE, HAS_TRANSPARENT, HAS_ABSORPTION, HAS_CHECKER.
+
+#if COUNTS_ARE_UNIFORMS
+uniform int uSphereCount;
+uniform int uPlaneCount;
+uniform int uLightCount;
+uniform int uMaxBounces;
+#define SPHERE_COUNT uSphereCount
+#define PLANE_COUNT uPlaneCount
+#define LIGHT_COUNT uLightCount
+#define MAX_BOUNCES uMaxBounces
+#endif
+
+uniform vec4 uSphereGeom[SPHERE_CAP];     // centre - camera, radius
+uniform float uSphereC[SPHERE_CAP];       // |camera - centre|^2 - radius^2, float64 on the host
+uniform vec4 uSphereColor[SPHERE_CAP];    // rho, k_r
+uniform vec4 uSphereMedium[SPHERE_CAP];   // sigma_a, eta
+uniform float uSphereTau[SPHERE_CAP];     // transparency
+
+uniform vec4 uPlaneGeom[PLANE_CAP];       // unit normal N, w with N.x + w = 0 (camera space)
+uniform vec4 uPlaneColor[PLANE_CAP];      // rho, k_r
+uniform vec4 uPlaneChecker[PLANE_CAP];    // second colour, square size (0: plain)
+uniform vec3 uPlaneTangent[PLANE_CAP];    // checker axis t
+uniform vec3 uPlaneBitangent[PLANE_CAP];  // checker axis b
+uniform vec2 uPlaneUV[PLANE_CAP];         // (u, v) of the camera position
+
+uniform vec3 uLightPos[LIGHT_CAP];        // light - camera
+uniform vec3 uLightColor[LIGHT_CAP];
+
+uniform vec3 uAmbient;
+uniform vec3 uSkyZenith;
+uniform vec3 uSkyHorizon;
+
+// Primitive ids: spheres 0..SPHERE_COUNT-1, then planes; NO_PRIM for none.
+const int NO_PRIM = -1;
+int planeId(int j) { return SPHERE_CAP + j; }
+bool isSphere(int id) { return id >= 0 && id < SPHERE_CAP; }

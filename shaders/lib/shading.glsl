@@ -1,0 +1,134 @@
+// ============================================================================
+// Shading: sky, the local term, and L = (1-tau)(1-k) local + [(1-tau)k + tau F] L_r
+// + tau (1-F) L_t evaluated with an explicit stack (docs/model.md, "Radiance along a ray").
+// ============================================================================
+
+vec3 sky(vec3 d) {
+    return uSkyHorizon + (uSkyZenith - uSkyHorizon) * max(d.y, 0.0);
+}
+
+struct Surface {
+    vec3 p;        // hit point (camera space)
+    vec3 n;        // outward normal
+    vec3 rho;      // colour
+    float kr;      // Schlick F0
+    float tau;     // transparency
+    vec3 sigma_a;  // absorption
+    float eta;     // index of refraction
+};
+
+vec3 planeColor(int j, vec3 p) {
+    vec3 rho = uPlaneColor[j].rgb;
+#if HAS_CHECKER
+    float s = uPlaneChecker[j].w;
+    if (s > 0.0) {
+        vec2 uv = vec2(dot(p, uPlaneTangent[j]), dot(p, uPlaneBitangent[j])) + uPlaneUV[j];
+        vec2 cell = floor(uv / s);
+        if (mod(cell.x + cell.y, 2.0) != 0.0) rho = uPlaneChecker[j].rgb;
+    }
+#endif
+    return rho;
+}
+
+Surface surfaceAt(Hit h, vec3 ro, vec3 rd) {
+    Surface s;
+    vec3 p = ro + h.t * rd;  // eq. (1)
+    if (isSphere(h.id)) {
+        vec4 sph = uSphereGeom[h.id];
+        s.n = sphNormal(p, sph);
+        s.p = sph.xyz + sph.w * s.n;  // re-projected onto the surface
+        s.rho = uSphereColor[h.id].rgb;
+        s.kr = uSphereColor[h.id].w;
+        s.tau = uSphereTau[h.id];
+        s.sigma_a = uSphereMedium[h.id].xyz;
+        s.eta = uSphereMedium[h.id].w;
+    } else {
+        int j = h.id - SPHERE_CAP;
+        s.n = uPlaneGeom[j].xyz;
+        s.p = p;
+        s.rho = planeColor(j, p);
+        s.kr = uPlaneColor[j].w;
+        s.tau = 0.0;
+        s.sigma_a = vec3(0.0);
+        s.eta = 1.0;
+    }
+    return s;
+}
+
+// rho (ambient + sum_l T_l color_l max(0, n_f . w_l)); lights behind the surface are skipped.
+vec3 localTerm(Surface s, vec3 nf, int id, bool inside) {
+    vec3 E = uAmbient;
+#if HAS_LIGHTS
+    for (int l = 0; l < LIGHT_COUNT; ++l) {
+        vec3 toLight = uLightPos[l] - s.p;
+        float dist = length(toLight);
+        vec3 wl = toLight / dist;
+        float cosL = dot(nf, wl);
+        if (cosL <= 0.0) continue;
+        // A shadow ray leaving through the inside of its sphere goes into it.
+        E += shadowTransmittance(s.p, wl, dist, id, inside) * uLightColor[l] * cosL;
+    }
+#endif
+    return s.rho * E;
+}
+
+struct Ray {
+    vec3 ro;
+    vec3 rd;
+    vec3 weight;  // product of the branch weights along the path
+    int depth;    // depth of the hit this ray will make
+    int from;     // primitive it was spawned on (same-primitive rule)
+    bool into;    // whether it goes into the sphere `from`
+};
+
+#define STACK_SIZE (MAX_BOUNCES_CAP + 1)
+
+vec3 radiance(vec3 ro, vec3 rd) {
+    vec3 L = vec3(0.0);
+    Ray stack[STACK_SIZE];
+    int sp = 0;
+    stack[sp++] = Ray(ro, rd, vec3(1.0), 0, NO_PRIM, false);
+    while (sp > 0) {
+        Ray ray = stack[--sp];
+        Hit h = closestHit(ray.ro, ray.rd, ray.from, ray.into, ray.depth == 0);
+        if (h.id == NO_PRIM) {
+            L += ray.weight * sky(ray.rd);
+            continue;
+        }
+        Surface s = surfaceAt(h, ray.ro, ray.rd);
+        float dn = dot(ray.rd, s.n);
+        bool inside = dn > 0.0;  // hit from inside: only spheres have an inside that matters
+        vec3 nf = inside ? -s.n : s.n;
+        float cosTheta = abs(dn);
+        vec3 w = ray.weight;
+#if HAS_ABSORPTION
+        if (inside && isSphere(h.id)) w *= beerLambert(s.sigma_a, h.t);  // eq. (12)
+#endif
+#if HAS_REFLECTIVE
+        float k = s.kr > 0.0 ? frSchlick(s.kr, cosTheta) : 0.0;
+#else
+        float k = 0.0;
+#endif
+#if HAS_TRANSPARENT
+        float F = s.tau > 0.0 ? frDielectric(-dn, s.eta) : 0.0;
+#else
+        float F = 0.0;
+#endif
+        float wLocal = (1.0 - s.tau) * (1.0 - k);
+        if (wLocal > 0.0) L += w * wLocal * localTerm(s, nf, h.id, inside && isSphere(h.id));
+#if MAX_BOUNCES_CAP > 0
+        if (ray.depth >= MAX_BOUNCES) continue;
+        bool sphereHit = isSphere(h.id);
+#if HAS_TRANSPARENT
+        float wT = s.tau * (1.0 - F);
+        vec3 wt;
+        if (wT > 0.0 && refractDir(-ray.rd, s.n, s.eta, wt))
+            stack[sp++] = Ray(s.p, wt, w * wT, ray.depth + 1, h.id, sphereHit && !inside);
+#endif
+        float wR = (1.0 - s.tau) * k + s.tau * F;
+        if (wR > 0.0)
+            stack[sp++] = Ray(s.p, reflect(ray.rd, s.n), w * wR, ray.depth + 1, h.id, sphereHit && inside);
+#endif
+    }
+    return L;
+}
