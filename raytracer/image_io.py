@@ -67,6 +67,12 @@ def check_output_path(path: str | os.PathLike[str]) -> Path:
     return p
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_image(path: str | os.PathLike[str], image: np.ndarray) -> None:
     """Encode `image` (H, W, 3 linear radiance, row 0 = top) by suffix and write it atomically."""
     p = check_output_path(path)
@@ -74,6 +80,7 @@ def write_image(path: str | os.PathLike[str], image: np.ndarray) -> None:
     folder = p.parent if str(p.parent) else Path(".")
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()

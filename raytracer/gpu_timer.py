@@ -1,0 +1,45 @@
+"""Frame timing with GL timer queries (GL_TIME_ELAPSED) next to wall-clock time."""
+
+from __future__ import annotations
+
+import ctypes
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from OpenGL import GL
+
+
+@dataclass(frozen=True)
+class Timing:
+    gpu_ms: np.ndarray  # one entry per timed frame
+    wall_ms: np.ndarray
+
+    @property
+    def median_ms(self) -> float:
+        return float(np.median(self.gpu_ms))
+
+    def percentile(self, q: float) -> float:
+        return float(np.percentile(self.gpu_ms, q))
+
+
+def time_frames(draw: Callable[[], None], frames: int = 20, warmup: int = 3) -> Timing:
+    """Run `draw` warmup + frames times; each timed frame is bracketed by a GL_TIME_ELAPSED query."""
+    query = int(GL.glGenQueries(1)[0])
+    gpu, wall = [], []
+    try:
+        for i in range(warmup + frames):
+            t0 = time.perf_counter()
+            GL.glBeginQuery(GL.GL_TIME_ELAPSED, query)
+            draw()
+            GL.glFinish()  # llvmpipe rasterises at flush time: without this the query sees almost nothing
+            GL.glEndQuery(GL.GL_TIME_ELAPSED)
+            ns = ctypes.c_uint64(0)  # PyOpenGL cannot size a uint64 output itself
+            GL.glGetQueryObjectui64v(query, GL.GL_QUERY_RESULT, ctypes.byref(ns))  # waits for the frame
+            if i >= warmup:
+                gpu.append(ns.value / 1e6)
+                wall.append((time.perf_counter() - t0) * 1e3)
+    finally:
+        GL.glDeleteQueries(1, [query])
+    return Timing(np.array(gpu), np.array(wall))

@@ -1,0 +1,52 @@
+"""Shared fixtures: one headless GL context for the session, glGetError checked around each GL test."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import raytracer  # noqa: E402,F401  (chooses PyOpenGL's EGL platform before any OpenGL import)
+
+
+@pytest.fixture(scope="session")
+def gl_context():
+    from raytracer.gl_context import HeadlessContext
+
+    ctx = HeadlessContext()
+    yield ctx
+    ctx.close()
+
+
+@pytest.fixture
+def gl(gl_context):
+    """A current GL context; the test fails if it leaves a GL error behind."""
+    from OpenGL import GL
+
+    assert GL.glGetError() == GL.GL_NO_ERROR, "a GL error was pending before the test"
+    yield gl_context
+    err = GL.glGetError()
+    assert err == GL.GL_NO_ERROR, f"GL error 0x{err:x} after the test"
+
+
+@pytest.fixture
+def render_gpu(gl):
+    """render_gpu(scene, time=0, general=False) -> float32 (H, W, 3) from the shader."""
+    from raytracer.camera import FlyCamera
+    from raytracer.renderer import Renderer
+
+    renderers = []
+
+    def render(scene, time: float = 0.0, general: bool = False, naive: bool = False):
+        r = Renderer(scene, general=general, naive_intersect=naive)
+        renderers.append(r)
+        cam = FlyCamera.from_scene(scene.camera)
+        return r.render(cam, scene.lights_at(time), scene.render.width, scene.render.height)
+
+    yield render
+    for r in renderers:
+        r.delete()

@@ -1,0 +1,132 @@
+"""`python main.py` headless: output formats, flags, exit codes, and nothing lost on failure."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from raytracer.image_io import read_pfm, to_srgb8
+
+ROOT = Path(__file__).resolve().parent.parent
+SMALL = ["--width", "48", "--height", "32"]
+
+
+def run(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+    return subprocess.run([sys.executable, str(ROOT / "main.py"), *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+
+
+@pytest.mark.gl
+def test_png_npy_pfm_agree(tmp_path):
+    outs = {s: tmp_path / f"out{s}" for s in (".png", ".npy", ".pfm")}
+    for out in outs.values():
+        r = run("--output", str(out), *SMALL)
+        assert r.returncode == 0, r.stderr
+    linear = np.load(outs[".npy"])
+    assert linear.dtype == np.float32 and linear.shape == (32, 48, 3)
+    assert np.isfinite(linear).all()
+    assert np.array_equal(read_pfm(outs[".pfm"]), linear)
+    png = np.asarray(Image.open(outs[".png"]).convert("RGB"))
+    assert np.array_equal(png, to_srgb8(linear))
+
+
+def test_srgb_curve_known_values():
+    assert list(to_srgb8(np.array([0.0, 0.0031308, 0.18, 0.5, 1.0, 2.0, -1.0]))) == [0, 10, 118, 188, 255, 255, 0]
+
+
+@pytest.mark.gl
+def test_flags_override_the_scene(tmp_path):
+    out = tmp_path / "a.npy"
+    assert run("--output", str(out), "--width", "20", "--height", "10", "--max-bounces", "0").returncode == 0
+    assert np.load(out).shape == (10, 20, 3)
+    a, b = tmp_path / "t0.npy", tmp_path / "t3.npy"
+    assert run("--output", str(a), *SMALL).returncode == 0
+    assert run("--output", str(b), "--time", "3", *SMALL).returncode == 0
+    assert not np.array_equal(np.load(a), np.load(b)), "--time moves the orbiting light"
+    c = tmp_path / "again.npy"
+    assert run("--output", str(c), *SMALL, "--headless").returncode == 0
+    assert np.array_equal(np.load(a), np.load(c)), "renders are deterministic"
+
+
+def _one_line_error(r: subprocess.CompletedProcess, *needles: str) -> None:
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    for n in needles:
+        assert n in lines[0], lines[0]
+
+
+@pytest.mark.parametrize(
+    "args,needles",
+    [
+        (["--width", "0"], ["--width", "[1,"]),
+        (["--height", "x"], ["--height", "integer"]),
+        (["--max-bounces", "-2"], ["--max-bounces"]),
+        (["--time", "nan"], ["--time", "finite"]),
+        (["--headless"], ["--headless", "--output"]),
+    ],
+)
+def test_bad_flags_exit_2_with_one_line(tmp_path, args, needles):
+    _one_line_error(run(*args, "--output", str(tmp_path / "x.png")) if "--headless" not in args else run(*args),
+                    *needles)  # fmt: skip
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_bad_scene_exits_2_and_leaves_no_output(tmp_path):
+    scene = tmp_path / "bad.toml"
+    scene.write_text("[[sphere]]\nposition = [0, 0, 0]\nradius = -1\n")
+    out = tmp_path / "out.png"
+    _one_line_error(run("--scene", str(scene), "--output", str(out)), "bad.toml", "sphere[0].radius", "> 0")
+    assert not out.exists()
+    _one_line_error(run("--scene", str(tmp_path / "missing.toml"), "--output", str(out)), "missing.toml")
+
+
+@pytest.mark.parametrize("name,needle", [("x.jpg", "unknown image type"), ("nodir/x.png", "does not exist")])
+def test_bad_output_path_exits_2(tmp_path, name, needle):
+    _one_line_error(run("--output", str(tmp_path / name), *SMALL), needle)
+
+
+def test_output_into_a_directory_exits_2(tmp_path):
+    (tmp_path / "dir.png").mkdir()
+    _one_line_error(run("--output", str(tmp_path / "dir.png"), *SMALL), "is a directory")
+
+
+def test_unwritable_folder_is_refused_before_rendering(tmp_path, monkeypatch):
+    from raytracer import image_io
+    from raytracer.errors import UserError
+
+    monkeypatch.setattr(image_io.os, "access", lambda path, mode: False)  # as for a read-only folder
+    with pytest.raises(UserError, match="not writable"):
+        image_io.check_output_path(tmp_path / "x.png")
+
+
+@pytest.mark.gl
+def test_failed_write_keeps_existing_file_and_leaves_no_temp(tmp_path, monkeypatch):
+    from raytracer import image_io
+    from raytracer.errors import UserError
+
+    good = tmp_path / "img.npy"
+    good.write_bytes(b"old")
+
+    def broken_replace(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(image_io.os, "replace", broken_replace)
+    with pytest.raises(UserError, match="No space left"):
+        image_io.write_image(good, np.zeros((2, 2, 3), np.float32))
+    assert good.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["img.npy"]
+
+
+def test_help_shows_the_key_table():
+    r = run("--help")
+    assert r.returncode == 0
+    for word in ("W", "Space", "Shift", "Esc", "mouse", "--output", "--max-bounces", "--time"):
+        assert word in r.stdout
