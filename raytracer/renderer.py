@@ -64,13 +64,17 @@ class RenderTarget:
             self.delete()
             raise RuntimeError(f"float framebuffer {width}x{height} incomplete (status 0x{status:x})")
 
-    def read(self) -> np.ndarray:
-        """Linear radiance as float32 (H, W, 3), row 0 = top (GL rows run bottom-up: flipped once here)."""
+    def read(self, channels: int = 3) -> np.ndarray:
+        """Float32 (H, W, channels), row 0 = top (GL rows run bottom-up: flipped once here).
+
+        RGB is the linear radiance; alpha (channels=4) the number of rays each pixel traced.
+        """
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
         GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
-        data = GL.glReadPixels(0, 0, self.width, self.height, GL.GL_RGB, GL.GL_FLOAT)
+        fmt = GL.GL_RGBA if channels == 4 else GL.GL_RGB
+        data = GL.glReadPixels(0, 0, self.width, self.height, fmt, GL.GL_FLOAT)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
-        image = np.frombuffer(data, dtype=_F32).reshape(self.height, self.width, 3)
+        image = np.frombuffer(data, dtype=_F32).reshape(self.height, self.width, channels)
         return np.ascontiguousarray(image[::-1])
 
     def delete(self) -> None:
@@ -117,14 +121,38 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
         names += ["uPlaneChecker", "uPlaneTangent", "uPlaneBitangent", "uPlaneUV"] if config.checker else []
     if config.lights:
         names += ["uLightPos", "uLightColor"]
+    if config.max_bounces > 0 and (config.spheres or config.planes):
+        names.append("uPruneWeight")
     return names
+
+
+PRUNE_RADIANCE = 2.0**-13  # a pruned branch changes its pixel by less than this (linear radiance)
+
+
+def radiance_bound(scene: Scene) -> float:
+    """An upper bound of any radiance in the scene: L is a weighted mean of sky and local terms."""
+    sky = max(*scene.sky.zenith, *scene.sky.horizon)
+    irradiance = [scene.render.ambient[c] + sum(light.color[c] for light in scene.lights) for c in range(3)]
+    albedo = [o.color for o in (*scene.spheres, *scene.planes)] + [
+        o.checker_color for o in scene.planes if o.checker_color
+    ]
+    local = max((rho[c] * irradiance[c] for rho in albedo for c in range(3)), default=0.0)
+    return max(sky, local)
+
+
+def prune_weight(scene: Scene, prune: bool) -> float:
+    """Smallest branch weight worth tracing: PRUNE_RADIANCE / radiance_bound, or only > 0 when exact."""
+    tiny = float(np.finfo(np.float32).tiny)
+    bound = radiance_bound(scene)
+    return max(PRUNE_RADIANCE / bound, tiny) if prune and bound > 0 else tiny
 
 
 class RayTracer:
     """The ray-tracing program for one ShaderConfig, fed from one Scene."""
 
-    def __init__(self, scene: Scene, config: ShaderConfig, quad: FullscreenQuad) -> None:
+    def __init__(self, scene: Scene, config: ShaderConfig, quad: FullscreenQuad, prune: bool = True) -> None:
         self.config = config
+        self.prune = prune
         self.quad = quad
         self.program = link_program(assemble("fullscreen.vert"), ray_tracer_source(config))
         self.uniforms = Uniforms(self.program, _required_uniforms(config), "raytrace.frag")
@@ -169,6 +197,7 @@ class RayTracer:
         self._set("uPlaneCount", GL.glUniform1i, len(p))
         self._set("uLightCount", GL.glUniform1i, len(scene.lights))
         self._set("uMaxBounces", GL.glUniform1i, scene.render.max_bounces)
+        self._set("uPruneWeight", GL.glUniform1f, prune_weight(scene, self.prune))
         GL.glUseProgram(0)
 
     def _upload_frame(self, camera: FlyCamera, lights: tuple[Vec3, ...], width: int, height: int) -> None:
@@ -235,8 +264,9 @@ class Presenter:
 class Renderer:
     """Owns the GL objects of one context: the quad, compiled ray tracers (cached per config), targets."""
 
-    def __init__(self, scene: Scene, general: bool = False, naive_intersect: bool = False) -> None:
+    def __init__(self, scene: Scene, general: bool = False, naive_intersect: bool = False, prune: bool = True) -> None:
         self.general = general
+        self.prune = prune
         self.naive_intersect = naive_intersect
         self.quad = FullscreenQuad()
         self._programs: dict[ShaderConfig, RayTracer] = {}
@@ -253,7 +283,7 @@ class Renderer:
         config = self.config_for(scene)
         tracer = self._programs.get(config)
         if tracer is None:
-            tracer = self._programs[config] = RayTracer(scene, config, self.quad)
+            tracer = self._programs[config] = RayTracer(scene, config, self.quad, self.prune)
         elif tracer.scene is not scene:
             tracer.set_scene(scene)
         return tracer

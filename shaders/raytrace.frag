@@ -13,5 +13,6 @@ out vec4 fragColor;
 
 void main() {
     vec3 rd = primaryRay(gl_FragCoord.xy);
-    fragColor = vec4(radiance(vec3(0.0), rd), 1.0);
+    vec3 L = radiance(vec3(0.0), rd);
+    fragColor = vec4(L, gRayCount);  // alpha: rays traced, read by the benchmark
 }

@@ -35,14 +35,14 @@ def gl(gl_context):
 
 @pytest.fixture
 def render_gpu(gl):
-    """render_gpu(scene, time=0, general=False) -> float32 (H, W, 3) from the shader."""
+    """render_gpu(scene, time=0, general=False, naive=False, prune=True) -> float32 (H, W, 3) from the shader."""
     from raytracer.camera import FlyCamera
     from raytracer.renderer import Renderer
 
     renderers = []
 
-    def render(scene, time: float = 0.0, general: bool = False, naive: bool = False):
-        r = Renderer(scene, general=general, naive_intersect=naive)
+    def render(scene, time: float = 0.0, general: bool = False, naive: bool = False, prune: bool = True):
+        r = Renderer(scene, general=general, naive_intersect=naive, prune=prune)
         renderers.append(r)
         cam = FlyCamera.from_scene(scene.camera)
         return r.render(cam, scene.lights_at(time), scene.render.width, scene.render.height)

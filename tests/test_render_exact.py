@@ -62,7 +62,7 @@ def test_lambert_sphere_matches_closed_form(render_gpu):
 )
 def test_furnace_sphere_is_invisible(render_gpu, material):
     sc = scene([{"position": [0.0, 0.0, 0.0], "radius": 1.2, **material}], bounces=12)
-    image = render_gpu(sc)
+    image = render_gpu(sc, prune=False)  # the exact model: no throughput pruning
     sky = np.array(UNIFORM_SKY["zenith"], dtype=np.float32)
     err = np.abs(image - sky)
     # Glass: a path still inside after 12 bounces keeps weight <= F^11, below 1e-4 except at grazing rims.

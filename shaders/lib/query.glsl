@@ -52,7 +52,11 @@ vec3 shadowTransmittance(vec3 p, vec3 wl, float dist, int from, bool into) {
     for (int i = 0; i < SPHERE_COUNT; ++i) {
         bool own = (i == from);
         if (own && !into) continue;
-        vec2 t = sphIntersect(p, wl, uSphereGeom[i], sphC(p, uSphereGeom[i]));
+        vec4 sph = uSphereGeom[i];
+        vec3 f = p - sph.xyz;
+        float c = dot(f, f) - sph.w * sph.w;
+        if (!own && c > 0.0 && dot(f, wl) > 0.0) continue;  // outside and receding: cannot cross
+        vec2 t = sphIntersect(p, wl, sph, c);
         float t0 = own ? 0.0 : max(t.x, 0.0);
         float chord = min(t.y, dist) - t0;
         if (chord <= 0.0 || t.y < 0.0) continue;

@@ -42,7 +42,9 @@ Surface surfaceAt(Hit h, vec3 ro, vec3 rd) {
         s.tau = uSphereTau[h.id];
         s.sigma_a = uSphereMedium[h.id].xyz;
         s.eta = uSphereMedium[h.id].w;
-    } else {
+    }
+#if HAS_PLANES
+    else {
         int j = h.id - SPHERE_CAP;
         s.n = uPlaneGeom[j].xyz;
         s.p = p;
@@ -52,8 +54,12 @@ Surface surfaceAt(Hit h, vec3 ro, vec3 rd) {
         s.sigma_a = vec3(0.0);
         s.eta = 1.0;
     }
+#endif
     return s;
 }
+
+// Rays traced by this fragment (closest-hit and shadow queries), written to alpha for the benchmark.
+float gRayCount = 0.0;
 
 // rho (ambient + sum_l T_l color_l max(0, n_f . w_l)); lights behind the surface are skipped.
 vec3 localTerm(Surface s, vec3 nf, int id, bool inside) {
@@ -66,6 +72,7 @@ vec3 localTerm(Surface s, vec3 nf, int id, bool inside) {
         float cosL = dot(nf, wl);
         if (cosL <= 0.0) continue;
         // A shadow ray leaving through the inside of its sphere goes into it.
+        gRayCount += 1.0;
         E += shadowTransmittance(s.p, wl, dist, id, inside) * uLightColor[l] * cosL;
     }
 #endif
@@ -81,54 +88,84 @@ struct Ray {
     bool into;    // whether it goes into the sphere `from`
 };
 
-#define STACK_SIZE (MAX_BOUNCES_CAP + 1)
+// Branches whose weight stays below uPruneWeight are not traced: their radiance is at most
+// weight * Lmax (L is a weighted mean of local terms and sky, see docs/performance.md).
+uniform float uPruneWeight;
 
+bool worthTracing(vec3 weight) {
+    return max(weight.r, max(weight.g, weight.b)) >= uPruneWeight;
+}
+
+// The tree is walked depth first: the reflected child continues in registers, a refracted
+// sibling waits on a small stack (at most one per depth), so opaque scenes need no stack.
 vec3 radiance(vec3 ro, vec3 rd) {
     vec3 L = vec3(0.0);
-    Ray stack[STACK_SIZE];
+#if HAS_TRANSPARENT && MAX_BOUNCES_CAP > 0
+    Ray stack[MAX_BOUNCES_CAP];
     int sp = 0;
-    stack[sp++] = Ray(ro, rd, vec3(1.0), 0, NO_PRIM, false);
-    while (sp > 0) {
-        Ray ray = stack[--sp];
+#endif
+    Ray ray = Ray(ro, rd, vec3(1.0), 0, NO_PRIM, false);
+    for (;;) {
         Hit h = closestHit(ray.ro, ray.rd, ray.from, ray.into, ray.depth == 0);
+        gRayCount += 1.0;
+        bool haveNext = false;
+        Ray next;
         if (h.id == NO_PRIM) {
             L += ray.weight * sky(ray.rd);
-            continue;
-        }
-        Surface s = surfaceAt(h, ray.ro, ray.rd);
-        float dn = dot(ray.rd, s.n);
-        bool inside = dn > 0.0;  // hit from inside: only spheres have an inside that matters
-        vec3 nf = inside ? -s.n : s.n;
-        float cosTheta = abs(dn);
-        vec3 w = ray.weight;
+        } else {
+            Surface s = surfaceAt(h, ray.ro, ray.rd);
+            float dn = dot(ray.rd, s.n);
+            bool sphereHit = isSphere(h.id);
+            bool inside = dn > 0.0 && sphereHit;  // planes are two-sided: no inside
+            vec3 nf = dn > 0.0 ? -s.n : s.n;
+            float cosTheta = abs(dn);
+            vec3 w = ray.weight;
 #if HAS_ABSORPTION
-        if (inside && isSphere(h.id)) w *= beerLambert(s.sigma_a, h.t);  // eq. (12)
+            if (inside) w *= beerLambert(s.sigma_a, h.t);  // eq. (12)
 #endif
 #if HAS_REFLECTIVE
-        float k = s.kr > 0.0 ? frSchlick(s.kr, cosTheta) : 0.0;
+            float k = s.kr > 0.0 ? frSchlick(s.kr, cosTheta) : 0.0;
 #else
-        float k = 0.0;
+            float k = 0.0;
 #endif
 #if HAS_TRANSPARENT
-        float F = s.tau > 0.0 ? frDielectric(-dn, s.eta) : 0.0;
+            float F = s.tau > 0.0 ? frDielectric(-dn, s.eta) : 0.0;
 #else
-        float F = 0.0;
+            float F = 0.0;
 #endif
-        float wLocal = (1.0 - s.tau) * (1.0 - k);
-        if (wLocal > 0.0) L += w * wLocal * localTerm(s, nf, h.id, inside && isSphere(h.id));
+            float wLocal = (1.0 - s.tau) * (1.0 - k);
+            if (wLocal > 0.0) L += w * wLocal * localTerm(s, nf, h.id, inside);
 #if MAX_BOUNCES_CAP > 0
-        if (ray.depth >= MAX_BOUNCES) continue;
-        bool sphereHit = isSphere(h.id);
+            if (ray.depth < MAX_BOUNCES) {
+                vec3 wR = w * ((1.0 - s.tau) * k + s.tau * F);
+                if (worthTracing(wR)) {
+                    next = Ray(s.p, reflect(ray.rd, s.n), wR, ray.depth + 1, h.id, inside);
+                    haveNext = true;
+                }
 #if HAS_TRANSPARENT
-        float wT = s.tau * (1.0 - F);
-        vec3 wt;
-        if (wT > 0.0 && refractDir(-ray.rd, s.n, s.eta, wt))
-            stack[sp++] = Ray(s.p, wt, w * wT, ray.depth + 1, h.id, sphereHit && !inside);
+                vec3 wT = w * (s.tau * (1.0 - F));
+                vec3 dt;
+                if (worthTracing(wT) && refractDir(-ray.rd, s.n, s.eta, dt)) {
+                    Ray refracted = Ray(s.p, dt, wT, ray.depth + 1, h.id, sphereHit && !inside);
+                    if (haveNext) stack[sp++] = refracted;
+                    else next = refracted;
+                    haveNext = true;
+                }
 #endif
-        float wR = (1.0 - s.tau) * k + s.tau * F;
-        if (wR > 0.0)
-            stack[sp++] = Ray(s.p, reflect(ray.rd, s.n), w * wR, ray.depth + 1, h.id, sphereHit && inside);
+            }
 #endif
+        }
+        if (haveNext) {
+            ray = next;
+            continue;
+        }
+#if HAS_TRANSPARENT && MAX_BOUNCES_CAP > 0
+        if (sp > 0) {
+            ray = stack[--sp];
+            continue;
+        }
+#endif
+        break;
     }
     return L;
 }

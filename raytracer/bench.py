@@ -1,0 +1,137 @@
+"""Benchmark: GPU frame times of fixed scenes, rendered headless (docs/performance.md).
+
+    python -m raytracer.bench [--json PATH]                     the default set
+    python -m raytracer.bench --scene S [--width W --height H] --json PATH
+    python -m raytracer.bench --suite specialisation [--json PATH]
+
+Each row: median, p10 and p90 of the frame time over >= 20 frames after warm-up. On Mesa's
+llvmpipe a GL_TIME_ELAPSED query does not cover the rasteriser threads, so the frame time is the
+wall time of draw + glFinish (the query's own median is kept as gpu_query_ms).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import bench_scenes as bs
+from .errors import GLEnvironmentError, UserError
+from .scene import Scene
+
+
+@dataclass(frozen=True)
+class Case:
+    scene: Scene
+    label: str
+
+
+def default_cases() -> list[Case]:
+    d, f = bs.default_scene(), bs.full_featured()
+    cases = [Case(d, "default")]
+    cases += [Case(bs.with_size(f, w, h), "full-featured") for w, h in ((600, 400), (1200, 800), (2400, 1600))]
+    cases += [Case(bs.with_size(f, 600, 400, mb), f"full-featured mb{mb}") for mb in (1, 2, 5, 10)]
+    cases += [Case(bs.with_size(bs.sphere_grid(n), 600, 400), f"{n} spheres") for n in (1, 8, 64, 256)]
+    return cases
+
+
+def measure(case: Case, frames: int = 20, warmup: int = 3, general: bool = False, prune: bool = True) -> dict:
+    from .camera import FlyCamera
+    from .gpu_timer import time_frames
+    from .renderer import Renderer, RenderTarget
+
+    scene = case.scene
+    w, h = scene.render.width, scene.render.height
+    renderer = Renderer(scene, general=general, prune=prune)
+    target = RenderTarget(w, h)
+    camera = FlyCamera.from_scene(scene.camera)
+    lights = scene.lights_at(0.0)
+    try:
+        timing = time_frames(lambda: renderer.draw(camera, lights, target), frames=frames, warmup=warmup)
+        rgba = target.read(channels=4)
+    finally:
+        target.delete()
+        renderer.delete()
+    rays = float(rgba[..., 3].astype(np.float64).sum())
+    median = float(np.median(timing.wall_ms))
+    return {
+        "scene": case.label, "width": w, "height": h, "max_bounces": scene.render.max_bounces, "spp": 1,
+        "spheres": len(scene.spheres), "median_ms": round(median, 3),
+        "p10_ms": round(float(np.percentile(timing.wall_ms, 10)), 3),
+        "p90_ms": round(float(np.percentile(timing.wall_ms, 90)), 3),
+        "mrays_per_s": round(rays / (median * 1e-3) / 1e6, 2), "rays": int(rays),
+        "gpu_query_ms": round(timing.median_ms, 3), "general": general, "prune": prune,
+        "image": rgba[..., :3],
+    }  # fmt: skip
+
+
+def specialisation_rows(frames: int) -> list[dict]:
+    """Each reduced scene rendered by the general and the specialised shader: time and image difference."""
+    rows = []
+    for kind in bs.REDUCED_KINDS:
+        case = Case(bs.with_size(bs.reduced(kind), 600, 400), kind)
+        general = measure(case, frames, general=True)
+        special = measure(case, frames)
+        diff = float(np.abs(general.pop("image") - special.pop("image")).max())
+        rows.append({**special, "general_median_ms": general["median_ms"],
+                     "speedup": round(general["median_ms"] / special["median_ms"], 2), "max_abs_diff": diff})  # fmt: skip
+    return rows
+
+
+def print_table(rows: list[dict], out=sys.stdout) -> None:
+    cols = [k for k in rows[0] if k != "image"]
+    print("| " + " | ".join(cols) + " |", file=out)
+    print("|" + "---|" * len(cols), file=out)
+    for r in rows:
+        print("| " + " | ".join(f"{r[c]:.3g}" if isinstance(r[c], float) else str(r[c]) for c in cols) + " |",
+              file=out)  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m raytracer.bench", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("--scene", help="benchmark this scene file instead of the default set")
+    p.add_argument("--width", type=int)
+    p.add_argument("--height", type=int)
+    p.add_argument("--frames", type=int, default=20, help="timed frames per row (>= 20 recommended)")
+    p.add_argument("--suite", choices=("default", "specialisation"), default="default")
+    p.add_argument("--json", metavar="PATH", help="write the rows as a JSON list")
+    args = p.parse_args(argv)
+    try:
+        from .gl_context import HeadlessContext
+
+        with HeadlessContext():
+            t0 = time.perf_counter()
+            if args.suite == "specialisation":
+                rows = specialisation_rows(args.frames)
+            else:
+                if args.scene:
+                    from .scene_loader import load_scene
+
+                    scene = load_scene(args.scene).with_overrides(args.width, args.height)
+                    cases = [Case(scene, args.scene)]
+                else:
+                    cases = default_cases()
+                rows = []
+                for case in cases:
+                    row = measure(case, args.frames)
+                    row.pop("image")
+                    rows.append(row)
+                    print(f"  {case.label} {row['width']}x{row['height']}: {row['median_ms']:.1f} ms", file=sys.stderr)
+            print_table(rows)
+            print(f"total {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump(rows, f, indent=1)
+    except (UserError, GLEnvironmentError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return e.exit_code
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

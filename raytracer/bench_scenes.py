@@ -1,0 +1,83 @@
+"""Scenes for the benchmark, built in code so their sizes can be swept."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+from .scene import Light, Plane, Render, Scene, Sphere
+from .scene_loader import load_scene
+
+DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "scenes" / "default.toml"
+
+
+def default_scene() -> Scene:
+    return load_scene(DEFAULT_SCENE)
+
+
+def full_featured() -> Scene:
+    """Every feature at once: Lambert, mirror, glossy, clear and absorbing glass, checker mirror plane, 3 lights."""
+    base = default_scene()
+    extra = (
+        Sphere((-0.6, 0.35, 2.2), 0.35, transparency=1.0, ior=1.33),
+        Sphere((1.6, 2.6, -2.5), 0.6, color=(0.9, 0.7, 0.2), reflectivity=0.4),
+        Sphere((-1.2, 0.6, -2.0), 0.6, color=(0.8, 0.8, 0.8), transparency=0.5, absorption=(0.2, 0.2, 0.05)),
+    )
+    lights = (*base.lights, Light((0.0, 7.0, -4.0), (0.25, 0.2, 0.3)))
+    planes = (replace(base.planes[0], reflectivity=0.3),)
+    return replace(base, spheres=base.spheres + extra, lights=lights, planes=planes, source="full-featured")
+
+
+def sphere_grid(count: int) -> Scene:
+    """`count` spheres on a square grid over a plane, every fourth one glass and every fourth a mirror."""
+    side = math.ceil(math.sqrt(count))
+    spacing = 2.4
+    radius = 0.8
+    spheres = []
+    for k in range(count):
+        i, j = divmod(k, side)
+        x = (j - (side - 1) / 2) * spacing
+        z = -i * spacing
+        kind = k % 4
+        spheres.append(Sphere(
+            (x, radius, z), radius, color=(0.3 + 0.6 * ((k * 37) % 11) / 10, 0.4, 0.8 - 0.5 * ((k * 17) % 7) / 6),
+            reflectivity=0.9 if kind == 1 else 0.0,
+            transparency=1.0 if kind == 2 else 0.0,
+            absorption=(0.3, 0.05, 0.2) if kind == 2 else (0.0, 0.0, 0.0),
+        ))  # fmt: skip
+    base = default_scene()
+    height = 2.0 + 0.25 * side
+    camera = replace(base.camera, position=(0.0, height, 6.0), pitch=-20.0)
+    return replace(base, camera=camera, spheres=tuple(spheres), source=f"{count} spheres")
+
+
+def reduced(kind: str) -> Scene:
+    """The full-featured scene with one thing it does not need taken away (specialisation benchmark)."""
+    s = full_featured()
+    if kind == "spheres only":
+        return replace(s, planes=(), lights=(), source=kind)
+    if kind == "no glass":
+        return replace(s, spheres=tuple(o for o in s.spheres if o.transparency == 0.0), source=kind)
+    if kind == "one light":
+        return replace(s, lights=s.lights[:1], source=kind)
+    if kind == "max_bounces 1":
+        return replace(s, render=replace(s.render, max_bounces=1), source=kind)
+    if kind == "no plane":
+        return replace(s, planes=(), source=kind)
+    if kind == "full":
+        return replace(s, source="full-featured")
+    raise ValueError(kind)
+
+
+REDUCED_KINDS = ("full", "spheres only", "no glass", "one light", "max_bounces 1", "no plane")
+
+
+def with_size(scene: Scene, width: int, height: int, max_bounces: int | None = None) -> Scene:
+    render: Render = replace(scene.render, width=width, height=height)
+    if max_bounces is not None:
+        render = replace(render, max_bounces=max_bounces)
+    return replace(scene, render=render)
+
+
+__all__ = ["Plane", "default_scene", "full_featured", "sphere_grid", "reduced", "REDUCED_KINDS", "with_size"]

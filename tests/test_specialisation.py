@@ -1,0 +1,95 @@
+"""Leave out what a scene does not need: specialised shaders match the general one, unused code is gone,
+programs are cached, and throughput pruning stays inside its documented bound (docs/performance.md)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from raytracer import bench_scenes as bs
+from raytracer.image_io import to_srgb8
+from raytracer.shader_source import ShaderConfig
+
+pytestmark = pytest.mark.gl
+
+
+@pytest.mark.parametrize("kind", bs.REDUCED_KINDS)
+def test_specialised_equals_general(render_gpu, kind):
+    scene = bs.with_size(bs.reduced(kind), 120, 80)
+    special = render_gpu(scene)
+    general = render_gpu(scene, general=True)
+    assert np.abs(special - general).max() <= 1e-6
+
+
+@pytest.mark.parametrize(
+    "kind,absent",
+    [
+        ("spheres only", ["uPlaneGeom", "uLightPos", "uLightColor"]),  # no plane tests, no shadow rays
+        ("no glass", ["uSphereMedium"]),  # no refraction, Fresnel or Beer-Lambert
+        ("no plane", ["uPlaneGeom", "uPlaneChecker"]),
+    ],
+)
+def test_unused_features_are_compiled_out(gl, kind, absent):
+    from OpenGL import GL
+
+    from raytracer.renderer import Renderer
+
+    r = Renderer(bs.reduced(kind))
+    try:
+        for name in absent:
+            assert GL.glGetUniformLocation(r.tracer.program, name) == -1, f"{name} still in the {kind} shader"
+    finally:
+        r.delete()
+    general = Renderer(bs.reduced(kind), general=True)
+    try:
+        for name in absent:
+            assert GL.glGetUniformLocation(general.tracer.program, name) >= 0, f"{name} missing in the general shader"
+    finally:
+        general.delete()
+
+
+def test_feature_flags_follow_the_scene():
+    full = ShaderConfig.for_scene(bs.reduced("full")).defines()
+    assert full["HAS_TRANSPARENT"] == full["HAS_ABSORPTION"] == full["HAS_PLANES"] == full["HAS_LIGHTS"] == 1
+    assert ShaderConfig.for_scene(bs.reduced("no glass")).defines()["HAS_TRANSPARENT"] == 0
+    assert ShaderConfig.for_scene(bs.reduced("spheres only")).defines()["HAS_LIGHTS"] == 0
+    assert ShaderConfig.for_scene(bs.reduced("max_bounces 1")).defines()["MAX_BOUNCES"] == 1
+    clear = bs.reduced("full")
+    clear = clear.__class__(**{**clear.__dict__, "spheres": tuple(
+        s.__class__(**{**s.__dict__, "absorption": (0.0, 0.0, 0.0)}) for s in clear.spheres)})  # fmt: skip
+    assert ShaderConfig.for_scene(clear).defines()["HAS_ABSORPTION"] == 0
+
+
+def test_programs_compile_once_per_feature_set(gl, monkeypatch):
+    import raytracer.renderer as renderer_module
+    from raytracer.camera import FlyCamera
+
+    links = []
+    real_link = renderer_module.link_program
+    monkeypatch.setattr(renderer_module, "link_program", lambda *a: links.append(1) or real_link(*a))
+    full, no_glass = bs.with_size(bs.reduced("full"), 32, 24), bs.with_size(bs.reduced("no glass"), 32, 24)
+    r = renderer_module.Renderer(full)
+    try:
+        cam = FlyCamera.from_scene(full.camera)
+        for _ in range(3):
+            r.render(cam, full.lights_at(0.0), 32, 24)
+        assert len(links) == 1, "drawing frames never compiles"
+        r.set_scene(no_glass)
+        r.set_scene(full)
+        r.set_scene(no_glass)
+        assert len(links) == 2, "a new feature set compiles once, a known one is reused"
+    finally:
+        r.delete()
+
+
+@pytest.mark.parametrize("scene", [bs.default_scene(), bs.full_featured(), bs.sphere_grid(64)],
+                         ids=["default", "full-featured", "64-spheres"])  # fmt: skip
+def test_pruning_stays_within_one_8bit_step(render_gpu, scene):
+    scene = bs.with_size(scene, 200, 130, max_bounces=10)
+    exact = render_gpu(scene, prune=False)
+    pruned = render_gpu(scene)
+    linear = np.abs(exact - pruned)
+    assert linear.max() <= 1e-3 and linear.mean() <= 1e-5, (linear.max(), linear.mean())
+    codes = np.abs(to_srgb8(exact).astype(int) - to_srgb8(pruned).astype(int))
+    assert codes.max() <= 1
+    assert (codes.max(axis=-1) > 0).mean() < 0.01
