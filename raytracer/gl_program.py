@@ -46,11 +46,11 @@ def link_program(vertex: Source, fragment: Source) -> int:
 
 
 class Uniforms:
-    """Uniform locations of one program, looked up once; names the compiler removed are reported."""
+    """Uniform locations of one program, looked up once; required names the compiler removed are reported."""
 
-    def __init__(self, program: int, names: list[str], context: str) -> None:
+    def __init__(self, program: int, names: list[str], context: str, required: list[str] | None = None) -> None:
         self.locations = {name: GL.glGetUniformLocation(program, name) for name in names}
-        self.missing = sorted(name for name, loc in self.locations.items() if loc < 0)
+        self.missing = sorted(name for name in (names if required is None else required) if self.locations[name] < 0)
         if self.missing:
             print(f"warning: {context}: uniforms not active in the shader: {', '.join(self.missing)}",
                   file=sys.stderr)  # fmt: skip

@@ -472,3 +472,16 @@ def render_reference(scene: Scene, time: float = 0.0) -> np.ndarray:
     d = primary_rays(scene.camera, width, height)
     o = np.broadcast_to(np.asarray(scene.camera.position, float), d.shape)
     return trace_rays(scene, o, d, time).reshape(height, width, 3)
+
+
+def primary_hits(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """Which primitive each pixel's primary ray hits (-1: sky) and at what distance (-1: sky), (H, W) each."""
+    width, height = scene.render.width, scene.render.height
+    d = primary_rays(scene.camera, width, height)
+    o = np.broadcast_to(np.asarray(scene.camera.position, float), d.shape)
+    w = _world(scene, 0.0)
+    n = len(d)
+    batch = _Batch(o, d, np.ones((n, 3)), np.arange(n), 0, np.full(n, NO_PRIMITIVE), np.zeros(n, bool))
+    ids, t = _nearest_hit(w, batch)
+    t = np.where(ids == NO_PRIMITIVE, -1.0, t)
+    return ids.reshape(height, width), t.reshape(height, width)

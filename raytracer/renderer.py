@@ -14,7 +14,7 @@ from OpenGL import GL
 from .camera import FlyCamera
 from .gl_program import Uniforms, link_program
 from .scene import Scene, Vec3
-from .shader_source import ShaderConfig, assemble, ray_tracer_source
+from .shader_source import VIEWS, ShaderConfig, assemble, ray_tracer_source
 
 _F32 = np.float32
 
@@ -106,8 +106,22 @@ class SceneArrays:
         )
 
 
+ALL_UNIFORMS = [
+    "uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution", "uRayOrigin", "uSkyZenith", "uSkyHorizon",
+    "uSphereCount", "uPlaneCount", "uLightCount", "uMaxBounces", "uAmbient", "uPruneWeight",
+    "uSphereGeom", "uSphereC", "uSphereColor", "uSphereMedium", "uSphereTau",
+    "uPlaneGeom", "uPlaneColor", "uPlaneChecker", "uPlaneTangent", "uPlaneBitangent", "uPlaneUV",
+    "uLightPos", "uLightColor",
+]  # fmt: skip
+
+
 def _required_uniforms(config: ShaderConfig) -> list[str]:
-    names = ["uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution", "uSkyZenith", "uSkyHorizon"]
+    """The uniforms this configuration must have; any the compiler removed are reported."""
+    camera = ["uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution", "uRayOrigin"]
+    if VIEWS[config.view] != "shaded":  # debug views need the geometry, the rest depends on the view
+        geometry = (["uSphereGeom"] + ([] if config.naive_intersect else ["uSphereC"])) if config.spheres else []
+        return camera + geometry + (["uPlaneGeom"] if config.planes else [])
+    names = camera + ["uSkyZenith", "uSkyHorizon"]
     if config.counts_are_uniforms:
         names += ["uSphereCount", "uPlaneCount", "uLightCount", "uMaxBounces"]
     if config.spheres or config.planes:
@@ -150,12 +164,15 @@ def prune_weight(scene: Scene, prune: bool) -> float:
 class RayTracer:
     """The ray-tracing program for one ShaderConfig, fed from one Scene."""
 
-    def __init__(self, scene: Scene, config: ShaderConfig, quad: FullscreenQuad, prune: bool = True) -> None:
+    def __init__(
+        self, scene: Scene, config: ShaderConfig, quad: FullscreenQuad, prune: bool = True, rebase: bool = True
+    ) -> None:
         self.config = config
         self.prune = prune
+        self.rebase = rebase
         self.quad = quad
         self.program = link_program(assemble("fullscreen.vert"), ray_tracer_source(config))
-        self.uniforms = Uniforms(self.program, _required_uniforms(config), "raytrace.frag")
+        self.uniforms = Uniforms(self.program, ALL_UNIFORMS, "raytrace.frag", required=_required_uniforms(config))
         self.set_scene(scene)
 
     def _set(self, name: str, setter, *args) -> None:
@@ -201,9 +218,14 @@ class RayTracer:
         GL.glUseProgram(0)
 
     def _upload_frame(self, camera: FlyCamera, lights: tuple[Vec3, ...], width: int, height: int) -> None:
-        """Camera and lights, with every position made camera-relative in float64 first."""
+        """Camera and lights, with every position made camera-relative in float64 first.
+
+        Without rebase (a debug switch for docs/stability.md) positions go up in world space.
+        """
         cam = camera.position
+        origin = cam if self.rebase else np.zeros(3)
         a = self.arrays
+        self._set("uRayOrigin", GL.glUniform3f, *(cam - origin))
         f, r, u = camera.basis()
         self._set("uCamForward", GL.glUniform3f, *f)
         self._set("uCamRight", GL.glUniform3f, *r)
@@ -211,19 +233,19 @@ class RayTracer:
         self._set("uTanHalfFov", GL.glUniform1f, camera.tan_half_fov)
         self._set("uResolution", GL.glUniform2f, width, height)
         if len(a.sphere_radii):
-            rel = a.sphere_centres - cam
-            dist = np.linalg.norm(rel, axis=1)
+            rel = a.sphere_centres - origin
+            dist = np.linalg.norm(a.sphere_centres - cam, axis=1)
             self._vec4s("uSphereGeom", np.column_stack([rel, a.sphere_radii]))
             self._floats("uSphereC", (dist - a.sphere_radii) * (dist + a.sphere_radii))  # |f|^2 - r^2, no cancellation
         if len(a.plane_normals):
-            offset = cam - a.plane_points
+            offset = origin - a.plane_points
             w = np.einsum("ij,ij->i", a.plane_normals, offset)
             self._vec4s("uPlaneGeom", np.column_stack([a.plane_normals, w]))
             uv = np.column_stack([np.einsum("ij,ij->i", a.plane_tangents, offset),
                                   np.einsum("ij,ij->i", a.plane_bitangents, offset)])  # fmt: skip
             self._set("uPlaneUV", GL.glUniform2fv, len(uv), np.ascontiguousarray(uv, dtype=_F32))
         if lights:
-            self._vec3s("uLightPos", np.array(lights, dtype=np.float64) - cam)
+            self._vec3s("uLightPos", np.array(lights, dtype=np.float64) - origin)
 
     def draw(self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget) -> None:
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, target.fbo)
@@ -264,9 +286,19 @@ class Presenter:
 class Renderer:
     """Owns the GL objects of one context: the quad, compiled ray tracers (cached per config), targets."""
 
-    def __init__(self, scene: Scene, general: bool = False, naive_intersect: bool = False, prune: bool = True) -> None:
+    def __init__(
+        self,
+        scene: Scene,
+        general: bool = False,
+        naive_intersect: bool = False,
+        prune: bool = True,
+        rebase: bool = True,
+        view: str = "shaded",
+    ) -> None:
         self.general = general
         self.prune = prune
+        self.rebase = rebase
+        self.view = VIEWS.index(view)
         self.naive_intersect = naive_intersect
         self.quad = FullscreenQuad()
         self._programs: dict[ShaderConfig, RayTracer] = {}
@@ -276,14 +308,14 @@ class Renderer:
 
     def config_for(self, scene: Scene) -> ShaderConfig:
         if self.general:
-            return ShaderConfig.general(self.naive_intersect)
-        return ShaderConfig.for_scene(scene, self.naive_intersect)
+            return ShaderConfig.general(self.naive_intersect, self.view)
+        return ShaderConfig.for_scene(scene, self.naive_intersect, self.view)
 
     def _tracer_for(self, scene: Scene) -> RayTracer:
         config = self.config_for(scene)
         tracer = self._programs.get(config)
         if tracer is None:
-            tracer = self._programs[config] = RayTracer(scene, config, self.quad, self.prune)
+            tracer = self._programs[config] = RayTracer(scene, config, self.quad, self.prune, self.rebase)
         elif tracer.scene is not scene:
             tracer.set_scene(scene)
         return tracer
@@ -292,6 +324,11 @@ class Renderer:
         """Switch scenes; a new feature set compiles once, a known one reuses its program."""
         self.scene = scene
         self.tracer = self._tracer_for(scene)
+
+    def set_view(self, view: str) -> None:
+        """Switch the debug view (compiled once per view, then cached)."""
+        self.view = VIEWS.index(view)
+        self.tracer = self._tracer_for(self.scene)
 
     def draw(self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget) -> None:
         self.tracer.draw(camera, lights, target)

@@ -82,6 +82,9 @@ def assemble(name: str, defines: dict[str, int] | None = None, shader_dir: Path 
     return Source("\n".join(expand(root)) + "\n", tuple(files))
 
 
+VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel")  # index = VIEW define in views.glsl
+
+
 @dataclass(frozen=True)
 class ShaderConfig:
     """What the ray-tracing shader is compiled for; hashable, so compiled programs can be cached.
@@ -100,9 +103,10 @@ class ShaderConfig:
     checker: bool = True
     counts_are_uniforms: bool = False
     naive_intersect: bool = False
+    view: int = 0  # index into VIEWS
 
     @classmethod
-    def for_scene(cls, scene, naive_intersect: bool = False) -> ShaderConfig:
+    def for_scene(cls, scene, naive_intersect: bool = False, view: int = 0) -> ShaderConfig:
         s, p = scene.spheres, scene.planes
         return cls(
             spheres=len(s),
@@ -114,14 +118,15 @@ class ShaderConfig:
             absorption=any(o.transparency > 0.0 and max(o.absorption) > 0.0 for o in s),
             checker=any(o.checker_color is not None for o in p),
             naive_intersect=naive_intersect,
+            view=view,
         )
 
     @classmethod
-    def general(cls, naive_intersect: bool = False) -> ShaderConfig:
+    def general(cls, naive_intersect: bool = False, view: int = 0) -> ShaderConfig:
         from .scene_loader import MAX_BOUNCES, MAX_LIGHTS, MAX_PLANES, MAX_SPHERES
 
         return cls(MAX_SPHERES, MAX_PLANES, MAX_LIGHTS, MAX_BOUNCES, counts_are_uniforms=True,
-                   naive_intersect=naive_intersect)  # fmt: skip
+                   naive_intersect=naive_intersect, view=view)  # fmt: skip
 
     def defines(self) -> dict[str, int]:
         counts = {
@@ -138,6 +143,7 @@ class ShaderConfig:
         d["HAS_ABSORPTION"] = int(self.absorption and self.transparent)
         d["HAS_CHECKER"] = int(self.checker and self.planes > 0)
         d["NAIVE_INTERSECT"] = int(self.naive_intersect)
+        d["VIEW"] = self.view
         if not self.counts_are_uniforms:
             d.update({f"{key}_COUNT": n for key, n in counts.items()})
             d["MAX_BOUNCES"] = self.max_bounces

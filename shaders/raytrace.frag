@@ -8,11 +8,16 @@
 #include "lib/fresnel.glsl"
 #include "lib/shading.glsl"
 #include "lib/camera.glsl"
+#include "lib/views.glsl"
 
 out vec4 fragColor;
 
 void main() {
     vec3 rd = primaryRay(gl_FragCoord.xy);
-    vec3 L = radiance(vec3(0.0), rd);
+#if VIEW == VIEW_SHADED
+    vec3 L = radiance(uRayOrigin, rd);
     fragColor = vec4(L, gRayCount);  // alpha: rays traced, read by the benchmark
+#else
+    fragColor = debugView(uRayOrigin, rd);
+#endif
 }

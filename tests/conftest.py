@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -45,7 +46,9 @@ def render_gpu(gl):
         r = Renderer(scene, general=general, naive_intersect=naive, prune=prune)
         renderers.append(r)
         cam = FlyCamera.from_scene(scene.camera)
-        return r.render(cam, scene.lights_at(time), scene.render.width, scene.render.height)
+        image = r.render(cam, scene.lights_at(time), scene.render.width, scene.render.height)
+        assert np.isfinite(image).all(), "a render produced NaN or Inf"  # checked for every test render
+        return image
 
     yield render
     for r in renderers:

@@ -58,8 +58,10 @@ Surface surfaceAt(Hit h, vec3 ro, vec3 rd) {
     return s;
 }
 
-// Rays traced by this fragment (closest-hit and shadow queries), written to alpha for the benchmark.
+// Rays traced by this fragment (closest-hit and shadow queries), written to alpha for the benchmark,
+// and the deepest depth at which a surface was hit (-1: the primary ray saw the sky).
 float gRayCount = 0.0;
+int gMaxDepth = -1;
 
 // rho (ambient + sum_l T_l color_l max(0, n_f . w_l)); lights behind the surface are skipped.
 vec3 localTerm(Surface s, vec3 nf, int id, bool inside) {
@@ -113,6 +115,7 @@ vec3 radiance(vec3 ro, vec3 rd) {
         if (h.id == NO_PRIM) {
             L += ray.weight * sky(ray.rd);
         } else {
+            gMaxDepth = max(gMaxDepth, ray.depth);
             Surface s = surfaceAt(h, ray.ro, ray.rd);
             float dn = dot(ray.rd, s.n);
             bool sphereHit = isSphere(h.id);

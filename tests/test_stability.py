@@ -1,0 +1,175 @@
+"""Numerical stability on stiff and extreme cases: the float32 shader against the float64 reference
+(docs/stability.md). Single-ray kernels get the same float32 inputs on both sides."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from raytracer import reference
+from raytracer.scene_loader import parse_scene
+from tests.gl_kernels import run_kernel
+from tests.stability_cases import CASES, make, measure
+
+pytestmark = pytest.mark.gl
+P99_BOUND, MEAN_BOUND = 2e-3, 5e-4  # the reference-image bounds of docs/accuracy.md
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def test_case_matches_float64_reference(gl, case):
+    m = measure(case)
+    assert m["nonfinite"] == 0
+    assert m["id_mismatch"] == 0.0, f"{m['id_mismatch']:.2%} of pixels see another object"
+    assert m["p99"] <= P99_BOUND and m["mean"] <= MEAN_BOUND, m
+
+
+@pytest.mark.parametrize("name,switch", [("small far sphere", "intersect"), ("far from origin (1e5)", "rebase")])
+def test_naive_variant_fails_where_ours_holds(gl, name, switch):
+    case = next(c for c in CASES if c.name == name)
+    assert case.naive == switch
+    naive, ours = measure(case, naive=True), measure(case)
+    assert naive["p99"] > 10 * ours["p99"] and naive["p99"] > P99_BOUND, (naive, ours)
+
+
+def _unit(v):
+    v = np.asarray(v, np.float32).astype(float)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _cone(n, axis_angle, seed=0):
+    """n unit directions around -Z within `axis_angle` radians."""
+    rng = np.random.default_rng(seed)
+    a, phi = axis_angle * np.sqrt(rng.uniform(0, 1, n)), rng.uniform(0, 2 * np.pi, n)
+    return np.column_stack([np.sin(a) * np.cos(phi), np.sin(a) * np.sin(phi), -np.cos(a)])
+
+
+def _sphere_kernel(ro, rd, centre, radius, naive=False, host_c=False):
+    n = len(rd)
+    ro = np.broadcast_to(np.asarray(ro, float), (n, 3))
+    f = np.linalg.norm(ro - centre, axis=-1)
+    c = (f - radius) * (f + radius) if host_c else np.zeros(n)  # the host's float64 value, as for primary rays
+    out = run_kernel("sphere", np.column_stack([ro, c]), np.column_stack([rd, np.full(n, float(host_c))]),
+                     np.tile([*centre, radius], (n, 1)), naive=naive)  # fmt: skip
+    return out[:, 0].astype(float)
+
+
+def test_small_far_sphere_hit_distance(gl):
+    centre = np.array([0.0, 0.0, -1e4])
+    rd = _unit(_cone(2000, 0.99e-4))
+    exact, _ = reference.sph_intersect(np.zeros(3), rd, centre, 1.0)
+    ours = np.abs(_sphere_kernel(np.zeros(3), rd, centre, 1.0) - exact) / exact
+    naive = np.abs(_sphere_kernel(np.zeros(3), rd, centre, 1.0, naive=True) - exact) / exact
+    assert ours.max() < 1e-6, ours.max()
+    assert np.nanmax(naive) > 1e-5  # the textbook quadratic is off by up to the sphere's radius
+
+
+def test_huge_ground_sphere_hit_distance(gl):
+    centre, radius = np.array([0.0, -1e5, 0.0]), 1e5
+    ro = np.array([0.0, 1.0, 0.0])
+    rng = np.random.default_rng(3)
+    rd = _unit(np.column_stack([rng.uniform(-1, 1, 2000), -rng.uniform(0.05, 1, 2000), rng.uniform(-1, 1, 2000)]))
+    exact, _ = reference.sph_intersect(ro, rd, centre, radius)
+    ours = np.abs(_sphere_kernel(ro, rd, centre, radius, host_c=True) - exact) / exact
+    naive = np.abs(_sphere_kernel(ro, rd, centre, radius, naive=True) - exact) / exact
+    assert ours.max() < 1e-5, ours.max()
+    assert np.nanmax(naive) > 100 * ours.max()
+
+
+ETAS = (0.25, 0.5, 1 / 1.5, 1.0, 1.33, 1.5, 2.0, 4.0)
+
+
+def _fresnel_inputs():
+    cos = list(np.linspace(-1.0, 1.0, 801)) + [0.0, -0.0, 1e-7, -1e-7]
+    rows = []
+    for eta in ETAS:
+        rows += [(c, eta) for c in cos]
+        if eta != 1.0:  # exactly at and just past the critical angle, seen from the dense side
+            dense = eta if eta < 1 else 1 / eta  # the relative index as seen from inside
+            crit = np.float32(math.sqrt(1 - dense * dense))
+            for c in (crit, np.nextafter(crit, np.float32(0)), np.nextafter(crit, np.float32(1))):
+                rows.append((-float(c) if eta > 1 else float(c), eta))
+    return np.array(rows, np.float32)
+
+
+def test_fresnel_matches_reference_over_eta_and_angle(gl):
+    inp = _fresnel_inputs()
+    gpu = run_kernel("fr_dielectric", np.column_stack([inp, np.zeros((len(inp), 2))]))[:, 0]
+    ref = reference.fr_dielectric(inp[:, 0].astype(float), inp[:, 1].astype(float))
+    assert np.isfinite(gpu).all() and ((gpu >= 0) & (gpu <= 1)).all()
+    assert np.all(gpu[inp[:, 1] == 1.0] == 0.0), "eta = 1 is no interface"
+    # Near the critical angle dR/dcos is unbounded; elsewhere float32 gives ~1e-6.
+    assert np.percentile(np.abs(gpu - ref), 99) < 1e-5 and np.abs(gpu - ref).max() < 5e-3
+
+
+def test_refraction_obeys_snell_and_tir_agrees_with_fresnel(gl):
+    rng = np.random.default_rng(5)
+    n = 4000
+    cos_i = rng.uniform(-1, 1, n)
+    sin_i = np.sqrt(1 - cos_i**2)
+    wi = np.column_stack([sin_i, np.zeros(n), cos_i])  # normal +Z; cos < 0: arriving from inside
+    eta = rng.choice(ETAS, n)
+    out = run_kernel("refract", np.column_stack([wi, eta]), np.tile([0.0, 0.0, 1.0, 0.0], (n, 1)))
+    ok = out[:, 3] == 1.0
+    fresnel = reference.fr_dielectric(wi[:, 2].astype(np.float32).astype(float), eta)
+    assert np.all(ok[fresnel < 1.0 - 1e-5]) and not np.any(ok & (fresnel == 1.0) & (eta != 1.0))
+    wt = out[ok, :3].astype(float)
+    assert np.abs(np.linalg.norm(wt, axis=1) - 1).max() < 1e-6
+    rel = np.where(cos_i[ok] >= 0, eta[ok], 1 / eta[ok])  # eta_t / eta_i on the ray's path
+    assert np.abs(np.hypot(wt[:, 0], wt[:, 1]) * rel - sin_i[ok]).max() < 1e-5  # sin_t * eta = sin_i
+    assert np.all(np.sign(wt[:, 2]) == -np.sign(cos_i[ok]))  # it crosses the surface
+
+
+def test_beer_lambert_underflows_to_zero_never_nan(gl):
+    sd = np.concatenate([[0.0], np.logspace(-8, 4, 400)])
+    out = run_kernel("beer_lambert", np.column_stack([sd, sd, sd, np.ones_like(sd)]))[:, 0]
+    assert np.isfinite(out).all()
+    assert out[0] == 1.0 and out[-1] == 0.0
+    big = sd > 200  # exp(-200) is far below float32's smallest normal
+    assert np.all(out[big] == 0.0)
+    keep = out > 1e-30
+    assert np.abs(out[keep] / np.exp(-sd[keep]) - 1).max() < 1e-4  # (3 + 2|x|) ulp allowed by GLSL
+
+
+def test_no_acne_under_a_grazing_light(render_gpu):
+    case = next(c for c in CASES if c.name.startswith("light grazing"))
+    image = render_gpu(case.scene)
+    ref = reference.render_reference(case.scene)
+    ids, _ = reference.primary_hits(case.scene)
+    plane = ids == 0
+    assert plane.sum() > 1000 and np.all(image[plane] > 0), "every plane pixel is lit: no self-shadowing"
+    assert np.abs(image[plane] / ref[plane] - 1).max() < 1e-3
+
+
+def test_render_sizes_1x1_and_4096(render_gpu):
+    base = make({"position": [0, 1, 4], "pitch": -5}, spheres=[{"position": [0, 1, 0], "radius": 1,
+                "reflectivity": 0.3}], planes=[{"position": [0, 0, 0]}])  # fmt: skip
+    one = replace(base, render=replace(base.render, width=1, height=1))
+    assert np.abs(render_gpu(one) - reference.render_reference(one)).max() < 1e-4
+    big = replace(base, render=replace(base.render, width=4096, height=4096))
+    image = render_gpu(big)
+    assert image.shape == (4096, 4096, 3)
+    rng = np.random.default_rng(11)
+    js, is_ = rng.integers(0, 4096, 500), rng.integers(0, 4096, 500)
+    d = reference.primary_rays(big.camera, 4096, 4096).reshape(4096, 4096, 3)[js, is_]
+    ref = reference.trace_rays(big, np.asarray(big.camera.position), d)
+    assert np.percentile(np.abs(image[js, is_] - ref), 99) < 2e-3
+
+
+def test_equivalent_cameras_and_scenes_render_identically(render_gpu):
+    def s(camera=None, light_color=(1.0, 1.0, 1.0), normal=(0, 1, 0), lights=True):
+        return parse_scene({
+            "camera": camera or {"position": [0, 1.5, 4], "yaw": -90, "pitch": -10},
+            "render": {"width": 64, "height": 40}, "sphere": [{"position": [0, 1, 0], "radius": 1}],
+            "plane": [{"position": [0, 0, 0], "normal": list(normal)}],
+            "light": [{"position": [2, 4, 3], "color": list(light_color)}] if lights else [],
+        })  # fmt: skip
+
+    a = render_gpu(s())
+    assert np.array_equal(a, render_gpu(s(camera={"position": [0, 1.5, 4], "yaw": 270, "pitch": -10})))
+    assert np.array_equal(a, render_gpu(s(normal=(0, 7.5, 0)))), "plane normals are normalised"
+    assert np.array_equal(render_gpu(s(light_color=(0, 0, 0))), render_gpu(s(lights=False)))
+    up = render_gpu(s(camera={"position": [0, 1, 4], "pitch": 89}))
+    assert np.array_equal(up, render_gpu(s(camera={"position": [0, 1, 4], "pitch": 500})))
