@@ -1,19 +1,25 @@
 """Read a TOML scene file into a validated, frozen `Scene` (format: docs/scene-format.md).
 
-Every problem becomes one `UserError` line naming the file, the key and what is wrong.
+Every problem becomes one `UserError` line naming the file, the key and what is wrong; nothing a
+file holds can raise anything else (docs/robustness.md): the file is opened without blocking and
+must be a regular file of at most MAX_SCENE_BYTES, numbers must be finite and within
+MAX_MAGNITUDE, and keys are escaped and shortened before they are quoted in a message.
 """
 
 from __future__ import annotations
 
 import difflib
+import errno
 import math
 import os
+import re
+import stat
 import tomllib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .errors import UserError
+from .errors import UserError, one_line
 from .scene import Camera, Light, Plane, Render, Scene, Sky, Sphere, Vec3
 
 MAX_SPHERES = 256  # uniform-array capacity of the shader (docs/scene-format.md)
@@ -21,6 +27,13 @@ MAX_PLANES = 16
 MAX_LIGHTS = 16
 MAX_BOUNCES = 32
 MAX_PIXELS = 16384  # per side; GL_MAX_TEXTURE_SIZE on llvmpipe
+# A 256-sphere scene is ~20 KiB (10,000 spheres ~0.75 MiB).  tomllib parses 1-3 MB/s, so the
+# slowest 16 MiB document (one long array of "1,") takes ~20 s: slow, but never a hang.
+MAX_SCENE_BYTES = 16 * 2**20
+# Every number's magnitude: squares of camera-relative positions (1e18) stay far inside float32
+# (3.4e38) in the shader, and orbit_speed * --time (both <= 1e9) stays a finite angle.
+MAX_MAGNITUDE = 1e9
+MIN_POSITIVE = 1e-9  # radius, ior, checker_size: 1 / MIN_POSITIVE is within float32 as well
 
 _MISSING = object()
 
@@ -31,7 +44,7 @@ class _Table:
     def __init__(self, file: str, path: str, data: Any) -> None:
         self.file, self.path = file, path
         if not isinstance(data, dict):
-            self.fail(path, f"must be a table, got {_kind(data)}")
+            self.fail(path or "(top level)", f"must be a table, got {_kind(data)}")
         self.data: dict[str, Any] = data
         self.used: set[str] = set()
 
@@ -39,7 +52,7 @@ class _Table:
         raise UserError(f"{self.file}: {key}: {problem}")
 
     def key(self, name: str) -> str:
-        return f"{self.path}.{name}" if self.path else name
+        return f"{self.path}.{_key_text(name)}" if self.path else _key_text(name)
 
     def get(self, name: str, convert: Callable[[str, Any], Any], default: Any = _MISSING) -> Any:
         self.used.add(name)
@@ -63,6 +76,25 @@ def _kind(value: Any) -> str:
     )
 
 
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]{1,64}")
+
+
+def _key_text(name: str) -> str:
+    """A TOML key as a message shows it: bare keys as they are, others quoted, escaped and shortened."""
+    if _BARE_KEY.fullmatch(name):
+        return name
+    short = name if len(name) <= 40 else name[:40] + "..."
+    return '"' + one_line(short).replace('"', '\\"') + '"'
+
+
+def _show(value: Any) -> str:
+    """A number for a message; an integer too long to print (or to read) is described, not printed."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**20:
+        digits = int(abs(value).bit_length() * 0.30103) + 1
+        return f"an integer of about {digits} digits"
+    return f"{value}"
+
+
 class _Reader:
     """Value converters bound to one file, so each message can name it."""
 
@@ -75,14 +107,16 @@ class _Reader:
     def number(self, key: str, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(key, f"must be a number, got {_kind(value)}")
-        if not math.isfinite(value):
+        if isinstance(value, float) and not math.isfinite(value):
             self.fail(key, f"must be finite, got {value}")
+        if not -MAX_MAGNITUDE <= value <= MAX_MAGNITUDE:  # exact for any int: no OverflowError
+            self.fail(key, f"must be at most {MAX_MAGNITUDE:g} in magnitude, got {_show(value)}")
         return float(value)
 
     def integer(self, key: str, value: Any) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
             self.fail(key, f"must be an integer, got {_kind(value)}")
-        return int(value)
+        return value
 
     def vec3(self, key: str, value: Any) -> Vec3:
         if not isinstance(value, list) or len(value) != 3:
@@ -118,7 +152,7 @@ class _Reader:
         def convert(key: str, value: Any) -> int:
             v = self.integer(key, value)
             if not lo <= v <= hi:
-                self.fail(key, f"must be an integer in [{lo}, {hi}], got {v}")
+                self.fail(key, f"must be an integer in [{lo}, {hi}], got {_show(v)}")
             return v
 
         return convert
@@ -127,6 +161,8 @@ class _Reader:
         v = self.number(key, value)
         if v <= 0.0:
             self.fail(key, f"must be > 0, got {v}")
+        if v < MIN_POSITIVE:
+            self.fail(key, f"must be at least {MIN_POSITIVE:g}, got {v}")
         return v
 
     def nonzero_vec3(self, key: str, value: Any) -> Vec3:
@@ -244,24 +280,63 @@ def parse_scene(data: dict[str, Any], file: str = "<scene>") -> Scene:
     return Scene(camera, render, sky, tuple(spheres), tuple(planes), tuple(lights), source=file)
 
 
-def load_scene(path: str | os.PathLike[str]) -> Scene:
-    """Read and validate a scene file; any problem is a one-line UserError."""
-    name = str(path)
+def _read(path: str | os.PathLike[str], name: str) -> bytes:
+    """The bytes of a regular file of at most MAX_SCENE_BYTES; anything else is a one-line UserError.
+
+    O_NONBLOCK makes opening a FIFO return at once (a plain open() would wait for a writer);
+    the fstat check then refuses FIFOs, devices (/dev/zero would never end) and sockets.
+    """
     try:
-        with open(path, "rb") as f:
-            raw = f.read()
-    except IsADirectoryError:
-        raise UserError(f"{name}: is a directory, not a scene file") from None
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except FileNotFoundError:
         raise UserError(f"{name}: no such file") from None
+    except IsADirectoryError:
+        raise UserError(f"{name}: is a directory, not a scene file") from None
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            raise UserError(f"{name}: cannot read: a loop of symbolic links") from None
+        raise UserError(f"{name}: cannot read: {e.strerror or e}") from None
+    except ValueError:  # a NUL byte in the name
+        raise UserError(f"{name}: not a valid file name") from None
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise UserError(f"{name}: is a directory, not a scene file")
+        if not stat.S_ISREG(st.st_mode):
+            raise UserError(f"{name}: not a regular file (a pipe, device or socket cannot be a scene)")
+        if st.st_size > MAX_SCENE_BYTES:
+            raise UserError(f"{name}: too large for a scene file ({st.st_size} bytes, at most {MAX_SCENE_BYTES})")
+        chunks, total = [], 0
+        while True:  # read to the end, but never more than the cap (a file may grow while read)
+            chunk = os.read(fd, min(1 << 20, MAX_SCENE_BYTES + 1 - total))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            total += len(chunk)
+            if total > MAX_SCENE_BYTES:
+                raise UserError(f"{name}: too large for a scene file (more than {MAX_SCENE_BYTES} bytes)")
+        return b"".join(chunks)
     except OSError as e:
         raise UserError(f"{name}: cannot read: {e.strerror or e}") from None
+    finally:
+        os.close(fd)
+
+
+def load_scene(path: str | os.PathLike[str]) -> Scene:
+    """Read and validate a scene file; any problem is a one-line UserError."""
+    name = one_line(os.fsdecode(path))
+    raw = _read(path, name)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
-        raise UserError(f"{name}: not UTF-8 text (byte {e.start})") from None
+        line = raw.count(b"\n", 0, e.start) + 1
+        raise UserError(f"{name}: not UTF-8 text (line {line}, byte {e.start})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise UserError(f"{name}: malformed TOML: {e}") from None
+        raise UserError(f"{name}: malformed TOML: {one_line(str(e))}") from None
+    except RecursionError:
+        raise UserError(f"{name}: malformed TOML: arrays or tables nested too deeply") from None
+    except ValueError as e:  # e.g. an integer literal over Python's 4300-digit conversion limit
+        raise UserError(f"{name}: malformed TOML: {one_line(str(e), 200)}") from None
     return parse_scene(data, Path(name).as_posix())
