@@ -1,7 +1,8 @@
 """Write renders by suffix (.png 8-bit sRGB, .npy float32 linear, .pfm), atomically.
 
 An image is first written to a temporary file beside the target and then renamed over it,
-so a failed write leaves neither a partial file nor a damaged earlier image.
+so a failed write (a full disk, a read-only folder, Ctrl-C half-way) leaves neither a partial
+file nor a damaged earlier image, and no temporary file either.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UserError
+from .errors import UserError, one_line
 
 SUFFIXES = (".png", ".npy", ".pfm")
 
@@ -25,7 +26,8 @@ def srgb_encode(linear: np.ndarray) -> np.ndarray:
 
 
 def to_srgb8(linear: np.ndarray) -> np.ndarray:
-    return np.floor(srgb_encode(linear.astype(np.float64)) * 255.0 + 0.5).astype(np.uint8)
+    finite = np.nan_to_num(linear.astype(np.float64), nan=0.0)  # NaN would warn in the uint8 cast; +-inf clip
+    return np.floor(srgb_encode(finite) * 255.0 + 0.5).astype(np.uint8)
 
 
 def _png_bytes(image: np.ndarray) -> bytes:
@@ -55,15 +57,24 @@ _ENCODERS = {".png": _png_bytes, ".npy": _npy_bytes, ".pfm": _pfm_bytes}
 def check_output_path(path: str | os.PathLike[str]) -> Path:
     """Reject an output path before rendering: unknown suffix, missing or unwritable folder, a directory."""
     p = Path(path)
+    shown = one_line(str(p))
+    if "\0" in str(p):
+        raise UserError(f"{shown}: --output: not a valid file name")
     if p.suffix.lower() not in SUFFIXES:
-        raise UserError(f"{p}: --output: unknown image type '{p.suffix}' (use {', '.join(SUFFIXES)})")
+        raise UserError(f"{shown}: --output: unknown image type '{p.suffix}' (use {', '.join(SUFFIXES)})")
     if p.is_dir():
-        raise UserError(f"{p}: --output: is a directory")
+        raise UserError(f"{shown}: --output: is a directory")
     folder = p.parent if str(p.parent) else Path(".")
     if not folder.is_dir():
-        raise UserError(f"{p}: --output: folder '{folder}' does not exist")
+        raise UserError(f"{shown}: --output: folder '{one_line(str(folder))}' does not exist")
     if not os.access(folder, os.W_OK | os.X_OK):
-        raise UserError(f"{p}: --output: folder '{folder}' is not writable")
+        raise UserError(f"{shown}: --output: folder '{one_line(str(folder))}' is not writable")
+    try:
+        name_max = os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        name_max = 255
+    if len(os.fsencode(p.name)) > name_max:
+        raise UserError(f"{shown}: --output: file name longer than {name_max} bytes")
     return p
 
 
@@ -73,25 +84,45 @@ def _umask() -> int:
     return mask
 
 
+def _fsync_folder(folder: Path) -> None:
+    """Make the rename itself durable; not every file system lets a folder be opened or synced."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
 def write_image(path: str | os.PathLike[str], image: np.ndarray) -> None:
     """Encode `image` (H, W, 3 linear radiance, row 0 = top) by suffix and write it atomically."""
     p = check_output_path(path)
     data = _ENCODERS[p.suffix.lower()](image)
     folder = p.parent if str(p.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
+    tmp = None
     try:
+        # The temporary name must fit NAME_MAX (255) even when the target's name nearly does.
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name[:80]}.", suffix=".tmp", dir=folder)
         os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, p)
+        tmp = None
+        _fsync_folder(folder)
     except OSError as e:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise UserError(f"{p}: --output: cannot write: {e.strerror or e}") from None
+        raise UserError(f"{one_line(str(p))}: --output: cannot write: {e.strerror or e}") from None
+    finally:  # on any failure, Ctrl-C included, the temporary file goes
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
 
 
 def read_pfm(path: str | os.PathLike[str]) -> np.ndarray:
