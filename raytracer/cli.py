@@ -1,26 +1,32 @@
 """Command line: `python main.py` opens the window; `--output FILE` renders one frame headless.
 
-Exit codes: 0 success, 2 bad input (scene, flags, output path), 1 no usable OpenGL.
+Exit codes: 0 success, 2 bad input (scene, flags, output path), 1 no usable OpenGL (or any other
+failure that is not the input's fault).  Every error is one line on stderr, never a traceback
+(RAYTRACER_DEBUG=1 re-raises unexpected exceptions); only a shader compile error prints more:
+the driver's log mapped to shaders/ file:line.
+
+Nothing here imports OpenGL at module level, so `--help`, flag and scene errors work even where
+libEGL is missing, and a missing libEGL is reported as such (exit 1).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
-from .errors import GLEnvironmentError, UserError
-from .gl_program import ShaderCompileError
+from .errors import GLEnvironmentError, UserError, one_line
 from .input_map import help_text
-from .scene_loader import MAX_BOUNCES, MAX_PIXELS
+from .scene_loader import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS
 
 DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "scenes" / "default.toml"
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too)
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {one_line(message)}\n")
 
 
 def _int_in(lo: int, hi: int):
@@ -43,6 +49,8 @@ def _finite(text: str) -> float:
         raise argparse.ArgumentTypeError(f"must be a number, got '{text}'") from None
     if not math.isfinite(v):
         raise argparse.ArgumentTypeError(f"must be finite, got '{text}'")
+    if abs(v) > MAX_MAGNITUDE:  # orbit_speed * time must stay a finite angle
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_MAGNITUDE:g} in magnitude, got '{text}'")
     return v
 
 
@@ -79,7 +87,9 @@ def render_headless(args: argparse.Namespace, scene) -> None:
         image = render_reference(scene, time=args.time)
     else:
         from .camera import FlyCamera
-        from .gl_context import HeadlessContext
+        from .gl_context import HeadlessContext, load_gl
+
+        load_gl()
         from .renderer import Renderer
 
         with HeadlessContext():
@@ -91,6 +101,13 @@ def render_headless(args: argparse.Namespace, scene) -> None:
 
 
 def run_window(args: argparse.Namespace, scene) -> None:
+    from .gl_context import load_gl
+
+    load_gl()
+    try:
+        import glfw  # noqa: F401
+    except Exception as e:  # the wheel bundles libglfw; a broken install raises ImportError
+        raise GLEnvironmentError(f"cannot load GLFW ({one_line(str(e), 300)}); pip install glfw") from None
     from .app import TITLE, Application
     from .renderer import Renderer
     from .window import Window
@@ -101,6 +118,25 @@ def run_window(args: argparse.Namespace, scene) -> None:
         app.run(max_frames=args.frames)
     finally:
         app.close()
+
+
+_GL_ERRORS = {0x500: "GL_INVALID_ENUM", 0x501: "GL_INVALID_VALUE", 0x502: "GL_INVALID_OPERATION",
+              0x505: "GL_OUT_OF_MEMORY", 0x506: "GL_INVALID_FRAMEBUFFER_OPERATION"}  # fmt: skip
+
+
+def _gl_failure(e: BaseException) -> str | None:
+    """A one-line message for an error raised by PyOpenGL or the GL code, or None if it is not one."""
+    gl_program = sys.modules.get("raytracer.gl_program")  # imported only once GL is loaded
+    if gl_program is not None and isinstance(e, gl_program.ShaderCompileError):
+        return str(e)  # the mapped driver log: several lines on purpose
+    gl_error = getattr(sys.modules.get("OpenGL.error"), "Error", None)
+    if gl_error is not None and isinstance(e, gl_error):
+        op = getattr(getattr(e, "baseOperation", None), "__name__", "a GL call")
+        err = getattr(e, "err", None)
+        what = _GL_ERRORS.get(err, repr(err)) if isinstance(err, int) else str(err or type(e).__name__)
+        hint = " (the image is too large for this driver: use a smaller --width/--height)" if err == 0x505 else ""
+        return one_line(f"OpenGL error in {op}: {what}{hint}")
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -117,15 +153,20 @@ def main(argv: list[str] | None = None) -> int:
             if args.renderer != "gpu":
                 raise UserError("--renderer reference: only for headless renders (add --output FILE)")
             run_window(args, scene)
-    except UserError as e:
-        print(f"error: {e}", file=sys.stderr)
+    except (UserError, GLEnvironmentError) as e:
+        print(f"error: {one_line(str(e))}", file=sys.stderr)
         return e.exit_code
-    except GLEnvironmentError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return e.exit_code
-    except ShaderCompileError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
     except KeyboardInterrupt:
         return 130
+    except MemoryError:
+        print("error: out of memory (try a smaller --width/--height)", file=sys.stderr)
+        return 1
+    except Exception as e:
+        message = _gl_failure(e)
+        if message is None:
+            if os.environ.get("RAYTRACER_DEBUG"):
+                raise
+            message = one_line(f"internal error: {type(e).__name__}: {e} (RAYTRACER_DEBUG=1 shows the traceback)")
+        print(f"error: {message}", file=sys.stderr)
+        return 1
     return 0
