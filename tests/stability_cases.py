@@ -79,7 +79,7 @@ GRAZE = 1e-5  # light elevation above the plane, radians
 class Case:
     name: str
     scene: Scene
-    what: str  # what naive float32 ray tracing gets wrong here
+    what: str  # why the case is stiff
     naive: str = "intersect"  # which switch shows the failure: "intersect", "rebase" or "" (none)
 
 
@@ -87,11 +87,11 @@ CASES: tuple[Case, ...] = (
     Case("small far sphere", make({"position": [0, 0, 0], "fov": 0.02},
          spheres=[{"position": [0, 0, -1e4], "radius": 1.0, "color": [0.9, 0.6, 0.2]}],
          lights=[{"position": [0, 1e4, 0]}]),
-         "textbook discriminant b^2 - c cancels: hit distance and normal are noise"),
+         "b^2 and c agree to ~8 digits: the textbook discriminant b^2 - c cancels"),
     Case("huge ground sphere r=1e5", make({"position": [0, 1, 5], "pitch": -12},
          spheres=[{"position": [0, -1e5, 0], "radius": 1e5, "color": [0.6, 0.7, 0.5]},
                   {"position": [0, 0.5, 0], "radius": 0.5, "reflectivity": 0.8}]),
-         "c = |f|^2 - r^2 of a huge sphere loses all digits: the ground is speckled"),
+         "c = |f|^2 - r^2 is a small difference of two numbers near 1e10"),
     Case("radius 1e6 sphere", make({"position": [0, 2, 5], "pitch": -15},
          spheres=[{"position": [0, -1e6, 0], "radius": 1e6, "color": [0.7, 0.6, 0.5]}]),
          "as above, a million-unit sphere"),
@@ -101,7 +101,7 @@ CASES: tuple[Case, ...] = (
     Case("light grazing a plane (1e-5 rad)", make({"position": [0, 2, 4], "pitch": -35},
          planes=[{"position": [0, 0, 0], "color": [0.9, 0.9, 0.9]}],
          lights=[{"position": [1e3, 1e3 * math.tan(GRAZE), 0], "color": [1e4, 1e4, 1e4]}], ambient=0.0),
-         "a fixed t_min epsilon lets the shadow ray re-hit the plane: acne", naive=""),
+         "the shadow ray leaves at 1e-5 rad: any re-hit of the plane is acne", naive=""),
     Case("nested spheres", make({"position": [0, 1.2, 5], "pitch": -5}, spheres=[
          {"position": [0, 1.2, 0], "radius": 1.5, "transparency": 1.0, "ior": 1.5, "absorption": 0.2},
          {"position": [0, 1.2, 0], "radius": 0.8, "transparency": 1.0, "ior": 1.33},
@@ -110,7 +110,7 @@ CASES: tuple[Case, ...] = (
          planes=[PLANE], bounces=8),
          "rays spawned inside nested glass must not re-hit their own surface", naive=""),
     Case("far from origin (1e5)", shifted(BASE, (1e5, 0.0, 1e5)),
-         "world-space float32 coordinates near 1e5 have a 0.008 ulp: jagged, speckled", naive="rebase"),
+         "float32 coordinates near 1e5 are 0.008 apart", naive="rebase"),
     Case("ior 0.25 .. 4, grazing and TIR", make({"position": [0, 1.5, 9], "pitch": -5, "fov": 70},
          spheres=_glass_row(), planes=[PLANE], bounces=8),
          "Fresnel at and past the critical angle, eta < 1 and > 1", naive=""),
@@ -188,7 +188,7 @@ def measure(case: Case, naive: bool = False) -> dict:
 
 
 def table() -> str:
-    rows = ["| case | what naive float32 gets wrong | naive: id mismatch / p99 / mean | ours: id mismatch / p99 / mean |",
+    rows = ["| case | why it is stiff | naive: id mismatch / p99 / mean | ours: id mismatch / p99 / mean |",
             "|---|---|---|---|"]  # fmt: skip
     for case in CASES:
         ours = measure(case)
