@@ -20,6 +20,7 @@ from pathlib import Path
 from .errors import GLEnvironmentError, UserError, one_line
 from .input_map import help_text
 from .scene_loader import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS
+from .shader_source import VIEWS
 
 DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "scenes" / "default.toml"
 
@@ -71,6 +72,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--renderer", choices=("gpu", "reference"), default="gpu",
                    help="gpu: the GLSL shader (default); reference: the float64 CPU renderer")  # fmt: skip
     p.add_argument("--general-shader", action="store_true", help="use the shader with every feature on")
+    p.add_argument("--view", choices=VIEWS, default="shaded",
+                   help="debug view: shaded (default), normals, id, distance, bounces, fresnel")  # fmt: skip
+    p.add_argument("--naive-intersect", action="store_true",
+                   help="debug: the textbook ray/sphere quadratic instead of the stable form (docs/stability.md)")  # fmt: skip
     p.add_argument("--frames", type=_int_in(1, 10**9), help="window: quit after this many frames")
     return p
 
@@ -84,6 +89,9 @@ def render_headless(args: argparse.Namespace, scene) -> None:
     if args.renderer == "reference":
         from .reference import render_reference
 
+        if args.view != "shaded" or args.naive_intersect or args.general_shader:
+            raise UserError("--renderer reference: --view, --naive-intersect and --general-shader are GPU-only")
+
         image = render_reference(scene, time=args.time)
     else:
         from .camera import FlyCamera
@@ -93,7 +101,8 @@ def render_headless(args: argparse.Namespace, scene) -> None:
         from .renderer import Renderer
 
         with HeadlessContext():
-            renderer = Renderer(scene, general=args.general_shader)
+            renderer = Renderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect,
+                                view=args.view)  # fmt: skip
             camera = FlyCamera.from_scene(scene.camera)
             image = renderer.render(camera, scene.lights_at(args.time), scene.render.width, scene.render.height)
             renderer.delete()
@@ -113,7 +122,8 @@ def run_window(args: argparse.Namespace, scene) -> None:
     from .window import Window
 
     window = Window(scene.render.width, scene.render.height, TITLE)
-    app = Application(scene, window, Renderer(scene, general=args.general_shader), start_time=args.time)
+    renderer = Renderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect, view=args.view)
+    app = Application(scene, window, renderer, start_time=args.time)
     try:
         app.run(max_frames=args.frames)
     finally:

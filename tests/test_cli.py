@@ -130,3 +130,12 @@ def test_help_shows_the_key_table():
     assert r.returncode == 0
     for word in ("W", "Space", "Shift", "Esc", "mouse", "--output", "--max-bounces", "--time"):
         assert word in r.stdout
+
+
+@pytest.mark.gl
+def test_view_and_naive_switches(tmp_path):
+    ids, naive = tmp_path / "id.npy", tmp_path / "naive.npy"
+    assert run("--output", str(ids), *SMALL, "--view", "id").returncode == 0
+    assert run("--output", str(naive), *SMALL, "--naive-intersect").returncode == 0
+    assert np.isfinite(np.load(ids)).all() and np.isfinite(np.load(naive)).all()
+    _one_line_error(run("--output", str(ids), *SMALL, "--view", "nope"), "--view")
