@@ -25,6 +25,7 @@ class Render:
     height: int = 800
     max_bounces: int = 5
     ambient: Vec3 = (0.1, 0.1, 0.1)
+    indirect: bool = False  # one-bounce diffuse indirect light (Monte Carlo, docs/model.md)
 
 
 @dataclass(frozen=True)
@@ -80,6 +81,7 @@ class Light:
     color: Vec3 = (1.0, 1.0, 1.0)
     orbit_speed: float = 0.0  # degrees per second about the vertical axis through orbit_center
     orbit_center: Vec3 = (0.0, 0.0, 0.0)
+    radius: float = 0.0  # > 0: a spherical light sampled stochastically (soft shadows)
 
     def position_at(self, time: float) -> Vec3:
         """Position after `time` seconds of orbiting (counter-clockwise seen from +Y)."""

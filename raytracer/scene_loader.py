@@ -113,6 +113,11 @@ class _Reader:
             self.fail(key, f"must be at most {MAX_MAGNITUDE:g} in magnitude, got {_show(value)}")
         return float(value)
 
+    def boolean(self, key: str, value: Any) -> bool:
+        if not isinstance(value, bool):
+            self.fail(key, f"must be true or false, got {_kind(value)}")
+        return value
+
     def integer(self, key: str, value: Any) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
             self.fail(key, f"must be an integer, got {_kind(value)}")
@@ -183,11 +188,11 @@ def _describe(value: Any) -> str:
 
 _TOP_KEYS = ("camera", "render", "sky", "sphere", "plane", "light")
 _CAMERA_KEYS = ("position", "yaw", "pitch", "fov")
-_RENDER_KEYS = ("width", "height", "max_bounces", "ambient")
+_RENDER_KEYS = ("width", "height", "max_bounces", "ambient", "indirect")
 _SKY_KEYS = ("zenith", "horizon")
 _SPHERE_KEYS = ("position", "radius", "color", "reflectivity", "transparency", "absorption", "ior")
 _PLANE_KEYS = ("position", "normal", "color", "reflectivity", "checker_color", "checker_size")
-_LIGHT_KEYS = ("position", "color", "orbit_speed", "orbit_center")
+_LIGHT_KEYS = ("position", "color", "orbit_speed", "orbit_center", "radius")
 
 
 def parse_scene(data: dict[str, Any], file: str = "<scene>") -> Scene:
@@ -224,6 +229,7 @@ def parse_scene(data: dict[str, Any], file: str = "<scene>") -> Scene:
         height=ren_t.get("height", r.int_range(1, MAX_PIXELS), dr.height),
         max_bounces=ren_t.get("max_bounces", r.int_range(0, MAX_BOUNCES), dr.max_bounces),
         ambient=ren_t.get("ambient", r.scalar_or_colour, dr.ambient),
+        indirect=ren_t.get("indirect", r.boolean, dr.indirect),
     )
     ren_t.finish(_RENDER_KEYS)
 
@@ -272,6 +278,7 @@ def parse_scene(data: dict[str, Any], file: str = "<scene>") -> Scene:
                 color=t.get("color", r.colour, dl.color),
                 orbit_speed=t.get("orbit_speed", r.number, dl.orbit_speed),
                 orbit_center=t.get("orbit_center", r.vec3, dl.orbit_center),
+                radius=t.get("radius", r.in_range(0.0, MAX_MAGNITUDE), dl.radius),
             )
         )
         t.finish(_LIGHT_KEYS)

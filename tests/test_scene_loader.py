@@ -36,6 +36,13 @@ def test_plane_normal_is_normalised_and_frame_orthonormal():
         assert sum(x * y for x, y in zip(a, c)) == pytest.approx(0, abs=1e-12)
 
 
+def test_sampling_keys_default_to_the_deterministic_model():
+    s = parse_scene({"light": [{"position": [0, 1, 0]}]})
+    assert s.render.indirect is False and s.lights[0].radius == 0.0
+    s = parse_scene({"render": {"indirect": True}, "light": [{"position": [0, 1, 0], "radius": 0.25}]})
+    assert s.render.indirect is True and s.lights[0].radius == 0.25
+
+
 def test_overrides_replace_render_settings():
     s = parse_scene({}).with_overrides(width=7, max_bounces=0)
     assert (s.render.width, s.render.height, s.render.max_bounces) == (7, 800, 0)
@@ -65,6 +72,8 @@ BAD = [
     ({"camera": 3}, "camera", "must be a table"),
     ({"sphere": {"position": [0, 0, 0]}}, "sphere", "array of tables"),
     ({"light": [{"position": [0, 0, 0], "color": "white"}]}, "light[0].color", "3 numbers"),
+    ({"light": [{"position": [0, 0, 0], "radius": -0.5}]}, "light[0].radius", "[0,"),
+    ({"render": {"indirect": 1}}, "render.indirect", "true or false"),
 ]
 
 
