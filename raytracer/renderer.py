@@ -83,6 +83,16 @@ class RenderTarget:
 
 
 @dataclass(frozen=True)
+class Sampling:
+    """Which Monte Carlo sample a pass draws: its index (for the RNG and the running mean), the seed,
+    and whether primary rays are jittered inside the pixel."""
+
+    index: int = 0
+    seed: int = 0
+    jitter: bool = False
+
+
+@dataclass(frozen=True)
 class SceneArrays:
     """The scene as float64 arrays, prepared once; per frame only the camera is subtracted."""
 
@@ -111,7 +121,7 @@ ALL_UNIFORMS = [
     "uSphereCount", "uPlaneCount", "uLightCount", "uMaxBounces", "uAmbient", "uPruneWeight",
     "uSphereGeom", "uSphereC", "uSphereColor", "uSphereMedium", "uSphereTau",
     "uPlaneGeom", "uPlaneColor", "uPlaneChecker", "uPlaneTangent", "uPlaneBitangent", "uPlaneUV",
-    "uLightPos", "uLightColor",
+    "uLightPos", "uLightColor", "uLightRadius", "uIndirect", "uSeed", "uSample", "uJitter",
 ]  # fmt: skip
 
 
@@ -121,7 +131,7 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
     if VIEWS[config.view] != "shaded":  # debug views need the geometry, the rest depends on the view
         geometry = (["uSphereGeom"] + ([] if config.naive_intersect else ["uSphereC"])) if config.spheres else []
         return camera + geometry + (["uPlaneGeom"] if config.planes else [])
-    names = camera + ["uSkyZenith", "uSkyHorizon"]
+    names = camera + ["uSkyZenith", "uSkyHorizon", "uJitter"]
     if config.counts_are_uniforms:
         names += ["uSphereCount", "uPlaneCount", "uLightCount", "uMaxBounces"]
     if config.spheres or config.planes:
@@ -135,6 +145,9 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
         names += ["uPlaneChecker", "uPlaneTangent", "uPlaneBitangent", "uPlaneUV"] if config.checker else []
     if config.lights:
         names += ["uLightPos", "uLightColor"]
+        names += ["uLightRadius"] if config.area_lights else []
+    if config.indirect and (config.spheres or config.planes):
+        names.append("uIndirect")
     if config.max_bounces > 0 and (config.spheres or config.planes):
         names.append("uPruneWeight")
     return names
@@ -207,6 +220,8 @@ class RayTracer:
         self._vec3s("uPlaneTangent", self.arrays.plane_tangents)
         self._vec3s("uPlaneBitangent", self.arrays.plane_bitangents)
         self._vec3s("uLightColor", np.array([o.color for o in scene.lights]).reshape(-1, 3))
+        self._floats("uLightRadius", np.array([o.radius for o in scene.lights]))
+        self._set("uIndirect", GL.glUniform1i, int(scene.render.indirect))
         self._set("uAmbient", GL.glUniform3f, *scene.render.ambient)
         self._set("uSkyZenith", GL.glUniform3f, *scene.sky.zenith)
         self._set("uSkyHorizon", GL.glUniform3f, *scene.sky.horizon)
@@ -247,12 +262,25 @@ class RayTracer:
         if lights:
             self._vec3s("uLightPos", np.array(lights, dtype=np.float64) - origin)
 
-    def draw(self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget) -> None:
+    def draw(
+        self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget, sampling: Sampling | None = None
+    ) -> None:
+        """Trace one sample per pixel into `target`; with sampling.index > 0 it is blended into the
+        running mean of the samples already there (GL blending, weight 1/(index + 1))."""
+        s = sampling or Sampling()
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, target.fbo)
         GL.glViewport(0, 0, target.width, target.height)
         GL.glUseProgram(self.program)
         self._upload_frame(camera, lights, target.width, target.height)
+        self._set("uSeed", GL.glUniform1ui, s.seed & 0xFFFFFFFF)
+        self._set("uSample", GL.glUniform1ui, s.index & 0xFFFFFFFF)
+        self._set("uJitter", GL.glUniform1i, int(s.jitter))
+        if s.index > 0:
+            GL.glEnable(GL.GL_BLEND)
+            GL.glBlendColor(0.0, 0.0, 0.0, 1.0 / (s.index + 1))
+            GL.glBlendFunc(GL.GL_CONSTANT_ALPHA, GL.GL_ONE_MINUS_CONSTANT_ALPHA)
         self.quad.draw()
+        GL.glDisable(GL.GL_BLEND)
         GL.glUseProgram(0)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
 
@@ -330,19 +358,33 @@ class Renderer:
         self.view = VIEWS.index(view)
         self.tracer = self._tracer_for(self.scene)
 
-    def draw(self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget) -> None:
-        self.tracer.draw(camera, lights, target)
+    def draw(
+        self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget, sampling: Sampling | None = None
+    ) -> None:
+        self.tracer.draw(camera, lights, target, sampling)
 
     def present(self, target: RenderTarget, width: int, height: int) -> None:
         if self._presenter is None:
             self._presenter = Presenter(self.quad)
         self._presenter.draw(target, width, height)
 
-    def render(self, camera: FlyCamera, lights: tuple[Vec3, ...], width: int, height: int) -> np.ndarray:
-        """One offscreen frame as float32 (H, W, 3) linear radiance."""
+    def render(
+        self,
+        camera: FlyCamera,
+        lights: tuple[Vec3, ...],
+        width: int,
+        height: int,
+        spp: int = 1,
+        seed: int = 0,
+        jitter: bool | None = None,
+    ) -> np.ndarray:
+        """One offscreen image as float32 (H, W, 3) linear radiance, the mean of `spp` samples per pixel,
+        jittered inside the pixel when spp > 1 (unless `jitter` says otherwise)."""
         target = RenderTarget(width, height)
+        jitter = spp > 1 if jitter is None else jitter
         try:
-            self.draw(camera, lights, target)
+            for index in range(spp):
+                self.draw(camera, lights, target, Sampling(index, seed, jitter))
             return target.read()
         finally:
             target.delete()

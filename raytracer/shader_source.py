@@ -101,6 +101,8 @@ class ShaderConfig:
     transparent: bool = True
     absorption: bool = True
     checker: bool = True
+    area_lights: bool = True
+    indirect: bool = True
     counts_are_uniforms: bool = False
     naive_intersect: bool = False
     view: int = 0  # index into VIEWS
@@ -117,6 +119,8 @@ class ShaderConfig:
             transparent=any(o.transparency > 0.0 for o in s),
             absorption=any(o.transparency > 0.0 and max(o.absorption) > 0.0 for o in s),
             checker=any(o.checker_color is not None for o in p),
+            area_lights=any(light.radius > 0.0 for light in scene.lights),
+            indirect=scene.render.indirect,
             naive_intersect=naive_intersect,
             view=view,
         )
@@ -142,6 +146,8 @@ class ShaderConfig:
         d["HAS_TRANSPARENT"] = int(self.transparent)
         d["HAS_ABSORPTION"] = int(self.absorption and self.transparent)
         d["HAS_CHECKER"] = int(self.checker and self.planes > 0)
+        d["HAS_AREA_LIGHTS"] = int(self.area_lights and self.lights > 0)
+        d["HAS_INDIRECT"] = int(self.indirect and (self.spheres + self.planes) > 0)
         d["NAIVE_INTERSECT"] = int(self.naive_intersect)
         d["VIEW"] = self.view
         if not self.counts_are_uniforms:

@@ -3,6 +3,7 @@
 // The Python side prepends #defines (counts, features) and a #line directive; see shader_source.py.
 
 #include "lib/scene.glsl"
+#include "lib/sampling.glsl"
 #include "lib/intersect.glsl"
 #include "lib/query.glsl"
 #include "lib/fresnel.glsl"
@@ -13,7 +14,9 @@
 out vec4 fragColor;
 
 void main() {
-    vec3 rd = primaryRay(gl_FragCoord.xy);
+    seedRng(uvec2(gl_FragCoord.xy));
+    vec2 offset = uJitter ? vec2(rand(), rand()) : vec2(0.5);  // where in the pixel this sample goes
+    vec3 rd = primaryRay(floor(gl_FragCoord.xy) + offset);
 #if VIEW == VIEW_SHADED
     vec3 L = radiance(uRayOrigin, rd);
     fragColor = vec4(L, gRayCount);  // alpha: rays traced, read by the benchmark

@@ -36,17 +36,18 @@ def gl(gl_context):
 
 @pytest.fixture
 def render_gpu(gl):
-    """render_gpu(scene, time=0, general=False, naive=False, prune=True) -> float32 (H, W, 3) from the shader."""
+    """render_gpu(scene, time, general, naive, prune, spp, seed) -> float32 (H, W, 3) from the shader."""
     from raytracer.camera import FlyCamera
     from raytracer.renderer import Renderer
 
     renderers = []
 
-    def render(scene, time: float = 0.0, general: bool = False, naive: bool = False, prune: bool = True):
+    def render(scene, time=0.0, general=False, naive=False, prune=True, spp=1, seed=0, jitter=None):
         r = Renderer(scene, general=general, naive_intersect=naive, prune=prune)
         renderers.append(r)
         cam = FlyCamera.from_scene(scene.camera)
-        image = r.render(cam, scene.lights_at(time), scene.render.width, scene.render.height)
+        image = r.render(cam, scene.lights_at(time), scene.render.width, scene.render.height, spp=spp, seed=seed,
+                         jitter=jitter)
         assert np.isfinite(image).all(), "a render produced NaN or Inf"  # checked for every test render
         return image
 

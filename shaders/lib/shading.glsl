@@ -63,20 +63,67 @@ Surface surfaceAt(Hit h, vec3 ro, vec3 rd) {
 float gRayCount = 0.0;
 int gMaxDepth = -1;
 
-// rho (ambient + sum_l T_l color_l max(0, n_f . w_l)); lights behind the surface are skipped.
-vec3 localTerm(Surface s, vec3 nf, int id, bool inside) {
+#if HAS_AREA_LIGHTS
+uniform float uLightRadius[LIGHT_CAP];  // 0: a point light
+#endif
+#if HAS_INDIRECT
+uniform bool uIndirect;
+#endif
+
+// Where light l is sampled from p: its centre, or a point uniform on the disc of radius R facing p.
+vec3 lightPoint(int l, vec3 p) {
+    vec3 c = uLightPos[l];
+#if HAS_AREA_LIGHTS
+    float R = uLightRadius[l];
+    if (R > 0.0) {
+        vec3 t, b;
+        basis(normalize(c - p), t, b);
+        vec2 d = R * sampleDisk();
+        c += d.x * t + d.y * b;
+    }
+#endif
+    return c;
+}
+
+// ambient + sum_l T_l color_l max(0, n_f . w_l); lights behind the surface trace no shadow ray.
+vec3 irradiance(vec3 p, vec3 nf, int id, bool inside) {
     vec3 E = uAmbient;
 #if HAS_LIGHTS
     for (int l = 0; l < LIGHT_COUNT; ++l) {
-        vec3 toLight = uLightPos[l] - s.p;
+        vec3 toLight = lightPoint(l, p) - p;
         float dist = length(toLight);
         vec3 wl = toLight / dist;
         float cosL = dot(nf, wl);
         if (cosL <= 0.0) continue;
         // A shadow ray leaving through the inside of its sphere goes into it.
         gRayCount += 1.0;
-        E += shadowTransmittance(s.p, wl, dist, id, inside) * uLightColor[l] * cosL;
+        E += shadowTransmittance(p, wl, dist, id, inside) * uLightColor[l] * cosL;
     }
+#endif
+    return E;
+}
+
+// One diffuse bounce: sky, or the local term (without indirect) of what a cosine-sampled ray hits.
+vec3 indirectLight(vec3 p, vec3 nf, int id, bool inside) {
+    vec3 w = sampleCosine(nf);
+    gRayCount += 1.0;
+    Hit h = closestHit(p, w, id, inside, false);
+    if (h.id == NO_PRIM) return sky(w);
+    Surface s = surfaceAt(h, p, w);
+    float dn = dot(w, s.n);
+    bool hitInside = dn > 0.0 && isSphere(h.id);
+    vec3 L = s.rho * irradiance(s.p, dn > 0.0 ? -s.n : s.n, h.id, hitInside);
+#if HAS_ABSORPTION
+    if (hitInside) L *= beerLambert(s.sigma_a, h.t);
+#endif
+    return L;
+}
+
+// local = rho (ambient + direct light [+ one-bounce indirect]).
+vec3 localTerm(Surface s, vec3 nf, int id, bool inside) {
+    vec3 E = irradiance(s.p, nf, id, inside);
+#if HAS_INDIRECT
+    if (uIndirect) E += indirectLight(s.p, nf, id, inside);
 #endif
     return s.rho * E;
 }
