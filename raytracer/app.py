@@ -7,11 +7,12 @@ from __future__ import annotations
 
 from .camera import FlyCamera
 from .input_map import MOUSE_SENSITIVITY, MOVE_SPEED, movement
-from .renderer import Renderer, RenderTarget
+from .renderer import Renderer, RenderTarget, Sampling
 from .scene import Scene
 from .window import Window
 
 TITLE = "Raytracer"
+MAX_SAMPLES = 4096  # progressive refinement stops here; the converged image is shown as it is
 
 
 class FrameClock:
@@ -20,14 +21,14 @@ class FrameClock:
     def __init__(self, now: float) -> None:
         self.start, self.frames = now, 0
 
-    def tick(self, now: float) -> str | None:
+    def tick(self, now: float, samples: int = 1) -> str | None:
         self.frames += 1
         elapsed = now - self.start
         if elapsed < 0.5:
             return None
         ms = 1000.0 * elapsed / self.frames
         self.start, self.frames = now, 0
-        return f"{TITLE} - {ms:.1f} ms/frame ({1000.0 / ms:.0f} fps)"
+        return f"{TITLE} - {ms:.1f} ms/frame ({1000.0 / ms:.0f} fps) - {samples} sample{'s' * (samples != 1)}"
 
 
 class Application:
@@ -39,6 +40,8 @@ class Application:
         self.start_time = start_time
         self.target: RenderTarget | None = None
         self.frames_drawn = 0
+        self.samples = 0  # samples accumulated in the target for the current view
+        self._view_state: tuple | None = None
 
     def process_input(self, dt: float) -> None:
         """Apply this frame's keys and mouse motion to the camera (movement scaled by frame time)."""
@@ -66,8 +69,17 @@ class Application:
         return self.target
 
     def draw_frame(self, width: int, height: int, time: float) -> None:
+        """Trace one more sample into the running mean while nothing moves; any change starts over."""
+        lights = self.scene.lights_at(time)
+        cam = self.camera
+        state = (width, height, tuple(cam.position), cam.yaw, cam.pitch, cam.fov, lights, self.scene)
+        if state != self._view_state:
+            self._view_state, self.samples = state, 0
         target = self._target_for(width, height)
-        self.renderer.draw(self.camera, self.scene.lights_at(time), target)
+        if self.samples < MAX_SAMPLES:
+            # The first sample goes through pixel centres (the deterministic image), later ones are jittered.
+            self.renderer.draw(cam, lights, target, Sampling(self.samples, jitter=self.samples > 0))
+            self.samples += 1
         self.renderer.present(target, width, height)
         self.window.swap()
         self.frames_drawn += 1
@@ -86,7 +98,7 @@ class Application:
                 self.window.wait(0.1)
                 continue
             self.draw_frame(width, height, self.start_time + now - t0)
-            title = clock.tick(now)
+            title = clock.tick(now, self.samples)
             if title:
                 self.window.set_title(title)
             if max_frames is not None and self.frames_drawn >= max_frames:

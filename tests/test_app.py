@@ -54,9 +54,11 @@ class FakeWindow:
 class FakeRenderer:
     def __init__(self):
         self.draws = []
+        self.samplings = []
 
-    def draw(self, camera, lights, target):
+    def draw(self, camera, lights, target, sampling=None):
         self.draws.append((target.width, target.height, lights))
+        self.samplings.append(sampling)
 
     def present(self, target, width, height):
         pass
@@ -133,4 +135,26 @@ def test_lights_rotate_with_time(app):
 def test_frame_clock_title():
     c = FrameClock(0.0)
     assert all(c.tick(0.1 * k) is None for k in range(1, 5))
-    assert c.tick(0.5) == "Raytracer - 100.0 ms/frame (10 fps)"
+    assert c.tick(0.5, 12) == "Raytracer - 100.0 ms/frame (10 fps) - 12 samples"
+
+
+def test_progressive_refinement_accumulates_while_still_and_restarts_on_change(app):
+    a = app()
+    a.scene = a.scene.__class__(**{**a.scene.__dict__, "lights": ()})  # nothing orbits
+    for _ in range(3):
+        a.draw_frame(64, 32, 0.0)
+    assert [s.index for s in a.renderer.samplings] == [0, 1, 2]
+    assert [s.jitter for s in a.renderer.samplings] == [False, True, True]
+    a.camera.move(0.1, 0.0, 0.0)
+    a.draw_frame(64, 32, 0.0)
+    a.draw_frame(64, 32, 0.0)
+    a.draw_frame(80, 32, 0.0)  # a resize restarts too
+    assert [s.index for s in a.renderer.samplings[3:]] == [0, 1, 0]
+    assert a.samples == 1
+
+
+def test_orbiting_lights_restart_the_mean_every_frame(app):
+    a = app()
+    a.draw_frame(64, 32, 0.0)
+    a.draw_frame(64, 32, 0.1)
+    assert [s.index for s in a.renderer.samplings] == [0, 0]
