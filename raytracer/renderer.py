@@ -183,6 +183,7 @@ class RayTracer:
         self.config = config
         self.prune = prune
         self.rebase = rebase
+        self._real = np.float64 if config.double else np.float32
         self.quad = quad
         self.program = link_program(assemble("fullscreen.vert"), ray_tracer_source(config))
         self.uniforms = Uniforms(self.program, ALL_UNIFORMS, "raytrace.frag", required=_required_uniforms(config))
@@ -193,17 +194,22 @@ class RayTracer:
         if loc >= 0:
             setter(loc, *args)
 
-    def _vec4s(self, name: str, rows: np.ndarray) -> None:
+    def _reals(self, name: str, rows: np.ndarray, size: int) -> None:
+        """An array of real (float or double, as compiled) scalars or vectors of `size` components."""
+        rows = np.asarray(rows).reshape(-1, size)
         if len(rows):
-            self._set(name, GL.glUniform4fv, len(rows), np.ascontiguousarray(rows, dtype=_F32))
+            kind = "d" if self.config.double else "f"
+            setter = getattr(GL, f"glUniform{size}{kind}v")
+            self._set(name, setter, len(rows), np.ascontiguousarray(rows, dtype=self._real))
+
+    def _vec4s(self, name: str, rows: np.ndarray) -> None:
+        self._reals(name, rows, 4)
 
     def _vec3s(self, name: str, rows: np.ndarray) -> None:
-        if len(rows):
-            self._set(name, GL.glUniform3fv, len(rows), np.ascontiguousarray(rows, dtype=_F32))
+        self._reals(name, rows, 3)
 
     def _floats(self, name: str, values: np.ndarray) -> None:
-        if len(values):
-            self._set(name, GL.glUniform1fv, len(values), np.ascontiguousarray(values, dtype=_F32))
+        self._reals(name, values, 1)
 
     def set_scene(self, scene: Scene) -> None:
         """Upload what does not change per frame: materials, colours, sky, counts."""
@@ -222,14 +228,14 @@ class RayTracer:
         self._vec3s("uLightColor", np.array([o.color for o in scene.lights]).reshape(-1, 3))
         self._floats("uLightRadius", np.array([o.radius for o in scene.lights]))
         self._set("uIndirect", GL.glUniform1i, int(scene.render.indirect))
-        self._set("uAmbient", GL.glUniform3f, *scene.render.ambient)
-        self._set("uSkyZenith", GL.glUniform3f, *scene.sky.zenith)
-        self._set("uSkyHorizon", GL.glUniform3f, *scene.sky.horizon)
+        self._vec3s("uAmbient", scene.render.ambient)
+        self._vec3s("uSkyZenith", scene.sky.zenith)
+        self._vec3s("uSkyHorizon", scene.sky.horizon)
         self._set("uSphereCount", GL.glUniform1i, len(s))
         self._set("uPlaneCount", GL.glUniform1i, len(p))
         self._set("uLightCount", GL.glUniform1i, len(scene.lights))
         self._set("uMaxBounces", GL.glUniform1i, scene.render.max_bounces)
-        self._set("uPruneWeight", GL.glUniform1f, prune_weight(scene, self.prune))
+        self._floats("uPruneWeight", [prune_weight(scene, self.prune)])
         GL.glUseProgram(0)
 
     def _upload_frame(self, camera: FlyCamera, lights: tuple[Vec3, ...], width: int, height: int) -> None:
@@ -240,13 +246,13 @@ class RayTracer:
         cam = camera.position
         origin = cam if self.rebase else np.zeros(3)
         a = self.arrays
-        self._set("uRayOrigin", GL.glUniform3f, *(cam - origin))
+        self._vec3s("uRayOrigin", cam - origin)
         f, r, u = camera.basis()
-        self._set("uCamForward", GL.glUniform3f, *f)
-        self._set("uCamRight", GL.glUniform3f, *r)
-        self._set("uCamUp", GL.glUniform3f, *u)
-        self._set("uTanHalfFov", GL.glUniform1f, camera.tan_half_fov)
-        self._set("uResolution", GL.glUniform2f, width, height)
+        self._vec3s("uCamForward", f)
+        self._vec3s("uCamRight", r)
+        self._vec3s("uCamUp", u)
+        self._floats("uTanHalfFov", [camera.tan_half_fov])
+        self._reals("uResolution", [width, height], 2)
         if len(a.sphere_radii):
             rel = a.sphere_centres - origin
             dist = np.linalg.norm(a.sphere_centres - cam, axis=1)
@@ -258,7 +264,7 @@ class RayTracer:
             self._vec4s("uPlaneGeom", np.column_stack([a.plane_normals, w]))
             uv = np.column_stack([np.einsum("ij,ij->i", a.plane_tangents, offset),
                                   np.einsum("ij,ij->i", a.plane_bitangents, offset)])  # fmt: skip
-            self._set("uPlaneUV", GL.glUniform2fv, len(uv), np.ascontiguousarray(uv, dtype=_F32))
+            self._reals("uPlaneUV", uv, 2)
         if lights:
             self._vec3s("uLightPos", np.array(lights, dtype=np.float64) - origin)
 
@@ -322,8 +328,10 @@ class Renderer:
         prune: bool = True,
         rebase: bool = True,
         view: str = "shaded",
+        double: bool = False,
     ) -> None:
         self.general = general
+        self.double = double
         self.prune = prune
         self.rebase = rebase
         self.view = VIEWS.index(view)
@@ -336,8 +344,8 @@ class Renderer:
 
     def config_for(self, scene: Scene) -> ShaderConfig:
         if self.general:
-            return ShaderConfig.general(self.naive_intersect, self.view)
-        return ShaderConfig.for_scene(scene, self.naive_intersect, self.view)
+            return ShaderConfig.general(self.naive_intersect, self.view, self.double)
+        return ShaderConfig.for_scene(scene, self.naive_intersect, self.view, self.double)
 
     def _tracer_for(self, scene: Scene) -> RayTracer:
         config = self.config_for(scene)

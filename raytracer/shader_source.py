@@ -49,8 +49,11 @@ def _relative(path: Path) -> str:
         return path.as_posix()
 
 
-def assemble(name: str, defines: dict[str, int] | None = None, shader_dir: Path = SHADER_DIR) -> Source:
-    """Read shaders/<name>, splice includes once each, and put `defines` right after #version."""
+def assemble(
+    name: str, defines: dict[str, int] | None = None, shader_dir: Path = SHADER_DIR, version: str | None = None
+) -> Source:
+    """Read shaders/<name>, splice includes once each, and put `defines` right after #version
+    (replaced by `version`, e.g. "400 core" for doubles, when given)."""
     files: list[str] = []
     seen: set[Path] = set()
 
@@ -68,7 +71,7 @@ def assemble(name: str, defines: dict[str, int] | None = None, shader_dir: Path 
                     out.extend(expand(target))
                 out.append(f"#line {number + 1} {index}")
             elif number == 1 and line.startswith("#version"):
-                out.append(line)
+                out.append(f"#version {version}" if version and index == 0 else line)
                 out.extend(f"#define {key} {int(value)}" for key, value in (defines or {}).items())
                 out.append(f"#line 2 {index}")
             else:
@@ -103,12 +106,13 @@ class ShaderConfig:
     checker: bool = True
     area_lights: bool = True
     indirect: bool = True
+    double: bool = False  # float64 arithmetic (GLSL 4.00 doubles)
     counts_are_uniforms: bool = False
     naive_intersect: bool = False
     view: int = 0  # index into VIEWS
 
     @classmethod
-    def for_scene(cls, scene, naive_intersect: bool = False, view: int = 0) -> ShaderConfig:
+    def for_scene(cls, scene, naive_intersect: bool = False, view: int = 0, double: bool = False) -> ShaderConfig:
         s, p = scene.spheres, scene.planes
         return cls(
             spheres=len(s),
@@ -123,14 +127,15 @@ class ShaderConfig:
             indirect=scene.render.indirect,
             naive_intersect=naive_intersect,
             view=view,
+            double=double,
         )
 
     @classmethod
-    def general(cls, naive_intersect: bool = False, view: int = 0) -> ShaderConfig:
+    def general(cls, naive_intersect: bool = False, view: int = 0, double: bool = False) -> ShaderConfig:
         from .scene_loader import MAX_BOUNCES, MAX_LIGHTS, MAX_PLANES, MAX_SPHERES
 
         return cls(MAX_SPHERES, MAX_PLANES, MAX_LIGHTS, MAX_BOUNCES, counts_are_uniforms=True,
-                   naive_intersect=naive_intersect, view=view)  # fmt: skip
+                   naive_intersect=naive_intersect, view=view, double=double)  # fmt: skip
 
     def defines(self) -> dict[str, int]:
         counts = {
@@ -150,6 +155,7 @@ class ShaderConfig:
         d["HAS_INDIRECT"] = int(self.indirect and (self.spheres + self.planes) > 0)
         d["NAIVE_INTERSECT"] = int(self.naive_intersect)
         d["VIEW"] = self.view
+        d["DOUBLE_PRECISION"] = int(self.double)
         if not self.counts_are_uniforms:
             d.update({f"{key}_COUNT": n for key, n in counts.items()})
             d["MAX_BOUNCES"] = self.max_bounces
@@ -157,4 +163,4 @@ class ShaderConfig:
 
 
 def ray_tracer_source(config: ShaderConfig) -> Source:
-    return assemble("raytrace.frag", config.defines())
+    return assemble("raytrace.frag", config.defines(), version="400 core" if config.double else None)

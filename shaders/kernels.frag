@@ -2,7 +2,9 @@
 // Single GLSL functions evaluated on arrays of inputs, one per fragment, for the precision tests
 // (tests/test_stability.py): the same float32 inputs go to the float64 reference.
 #define VIEW 0
+#define DOUBLE_PRECISION 0
 
+#include "lib/precision.glsl"
 #include "lib/intersect.glsl"
 #include "lib/fresnel.glsl"
 

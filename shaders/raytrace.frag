@@ -2,6 +2,7 @@
 // The ray tracer: one primary ray per fragment, the model of docs/model.md.
 // The Python side prepends #defines (counts, features) and a #line directive; see shader_source.py.
 
+#include "lib/precision.glsl"
 #include "lib/scene.glsl"
 #include "lib/sampling.glsl"
 #include "lib/intersect.glsl"
@@ -15,12 +16,11 @@ out vec4 fragColor;
 
 void main() {
     seedRng(uvec2(gl_FragCoord.xy));
-    vec2 offset = uJitter ? vec2(rand(), rand()) : vec2(0.5);  // where in the pixel this sample goes
-    vec3 rd = primaryRay(floor(gl_FragCoord.xy) + offset);
+    rvec2 offset = uJitter ? rvec2(rand(), rand()) : rvec2(0.5);  // where in the pixel this sample goes
+    rvec3 rd = primaryRay(floor(rvec2(gl_FragCoord.xy)) + offset);
 #if VIEW == VIEW_SHADED
-    vec3 L = radiance(uRayOrigin, rd);
-    fragColor = vec4(L, gRayCount);  // alpha: rays traced, read by the benchmark
+    fragColor = vec4(radiance(uRayOrigin, rd), gRayCount);  // alpha: rays traced, read by the benchmark
 #else
-    fragColor = debugView(uRayOrigin, rd);
+    fragColor = vec4(debugView(uRayOrigin, rd));
 #endif
 }

@@ -2,18 +2,18 @@
 // Pinhole camera at the origin of camera space (docs/model.md, "Camera").
 // ============================================================================
 
-uniform vec3 uCamForward;
-uniform vec3 uCamRight;
-uniform vec3 uCamUp;
-uniform float uTanHalfFov;  // the paper's focal = tan(FOV / 2)
-uniform vec2 uResolution;   // render target size in pixels
-uniform vec3 uRayOrigin;    // the camera in the uploaded frame: 0 when positions are camera-relative
+uniform rvec3 uCamForward;
+uniform rvec3 uCamRight;
+uniform rvec3 uCamUp;
+uniform real uTanHalfFov;  // the paper's focal = tan(FOV / 2)
+uniform rvec2 uResolution;   // render target size in pixels
+uniform rvec3 uRayOrigin;    // the camera in the uploaded frame: 0 when positions are camera-relative
 
 // rd = normalize(f + x r + y u) through the pixel centre; gl_FragCoord counts rows from the bottom,
 // so 2 * fragCoord / size - 1 is (2(i + 1/2)/W - 1, 1 - 2(j + 1/2)/H) with j from the top.
-vec3 primaryRay(vec2 fragCoord) {
-    vec2 ndc = 2.0 * fragCoord / uResolution - 1.0;
-    float x = ndc.x * (uResolution.x / uResolution.y) * uTanHalfFov;
-    float y = ndc.y * uTanHalfFov;
+rvec3 primaryRay(rvec2 fragCoord) {
+    rvec2 ndc = 2.0 * fragCoord / uResolution - 1.0;
+    real x = ndc.x * (uResolution.x / uResolution.y) * uTanHalfFov;
+    real y = ndc.y * uTanHalfFov;
     return normalize(uCamForward + x * uCamRight + y * uCamUp);
 }

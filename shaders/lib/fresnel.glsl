@@ -3,35 +3,35 @@
 // ============================================================================
 
 // Schlick's approximation of the reflectance, F0 + (1 - F0)(1 - cos)^5 (section 2.4).
-float frSchlick(float F0, float cosTheta) {
-    float x = clamp(1.0 - cosTheta, 0.0, 1.0);
-    float x2 = x * x;
+real frSchlick(real F0, real cosTheta) {
+    real x = clamp(1.0 - cosTheta, 0.0, 1.0);
+    real x2 = x * x;
     return F0 + (1.0 - F0) * x2 * x2 * x;
 }
 
 // Exact unpolarised dielectric reflectance, eqs. (8)-(10); eta = eta_t / eta_i.
 // cosTheta_i < 0 means the ray arrives from the inside: eta is inverted (pbrt's FrDielectric).
 // Total internal reflection (sin theta_t >= 1, eq. 11) gives 1; eta == 1 is no interface: 0.
-float frDielectric(float cosTheta_i, float eta) {
+real frDielectric(real cosTheta_i, real eta) {
     cosTheta_i = clamp(cosTheta_i, -1.0, 1.0);
     if (cosTheta_i < 0.0) {
         eta = 1.0 / eta;
         cosTheta_i = -cosTheta_i;
     }
-    if (eta == 1.0) return 0.0;
-    float sin2Theta_i = max(0.0, 1.0 - cosTheta_i * cosTheta_i);
-    float sin2Theta_t = sin2Theta_i / (eta * eta);
-    if (sin2Theta_t >= 1.0) return 1.0;
-    float cosTheta_t = sqrt(max(0.0, 1.0 - sin2Theta_t));
-    float r_parl = (eta * cosTheta_i - cosTheta_t) / (eta * cosTheta_i + cosTheta_t);
-    float r_perp = (cosTheta_i - eta * cosTheta_t) / (cosTheta_i + eta * cosTheta_t);
+    if (eta == 1.0) return real(0.0);
+    real sin2Theta_i = max(0.0, 1.0 - cosTheta_i * cosTheta_i);
+    real sin2Theta_t = sin2Theta_i / (eta * eta);
+    if (sin2Theta_t >= 1.0) return real(1.0);
+    real cosTheta_t = sqrt(max(0.0, 1.0 - sin2Theta_t));
+    real r_parl = (eta * cosTheta_i - cosTheta_t) / (eta * cosTheta_i + cosTheta_t);
+    real r_perp = (cosTheta_i - eta * cosTheta_t) / (cosTheta_i + eta * cosTheta_t);
     return 0.5 * (r_parl * r_parl + r_perp * r_perp);
 }
 
 // Snell's law (pbrt's Refract): wi points away from the surface, n is the outward normal,
 // eta = eta_t / eta_i seen from outside.  False on total internal reflection.
-bool refractDir(vec3 wi, vec3 n, float eta, out vec3 wt) {
-    float cosTheta_i = dot(n, wi);
+bool refractDir(rvec3 wi, rvec3 n, real eta, out rvec3 wt) {
+    real cosTheta_i = dot(n, wi);
     if (cosTheta_i < 0.0) {
         eta = 1.0 / eta;
         cosTheta_i = -cosTheta_i;
@@ -41,15 +41,15 @@ bool refractDir(vec3 wi, vec3 n, float eta, out vec3 wt) {
         wt = -wi;
         return true;
     }
-    float sin2Theta_i = max(0.0, 1.0 - cosTheta_i * cosTheta_i);
-    float sin2Theta_t = sin2Theta_i / (eta * eta);
+    real sin2Theta_i = max(0.0, 1.0 - cosTheta_i * cosTheta_i);
+    real sin2Theta_t = sin2Theta_i / (eta * eta);
     if (sin2Theta_t >= 1.0) return false;
-    float cosTheta_t = sqrt(1.0 - sin2Theta_t);
+    real cosTheta_t = sqrt(1.0 - sin2Theta_t);
     wt = normalize(-wi / eta + (cosTheta_i / eta - cosTheta_t) * n);
     return true;
 }
 
 // Beer-Lambert attenuation exp(-sigma_a d), eq. (12); underflows to exactly 0.
-vec3 beerLambert(vec3 sigma_a, float d) {
-    return exp(-sigma_a * d);
+rvec3 beerLambert(rvec3 sigma_a, real d) {
+    return rexp(-sigma_a * d);
 }

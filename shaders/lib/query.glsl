@@ -5,12 +5,12 @@
 // ============================================================================
 
 struct Hit {
-    float t;
+    real t;
     int id;  // NO_PRIM on a miss
 };
 
 // Constant term of the sphere quadratic; primary rays use the host's float64 value.
-float sphereC(int i, vec3 ro, bool primary) {
+real sphereC(int i, rvec3 ro, bool primary) {
 #if NAIVE_INTERSECT
     return sphC(ro, uSphereGeom[i]);
 #else
@@ -18,19 +18,19 @@ float sphereC(int i, vec3 ro, bool primary) {
 #endif
 }
 
-Hit closestHit(vec3 ro, vec3 rd, int from, bool into, bool primary) {
+Hit closestHit(rvec3 ro, rvec3 rd, int from, bool into, bool primary) {
     Hit h = Hit(1e30, NO_PRIM);
     for (int i = 0; i < SPHERE_COUNT; ++i) {
         bool own = (i == from);
         if (own && !into) continue;
-        vec2 t = sphIntersect(ro, rd, uSphereGeom[i], sphereC(i, ro, primary));
-        float ti = (own || t.x <= 0.0) ? t.y : t.x;
+        rvec2 t = sphIntersect(ro, rd, uSphereGeom[i], sphereC(i, ro, primary));
+        real ti = (own || t.x <= 0.0) ? t.y : t.x;
         if (ti > 0.0 && ti < h.t) h = Hit(ti, i);
     }
 #if HAS_PLANES
     for (int j = 0; j < PLANE_COUNT; ++j) {
         if (planeId(j) == from) continue;
-        float t = plaIntersect(ro, rd, uPlaneGeom[j]);
+        real t = plaIntersect(ro, rd, uPlaneGeom[j]);
         if (t > 0.0 && t < h.t) h = Hit(t, planeId(j));
     }
 #endif
@@ -40,37 +40,37 @@ Hit closestHit(vec3 ro, vec3 rd, int from, bool into, bool primary) {
 // Fraction of a light's colour that reaches p along unit wl over distance dist:
 // the product of tau * exp(-sigma * chord) over the spheres crossed; 0 past any plane
 // or opaque sphere (the loop stops at the first opaque occluder).
-vec3 shadowTransmittance(vec3 p, vec3 wl, float dist, int from, bool into) {
+rvec3 shadowTransmittance(rvec3 p, rvec3 wl, real dist, int from, bool into) {
 #if HAS_PLANES
     for (int j = 0; j < PLANE_COUNT; ++j) {
         if (planeId(j) == from) continue;
-        float t = plaIntersect(p, wl, uPlaneGeom[j]);
-        if (t > 0.0 && t < dist) return vec3(0.0);
+        real t = plaIntersect(p, wl, uPlaneGeom[j]);
+        if (t > 0.0 && t < dist) return rvec3(0.0);
     }
 #endif
-    vec3 T = vec3(1.0);
+    rvec3 T = rvec3(1.0);
     for (int i = 0; i < SPHERE_COUNT; ++i) {
         bool own = (i == from);
         if (own && !into) continue;
-        vec4 sph = uSphereGeom[i];
-        vec3 f = p - sph.xyz;
-        float c = dot(f, f) - sph.w * sph.w;
+        rvec4 sph = uSphereGeom[i];
+        rvec3 f = p - sph.xyz;
+        real c = dot(f, f) - sph.w * sph.w;
         if (!own && c > 0.0 && dot(f, wl) > 0.0) continue;  // outside and receding: cannot cross
-        vec2 t = sphIntersect(p, wl, sph, c);
-        float t0 = own ? 0.0 : max(t.x, 0.0);
-        float chord = min(t.y, dist) - t0;
+        rvec2 t = sphIntersect(p, wl, sph, c);
+        real t0 = own ? 0.0 : max(t.x, 0.0);
+        real chord = min(t.y, dist) - t0;
         if (chord <= 0.0 || t.y < 0.0) continue;
 #if HAS_TRANSPARENT
-        float tau = uSphereTau[i];
-        if (tau == 0.0) return vec3(0.0);
+        real tau = uSphereTau[i];
+        if (tau == 0.0) return rvec3(0.0);
 #if HAS_ABSORPTION
-        T *= tau * exp(-uSphereMedium[i].xyz * chord);
+        T *= tau * rexp(-uSphereMedium[i].xyz * chord);
 #else
         T *= tau;
 #endif
-        if (max(T.r, max(T.g, T.b)) == 0.0) return vec3(0.0);
+        if (max(T.r, max(T.g, T.b)) == 0.0) return rvec3(0.0);
 #else
-        return vec3(0.0);
+        return rvec3(0.0);
 #endif
     }
     return T;

@@ -20,33 +20,33 @@ void seedRng(uvec2 pixel) {
 }
 
 // Uniform in [0, 1) with 24 random bits.
-float rand() {
+real rand() {
     gRng = pcgHash(gRng);
-    return float(gRng >> 8) * (1.0 / 16777216.0);
+    return real(gRng >> 8) * (1.0 / 16777216.0);
 }
 
-const float PI = 3.14159265358979;
+const real PI = 3.14159265358979;
 
 // Uniform point in the unit disc (polar map: r = sqrt(u1), phi = 2 pi u2).
-vec2 sampleDisk() {
-    float r = sqrt(rand());
-    float phi = 2.0 * PI * rand();
-    return r * vec2(cos(phi), sin(phi));
+rvec2 sampleDisk() {
+    real r = sqrt(rand());
+    real phi = 2.0 * PI * rand();
+    return r * rvec2(cos(float(phi)), sin(float(phi)));  // no double trigonometry in GLSL
 }
 
 // Orthonormal t, b with n (Duff et al., "Building an Orthonormal Basis, Revisited", JCGT 2017).
-void basis(vec3 n, out vec3 t, out vec3 b) {
-    float s = n.z >= 0.0 ? 1.0 : -1.0;
-    float a = -1.0 / (s + n.z);
-    float c = n.x * n.y * a;
-    t = vec3(1.0 + s * n.x * n.x * a, s * c, -s * n.x);
-    b = vec3(c, s + n.y * n.y * a, -n.y);
+void basis(rvec3 n, out rvec3 t, out rvec3 b) {
+    real s = n.z >= 0.0 ? 1.0 : -1.0;
+    real a = -1.0 / (s + n.z);
+    real c = n.x * n.y * a;
+    t = rvec3(1.0 + s * n.x * n.x * a, s * c, -s * n.x);
+    b = rvec3(c, s + n.y * n.y * a, -n.y);
 }
 
 // Cosine-distributed direction about n (Malley: project a disc sample onto the hemisphere).
-vec3 sampleCosine(vec3 n) {
-    vec2 d = sampleDisk();
-    vec3 t, b;
+rvec3 sampleCosine(rvec3 n) {
+    rvec2 d = sampleDisk();
+    rvec3 t, b;
     basis(n, t, b);
     return normalize(d.x * t + d.y * b + sqrt(max(0.0, 1.0 - dot(d, d))) * n);
 }

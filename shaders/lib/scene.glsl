@@ -17,25 +17,25 @@ uniform int uMaxBounces;
 #define MAX_BOUNCES uMaxBounces
 #endif
 
-uniform vec4 uSphereGeom[SPHERE_CAP];     // centre - camera, radius
-uniform float uSphereC[SPHERE_CAP];       // |camera - centre|^2 - radius^2, float64 on the host
-uniform vec4 uSphereColor[SPHERE_CAP];    // rho, k_r
-uniform vec4 uSphereMedium[SPHERE_CAP];   // sigma_a, eta
-uniform float uSphereTau[SPHERE_CAP];     // transparency
+uniform rvec4 uSphereGeom[SPHERE_CAP];     // centre - camera, radius
+uniform real uSphereC[SPHERE_CAP];       // |camera - centre|^2 - radius^2, float64 on the host
+uniform rvec4 uSphereColor[SPHERE_CAP];    // rho, k_r
+uniform rvec4 uSphereMedium[SPHERE_CAP];   // sigma_a, eta
+uniform real uSphereTau[SPHERE_CAP];     // transparency
 
-uniform vec4 uPlaneGeom[PLANE_CAP];       // unit normal N, w with N.x + w = 0 (camera space)
-uniform vec4 uPlaneColor[PLANE_CAP];      // rho, k_r
-uniform vec4 uPlaneChecker[PLANE_CAP];    // second colour, square size (0: plain)
-uniform vec3 uPlaneTangent[PLANE_CAP];    // checker axis t
-uniform vec3 uPlaneBitangent[PLANE_CAP];  // checker axis b
-uniform vec2 uPlaneUV[PLANE_CAP];         // (u, v) of the camera position
+uniform rvec4 uPlaneGeom[PLANE_CAP];       // unit normal N, w with N.x + w = 0 (camera space)
+uniform rvec4 uPlaneColor[PLANE_CAP];      // rho, k_r
+uniform rvec4 uPlaneChecker[PLANE_CAP];    // second colour, square size (0: plain)
+uniform rvec3 uPlaneTangent[PLANE_CAP];    // checker axis t
+uniform rvec3 uPlaneBitangent[PLANE_CAP];  // checker axis b
+uniform rvec2 uPlaneUV[PLANE_CAP];         // (u, v) of the camera position
 
-uniform vec3 uLightPos[LIGHT_CAP];        // light - camera
-uniform vec3 uLightColor[LIGHT_CAP];
+uniform rvec3 uLightPos[LIGHT_CAP];        // light - camera
+uniform rvec3 uLightColor[LIGHT_CAP];
 
-uniform vec3 uAmbient;
-uniform vec3 uSkyZenith;
-uniform vec3 uSkyHorizon;
+uniform rvec3 uAmbient;
+uniform rvec3 uSkyZenith;
+uniform rvec3 uSkyHorizon;
 
 // Primitive ids: spheres 0..SPHERE_COUNT-1, then planes; NO_PRIM for none.
 const int NO_PRIM = -1;

@@ -10,35 +10,35 @@
 #define VIEW_BOUNCES 4
 #define VIEW_FRESNEL 5
 
-vec3 idColor(int id) {
+rvec3 idColor(int id) {
     uint h = uint(id + 1) * 2654435761u;  // Knuth's multiplicative hash
-    return vec3(float((h >> 8) & 255u), float((h >> 16) & 255u), float((h >> 24) & 255u)) / 255.0;
+    return rvec3(real((h >> 8) & 255u), real((h >> 16) & 255u), real((h >> 24) & 255u)) / 255.0;
 }
 
-vec3 heat(float x) {
+rvec3 heat(real x) {
     x = clamp(x, 0.0, 1.0);
-    return clamp(vec3(1.5 * x, 1.5 * x - 0.5, 3.0 * x - 2.0) + vec3(0.0, 0.0, 0.3 * (1.0 - x)), 0.0, 1.0);
+    return clamp(rvec3(1.5 * x, 1.5 * x - 0.5, 3.0 * x - 2.0) + rvec3(0.0, 0.0, 0.3 * (1.0 - x)), 0.0, 1.0);
 }
 
-vec4 debugView(vec3 ro, vec3 rd) {
+rvec4 debugView(rvec3 ro, rvec3 rd) {
 #if VIEW == VIEW_BOUNCES
     radiance(ro, rd);
-    return vec4(heat(float(gMaxDepth + 1) / float(MAX_BOUNCES + 1)), float(gMaxDepth));
+    return rvec4(heat(real(gMaxDepth + 1) / real(MAX_BOUNCES + 1)), real(gMaxDepth));
 #else
     Hit h = closestHit(ro, rd, NO_PRIM, false, true);
-    if (h.id == NO_PRIM) return vec4(0.0, 0.0, 0.0, VIEW == VIEW_FRESNEL ? 0.0 : -1.0);
+    if (h.id == NO_PRIM) return rvec4(0.0, 0.0, 0.0, VIEW == VIEW_FRESNEL ? 0.0 : -1.0);
     Surface s = surfaceAt(h, ro, rd);
 #if VIEW == VIEW_NORMALS
-    return vec4(0.5 * s.n + 0.5, 1.0);
+    return rvec4(0.5 * s.n + 0.5, 1.0);
 #elif VIEW == VIEW_ID
     int sceneId = isSphere(h.id) ? h.id : h.id - SPHERE_CAP + SPHERE_COUNT;  // scene order: spheres, then planes
-    return vec4(idColor(sceneId), float(sceneId));
+    return rvec4(idColor(sceneId), real(sceneId));
 #elif VIEW == VIEW_DISTANCE
-    return vec4(vec3(1.0 / (1.0 + 0.1 * h.t)), h.t);
+    return rvec4(rvec3(1.0 / (1.0 + 0.1 * h.t)), h.t);
 #else
-    float dn = dot(rd, s.n);
-    float f = s.tau > 0.0 ? frDielectric(-dn, s.eta) : (s.kr > 0.0 ? frSchlick(s.kr, abs(dn)) : 0.0);
-    return vec4(vec3(f), f);
+    real dn = dot(rd, s.n);
+    real f = s.tau > 0.0 ? frDielectric(-dn, s.eta) : (s.kr > 0.0 ? frSchlick(s.kr, abs(dn)) : 0.0);
+    return rvec4(rvec3(f), f);
 #endif
 #endif
 }

@@ -1,0 +1,51 @@
+"""The float64 shader variant (GLSL 4.00 doubles): it compiles for every view and, where float32 is
+only close to the float64 reference, it matches it to the float32 rounding of the output."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from raytracer import bench_scenes as bs
+from raytracer import reference
+from raytracer.shader_source import VIEWS
+from tests.stability_cases import CASES
+
+pytestmark = pytest.mark.gl
+
+
+@pytest.mark.parametrize(
+    "name,scene",
+    [("default", bs.with_size(bs.default_scene(), 160, 100)), ("small far sphere", CASES[0].scene),
+     ("far from origin", CASES[6].scene)],
+    ids=["default", "small-far-sphere", "far-from-origin"],
+)  # fmt: skip
+def test_double_shader_matches_the_float64_reference(gl, name, scene):
+    from raytracer.camera import FlyCamera
+    from raytracer.renderer import Renderer
+
+    ref = reference.render_reference(scene)
+    images = {}
+    for double in (False, True):
+        r = Renderer(scene, double=double, prune=False)
+        try:
+            images[double] = r.render(FlyCamera.from_scene(scene.camera), scene.lights_at(0.0),
+                                      scene.render.width, scene.render.height)  # fmt: skip
+        finally:
+            r.delete()
+    err64, err32 = np.abs(images[True] - ref), np.abs(images[False] - ref)
+    assert err64.max() < 1e-6, err64.max()  # float32 output rounding of values up to ~1
+    assert err64.mean() <= err32.mean()
+
+
+@pytest.mark.parametrize("general", [False, True], ids=["specialised", "general"])
+def test_double_variant_compiles_for_every_view(gl, general):
+    from raytracer.renderer import Renderer
+
+    r = Renderer(bs.full_featured(), double=True, general=general)
+    try:
+        for view in VIEWS:
+            r.set_view(view)
+            assert r.tracer.config.double
+    finally:
+        r.delete()
