@@ -1,0 +1,66 @@
+"""Error against run time: the report tool end to end, the Monte Carlo error slope and the
+truncation error of max_bounces against what the model predicts."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from raytracer.scene_loader import parse_scene
+
+ROOT = Path(__file__).resolve().parent.parent
+pytestmark = pytest.mark.gl
+
+
+def test_report_writes_csv_markdown_and_plot(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text('[render]\nmax_bounces = 2\n[[sphere]]\nposition = [0, 1, 0]\nradius = 1\ntransparency = 1\n'
+                     '[[light]]\nposition = [2, 4, 3]\nradius = 0.5\n[[plane]]\nposition = [0, 0, 0]\n')  # fmt: skip
+    out = tmp_path / "rep"
+    r = subprocess.run([sys.executable, "-m", "raytracer.report", "--scene", str(scene), "--out", str(out),
+                        "--width", "32", "--height", "24", "--max-spp", "2", "--reference-spp", "8",
+                        "--frames", "1"], cwd=ROOT, capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader(open(out / "report.csv")))
+    knobs = {row["knob"] for row in rows}
+    assert knobs == {"max_bounces", "spp", "precision", "cpu reference"}
+    assert [int(row["max_bounces"]) for row in rows if row["knob"] == "max_bounces"] == [0, 1, 2]
+    assert {row["precision"] for row in rows} == {"float32", "float64"}
+    for row in rows:
+        assert float(row["wall_ms"]) > 0 and np.isfinite(float(row["rmse"])) and float(row["flip"]) >= 0
+    assert "Converged reference: float64 CPU reference" in (out / "report.md").read_text()
+    assert (out / "error_vs_time.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_monte_carlo_error_falls_as_one_over_root_spp(render_gpu):
+    s = parse_scene({
+        "camera": {"position": [0, 2, 3], "pitch": -35}, "render": {"width": 48, "height": 32, "max_bounces": 1},
+        "sphere": [{"position": [0, 0.6, 0], "radius": 0.6}], "plane": [{"position": [0, 0, 0]}],
+        "light": [{"position": [0.5, 3, 0.5], "radius": 1.2}],
+    })  # fmt: skip
+    converged = render_gpu(s, spp=2048, seed=99, jitter=False).astype(float)
+    spps = np.array([1, 4, 16, 64])
+    rmse = [np.sqrt(np.mean((render_gpu(s, spp=int(n), seed=1, jitter=False) - converged) ** 2)) for n in spps]
+    slope = np.polyfit(np.log(spps), np.log(rmse), 1)[0]
+    assert -0.6 < slope < -0.4, (slope, rmse)
+
+
+def test_truncation_error_falls_with_max_bounces_as_the_model_predicts(render_gpu):
+    # Clear glass in a uniform sky, seen head-on: the path still inside the sphere at depth m has weight
+    # (1 - F) F^(m-1) with F = ((eta - 1)/(eta + 1))^2, and the model drops it: L_m = S (1 - (1 - F) F^(m-1)).
+    sky, eta = 0.8, 1.5
+    F = ((eta - 1) / (eta + 1)) ** 2
+    for m in range(0, 7):
+        s = parse_scene({
+            "camera": {"position": [0, 0, 4], "fov": 10}, "sky": {"zenith": [sky] * 3, "horizon": [sky] * 3},
+            "render": {"width": 5, "height": 5, "max_bounces": m, "ambient": 0.0},
+            "sphere": [{"position": [0, 0, 0], "radius": 1, "transparency": 1, "ior": eta}],
+        })  # fmt: skip
+        centre = render_gpu(s, prune=False)[2, 2, 0]
+        predicted = 0.0 if m == 0 else sky * (1 - (1 - F) * F ** (m - 1))
+        assert centre == pytest.approx(predicted, abs=2e-6), m
