@@ -7,6 +7,20 @@ The ray tree L = (1-tau)(1-k) local + [(1-tau)k + tau F] L_r + tau(1-F) L_t is l
 L_t, so it is evaluated as a stack of ray batches, each ray carrying the RGB weight of its path
 and the pixel it belongs to; every local term and every sky hit is scatter-added as
 weight * contribution into the image.  Only rays of exactly zero weight are pruned.
+
+Monte Carlo options (docs/model.md, "Sampling"): jittered pixel samples (`spp > 1`), spherical
+lights (`Light.radius > 0`, a point on the disc the light presents to P per evaluation) and
+one-bounce diffuse indirect light (`Render.indirect`).  With all three off no random number is
+drawn and every float operation is the deterministic model's, so the image is bit-for-bit the
+same as without them.
+
+Random numbers: each (seed, sample, stream, chunk) gets its own `np.random.default_rng` seeded
+with `SeedSequence([seed, sample, stream, chunk])`; stream 0 is the pixel jitter of one sample
+(drawn for the whole image at once, chunk 0), stream 1 the light / indirect sampling of one
+chunk of CHUNK rays, consumed in the fixed order the ray tree is walked.  So the same call gives
+the same image; a different CHUNK gives a different (equally valid) sample of a stochastic image,
+while deterministic images do not depend on CHUNK at all.  `trace_rays` is sample 0, so a
+`render_reference(spp=1)` equals `trace_rays` of the pixel-centre rays with the same seed.
 """
 
 from __future__ import annotations
@@ -22,6 +36,8 @@ ArrayLike = np.ndarray | float
 
 CHUNK = 65536  # primary rays traced together; bounds memory at any resolution
 NO_PRIMITIVE = -1  # `source` of a primary ray: no surface to ignore
+STREAM_JITTER = 0  # random stream of the sub-pixel offsets of one sample
+STREAM_TRACE = 1  # random stream of the light-disc and indirect directions of one chunk
 
 
 # --------------------------------------------------------------------------- vector helpers
@@ -34,6 +50,22 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _normalize(v: np.ndarray) -> np.ndarray:
     return v / np.sqrt(_dot(v, v))[..., None]
+
+
+def _onb(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors (b1, b2) with (b1, b2, n) orthonormal, rows of unit n (Duff et al. 2017)."""
+    x, y, z = n[:, 0], n[:, 1], n[:, 2]
+    sign = np.where(z >= 0.0, 1.0, -1.0)
+    a = -1.0 / (sign + z)
+    b = x * y * a
+    b1 = np.stack([1.0 + sign * x * x * a, sign * b, -sign * x], axis=1)
+    b2 = np.stack([b, sign + y * y * a, -y], axis=1)
+    return b1, b2
+
+
+def _rng(seed: int, sample: int, stream: int, chunk: int) -> np.random.Generator:
+    """The generator of one (seed, sample, stream, chunk); see the module docstring."""
+    return np.random.default_rng(np.random.SeedSequence([seed, sample, stream, chunk]))
 
 
 # --------------------------------------------------------------------------- physics (pbrt names)
@@ -161,6 +193,20 @@ def primary_rays(camera: Camera, width: int, height: int) -> np.ndarray:
     return _normalize(d).reshape(-1, 3)
 
 
+def jittered_rays(camera: Camera, width: int, height: int, xi: np.ndarray) -> np.ndarray:
+    """Unit directions (H*W, 3) through (i + xi_1, j + xi_2) of each pixel; xi is (H*W, 2), row-major.
+
+    xi = 0.5 everywhere gives the pixel centres of `primary_rays` (the same float operations).
+    """
+    f, r, u = camera_basis(camera)
+    focal = math.tan(math.radians(camera.fov) / 2.0)
+    i = np.tile(np.arange(width), height)
+    j = np.repeat(np.arange(height), width)
+    x = (2.0 * (i + xi[:, 0]) / width - 1.0) * (width / height) * focal
+    y = (1.0 - 2.0 * (j + xi[:, 1]) / height) * focal
+    return _normalize(f + x[:, None] * r + y[:, None] * u)
+
+
 # --------------------------------------------------------------------------- scene as arrays
 
 
@@ -188,10 +234,12 @@ class _World:
     p_kr: np.ndarray  # (P,)
     light_pos: np.ndarray  # (L, 3)
     light_color: np.ndarray  # (L, 3)
+    light_radius: np.ndarray  # (L,), 0 = point light
     ambient: np.ndarray
     zenith: np.ndarray
     horizon: np.ndarray
     max_bounces: int
+    indirect: bool
 
     @property
     def n_spheres(self) -> int:
@@ -200,6 +248,11 @@ class _World:
     @property
     def n_planes(self) -> int:
         return len(self.p_kr)
+
+    @property
+    def stochastic(self) -> bool:
+        """Whether tracing draws random numbers (spherical lights or indirect light)."""
+        return self.indirect or bool(np.any(self.light_radius > 0.0))
 
 
 def _rows(values: list, width: int = 3) -> np.ndarray:
@@ -227,10 +280,12 @@ def _world(scene: Scene, time: float) -> _World:
         p_kr=np.array([p.reflectivity for p in pl], float),
         light_pos=_rows(list(scene.lights_at(time))),
         light_color=_rows([light.color for light in scene.lights]),
+        light_radius=np.array([light.radius for light in scene.lights], float),
         ambient=np.array(scene.render.ambient, float),
         zenith=np.array(scene.sky.zenith, float),
         horizon=np.array(scene.sky.horizon, float),
         max_bounces=scene.render.max_bounces,
+        indirect=bool(scene.render.indirect),
     )
 
 
@@ -365,11 +420,28 @@ def _transmittance(
     return trans
 
 
-def _local(w: _World, h: _Hit) -> np.ndarray:
-    """local = rho ⊙ (ambient + Σ_l T_l color_l max(0, n_f.ω_l)), no distance fall-off."""
+def _disc_points(center: np.ndarray, radius: float, p: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Per row of p, a point uniform on the disc (centre, radius) perpendicular to centre - p."""
+    with np.errstate(invalid="ignore", divide="ignore"):  # p at the centre: NaN, i.e. unlit
+        axis = _normalize(center - p)
+        b1, b2 = _onb(axis)
+    xi = rng.random((len(p), 2))
+    r = radius * np.sqrt(xi[:, 0])
+    phi = 2.0 * math.pi * xi[:, 1]
+    return center + (r * np.cos(phi))[:, None] * b1 + (r * np.sin(phi))[:, None] * b2
+
+
+def _local(w: _World, h: _Hit, rng: np.random.Generator | None = None, indirect: bool = False) -> np.ndarray:
+    """local = rho ⊙ (ambient + Σ_l T_l color_l max(0, n_f.ω_l) [+ L_1]), no distance fall-off.
+
+    A light of radius R > 0 is evaluated toward a point q uniform on its disc (one per row); with
+    `indirect` the irradiance gains L_1 along one cosine-distributed direction about n_f.
+    """
     n_f = np.where((h.d_dot_n < 0.0)[:, None], h.normal, -h.normal)
     light = np.broadcast_to(w.ambient, h.point.shape).copy()
-    for pos, color in zip(w.light_pos, w.light_color):
+    for pos, color, radius in zip(w.light_pos, w.light_color, w.light_radius, strict=True):
+        if radius > 0.0:
+            pos = _disc_points(pos, float(radius), h.point, rng)  # type: ignore[arg-type]
         to_light = pos - h.point
         dist = np.sqrt(_dot(to_light, to_light))
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -379,7 +451,38 @@ def _local(w: _World, h: _Hit) -> np.ndarray:
         inward = _dot(h.normal[lit], omega[lit]) < 0.0
         trans = _transmittance(w, h.point[lit], omega[lit], dist[lit], h.prim[lit], inward)
         light[lit] += trans * color * cos[lit][:, None]
+    if indirect:
+        light += _indirect(w, h, n_f, rng)  # type: ignore[arg-type]
     return h.color * light
+
+
+def _indirect(w: _World, h: _Hit, n_f: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """L_1(P, ω), ω cosine-distributed about n_f: sky(ω) on a miss, else the local term (no indirect)
+    of the surface hit, times exp(-σ t) if that is a sphere seen from inside.
+
+    ω is on the n_f side, so the ray goes into P's own sphere exactly when P was hit from inside
+    (same-primitive rule, as for the reflected ray).
+    """
+    n = len(h.t)
+    xi = rng.random((n, 2))
+    b1, b2 = _onb(n_f)
+    r = np.sqrt(xi[:, 0])
+    phi = 2.0 * math.pi * xi[:, 1]
+    z = np.sqrt(1.0 - xi[:, 0])  # > 0: xi in [0, 1)
+    omega = _normalize((r * np.cos(phi))[:, None] * b1 + (r * np.sin(phi))[:, None] * b2 + z[:, None] * n_f)
+    into = h.is_sphere & (h.d_dot_n > 0.0)
+    b = _Batch(h.point, omega, np.ones((n, 3)), np.arange(n), 0, h.prim, into)
+    prim, t = _nearest_hit(w, b)
+    miss = prim == NO_PRIMITIVE
+    out = np.empty((n, 3))
+    out[miss] = _sky(w, omega[miss])
+    hit = ~miss
+    if hit.any():
+        hh = _surface(w, b.take(hit), prim[hit], t[hit])
+        from_inside = hh.is_sphere & (hh.d_dot_n > 0.0)
+        atten = np.where(from_inside[:, None], beer_lambert(hh.sigma, hh.t[:, None]), 1.0)
+        out[hit] = atten * _local(w, hh, rng, indirect=False)
+    return out
 
 
 # --------------------------------------------------------------------------- recursion
@@ -414,7 +517,7 @@ def _children(h: _Hit, b: _Batch, weight: np.ndarray, w_r: np.ndarray, w_t: np.n
     return reflected + refracted
 
 
-def _shade(w: _World, b: _Batch, image: np.ndarray) -> list[_Batch]:
+def _shade(w: _World, b: _Batch, image: np.ndarray, rng: np.random.Generator | None) -> list[_Batch]:
     """Add this batch's sky and local contributions to `image`; return the batches it spawns."""
     prim, t = _nearest_hit(w, b)
     miss = prim == NO_PRIMITIVE
@@ -429,7 +532,7 @@ def _shade(w: _World, b: _Batch, image: np.ndarray) -> list[_Batch]:
     lw = weight * w_local[:, None]
     shaded = np.any(lw != 0.0, axis=1)
     if shaded.any():
-        np.add.at(image, b.pixel[shaded], lw[shaded] * _local(w, _take_hit(h, shaded)))
+        np.add.at(image, b.pixel[shaded], lw[shaded] * _local(w, _take_hit(h, shaded), rng, w.indirect))
     if b.depth >= w.max_bounces:
         return []  # depth max_bounces keeps only its local term
     return _children(h, b, weight, w_r, w_t)
@@ -439,7 +542,9 @@ def _take_hit(h: _Hit, mask: np.ndarray) -> _Hit:
     return _Hit(**{name: getattr(h, name)[mask] for name in h.__dataclass_fields__})
 
 
-def _trace(w: _World, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
+def _trace(
+    w: _World, origins: np.ndarray, directions: np.ndarray, rng: np.random.Generator | None = None
+) -> np.ndarray:
     """Radiance (N, 3) of unit rays; the tree is walked depth-first so at most 2 batches per depth wait."""
     n = len(origins)
     image = np.zeros((n, 3))
@@ -447,31 +552,66 @@ def _trace(w: _World, origins: np.ndarray, directions: np.ndarray) -> np.ndarray
         _Batch(origins, directions, np.ones((n, 3)), np.arange(n), 0, np.full(n, NO_PRIMITIVE), np.zeros(n, bool))
     ]
     while stack:
-        stack.extend(_shade(w, stack.pop(), image))
+        stack.extend(_shade(w, stack.pop(), image, rng))
     return image
 
 
 # --------------------------------------------------------------------------- public entry points
 
 
-def trace_rays(scene: Scene, origins: np.ndarray, directions: np.ndarray, time: float = 0.0) -> np.ndarray:
-    """Linear radiance (N, 3) along rays O + t d (directions are normalised here), lights at `time`."""
-    o = np.asarray(origins, float).reshape(-1, 3)
-    d = _normalize(np.asarray(directions, float).reshape(-1, 3))
-    o = np.broadcast_to(o, d.shape)
-    w = _world(scene, time)
+def _check_seed(seed: int) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, not {seed!r}")
+    return int(seed)
+
+
+def _trace_chunks(w: _World, o: np.ndarray, d: np.ndarray, seed: int, sample: int) -> np.ndarray:
+    """Radiance (N, 3) of unit rays in chunks of CHUNK, chunk c drawing from (seed, sample, TRACE, c)."""
     out = np.empty_like(d)
-    for start in range(0, len(d), CHUNK):
-        out[start : start + CHUNK] = _trace(w, o[start : start + CHUNK], d[start : start + CHUNK])
+    for c, start in enumerate(range(0, len(d), CHUNK)):
+        rng = _rng(seed, sample, STREAM_TRACE, c) if w.stochastic else None
+        out[start : start + CHUNK] = _trace(w, o[start : start + CHUNK], d[start : start + CHUNK], rng)
     return out
 
 
-def render_reference(scene: Scene, time: float = 0.0) -> np.ndarray:
-    """The image (H, W, 3), float64 linear radiance, row 0 = top, per docs/model.md."""
+def trace_rays(
+    scene: Scene, origins: np.ndarray, directions: np.ndarray, time: float = 0.0, seed: int = 0
+) -> np.ndarray:
+    """Linear radiance (N, 3) along rays O + t d (directions are normalised here), lights at `time`.
+
+    Spherical lights and indirect light are sampled once per evaluation from `seed` (sample 0 of
+    the module docstring's scheme); without them the result does not depend on the seed.
+    """
+    seed = _check_seed(seed)
+    o = np.asarray(origins, float).reshape(-1, 3)
+    d = _normalize(np.asarray(directions, float).reshape(-1, 3))
+    o = np.broadcast_to(o, d.shape)
+    return _trace_chunks(_world(scene, time), o, d, seed, 0)
+
+
+def render_reference(scene: Scene, time: float = 0.0, spp: int = 1, seed: int = 0) -> np.ndarray:
+    """The image (H, W, 3), float64 linear radiance, row 0 = top, per docs/model.md.
+
+    spp == 1: one ray through each pixel centre (still sampling spherical lights and indirect
+    light, if the scene has them).  spp > 1: the mean of spp passes, pass s through the jittered
+    points (i + xi_1, j + xi_2), xi uniform in [0, 1)^2 from (seed, s, JITTER, 0).
+    """
+    if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)) or spp < 1:
+        raise ValueError(f"spp must be a positive integer, not {spp!r}")
+    seed = _check_seed(seed)
     width, height = scene.render.width, scene.render.height
-    d = primary_rays(scene.camera, width, height)
-    o = np.broadcast_to(np.asarray(scene.camera.position, float), d.shape)
-    return trace_rays(scene, o, d, time).reshape(height, width, 3)
+    w = _world(scene, time)
+    if spp == 1:
+        d = _normalize(primary_rays(scene.camera, width, height))  # normalised again, as trace_rays does
+        o = np.broadcast_to(np.asarray(scene.camera.position, float), d.shape)
+        return _trace_chunks(w, o, d, seed, 0).reshape(height, width, 3)
+    total = np.zeros((height * width, 3))
+    for s in range(int(spp)):
+        xi = _rng(seed, s, STREAM_JITTER, 0).random((height * width, 2))
+        d = _normalize(jittered_rays(scene.camera, width, height, xi))
+        o = np.broadcast_to(np.asarray(scene.camera.position, float), d.shape)
+        total += _trace_chunks(w, o, d, seed, s)
+    return (total / spp).reshape(height, width, 3)
 
 
 def primary_hits(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
