@@ -76,6 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="debug view: shaded (default), normals, id, distance, bounces, fresnel")  # fmt: skip
     p.add_argument("--naive-intersect", action="store_true",
                    help="debug: the textbook ray/sphere quadratic instead of the stable form (docs/stability.md)")  # fmt: skip
+    p.add_argument("--spp", type=_int_in(1, 1 << 16), default=1,
+                   help="headless: samples per pixel (jittered when > 1; docs/model.md, 'Sampling')")  # fmt: skip
+    p.add_argument("--seed", type=_int_in(0, 2**32 - 1), default=0, help="seed of the Monte Carlo samples")
     p.add_argument("--frames", type=_int_in(1, 10**9), help="window: quit after this many frames")
     return p
 
@@ -92,7 +95,7 @@ def render_headless(args: argparse.Namespace, scene) -> None:
         if args.view != "shaded" or args.naive_intersect or args.general_shader:
             raise UserError("--renderer reference: --view, --naive-intersect and --general-shader are GPU-only")
 
-        image = render_reference(scene, time=args.time)
+        image = render_reference(scene, time=args.time, spp=args.spp, seed=args.seed)
     else:
         from .camera import FlyCamera
         from .gl_context import HeadlessContext, load_gl
@@ -104,7 +107,8 @@ def render_headless(args: argparse.Namespace, scene) -> None:
             renderer = Renderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect,
                                 view=args.view)  # fmt: skip
             camera = FlyCamera.from_scene(scene.camera)
-            image = renderer.render(camera, scene.lights_at(args.time), scene.render.width, scene.render.height)
+            image = renderer.render(camera, scene.lights_at(args.time), scene.render.width, scene.render.height,
+                                    spp=args.spp, seed=args.seed)  # fmt: skip
             renderer.delete()
     write_image(args.output, np.asarray(image, dtype=np.float32))
 
