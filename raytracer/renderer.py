@@ -82,6 +82,83 @@ class RenderTarget:
         GL.glDeleteTextures(1, [self.texture])
 
 
+class BufferTexture:
+    """A buffer texture (GL 3.1) of RGBA32F texels, read in GLSL with texelFetch(samplerBuffer, i)."""
+
+    def __init__(self, texels: np.ndarray, dynamic: bool = False) -> None:
+        data = np.ascontiguousarray(texels, dtype=np.float32).reshape(-1, 4)
+        self.size = len(data)
+        self.buffer = GL.glGenBuffers(1)
+        GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, self.buffer)
+        GL.glBufferData(GL.GL_TEXTURE_BUFFER, data.nbytes, data, GL.GL_DYNAMIC_DRAW if dynamic else GL.GL_STATIC_DRAW)
+        self.texture = GL.glGenTextures(1)
+        GL.glBindTexture(GL.GL_TEXTURE_BUFFER, self.texture)
+        GL.glTexBuffer(GL.GL_TEXTURE_BUFFER, GL.GL_RGBA32F, self.buffer)
+        GL.glBindTexture(GL.GL_TEXTURE_BUFFER, 0)
+        GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, 0)
+
+    def update(self, texels: np.ndarray) -> None:
+        data = np.ascontiguousarray(texels, dtype=np.float32).reshape(-1, 4)
+        GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, self.buffer)
+        GL.glBufferSubData(GL.GL_TEXTURE_BUFFER, 0, data.nbytes, data)
+        GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, 0)
+
+    def bind(self, unit: int) -> None:
+        GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
+        GL.glBindTexture(GL.GL_TEXTURE_BUFFER, self.texture)
+        GL.glActiveTexture(GL.GL_TEXTURE0)
+
+    def delete(self) -> None:
+        GL.glDeleteTextures(1, [self.texture])
+        GL.glDeleteBuffers(1, [self.buffer])
+
+
+class SphereBuffers:
+    """Spheres in BVH order for the USE_BVH shader: nodes and materials once, positions per frame."""
+
+    UNITS = {"uBvhNodes": 1, "uSphereFrame": 2, "uSphereMaterial": 3}
+
+    def __init__(self, scene: Scene, arrays: SceneArrays) -> None:
+        from .bvh import build_bvh
+
+        self.bvh = build_bvh(arrays.sphere_centres, arrays.sphere_radii)
+        order = self.bvh.order
+        self.centres, self.radii = arrays.sphere_centres[order], arrays.sphere_radii[order]
+        sp = [scene.spheres[i] for i in order]
+        material = np.stack([
+            np.array([(*o.color, o.reflectivity) for o in sp]),
+            np.array([(*o.absorption, o.ior) for o in sp]),
+            np.column_stack([[o.transparency for o in sp], order, np.zeros((len(sp), 2))]),
+        ], axis=1)  # fmt: skip
+        self.nodes = BufferTexture(self.bvh.texels())
+        self.material = BufferTexture(material)
+        self.frame = BufferTexture(np.zeros((2 * len(sp), 4)), dynamic=True)
+        extent = float(np.abs(np.concatenate([self.bvh.lo, self.bvh.hi])).max())
+        self._extent = extent
+
+    def upload(self, origin: np.ndarray, camera: np.ndarray) -> tuple[np.ndarray, float]:
+        """Per-frame positions relative to `origin`; returns uFrameToBvh and uBoxSlack."""
+        rel = self.centres - origin
+        dist = np.linalg.norm(self.centres - camera, axis=1)
+        c = (dist - self.radii) * (dist + self.radii)  # |f|^2 - r^2 without cancellation
+        texels = np.zeros((len(self.radii), 2, 4))
+        texels[:, 0, :3], texels[:, 0, 3], texels[:, 1, 0] = rel, self.radii, c
+        self.frame.update(texels)
+        offset = origin - self.bvh.origin
+        # float32 rounding of the ray origin in the BVH frame, with a wide margin (2^-18 relative)
+        slack = 2.0**-18 * (float(np.abs(offset).max()) + self._extent)
+        return offset, slack
+
+    def bind(self) -> None:
+        self.nodes.bind(1)
+        self.frame.bind(2)
+        self.material.bind(3)
+
+    def delete(self) -> None:
+        for b in (self.nodes, self.material, self.frame):
+            b.delete()
+
+
 @dataclass(frozen=True)
 class Sampling:
     """Which Monte Carlo sample a pass draws: its index (for the RNG and the running mean), the seed,
@@ -122,21 +199,26 @@ ALL_UNIFORMS = [
     "uSphereGeom", "uSphereC", "uSphereColor", "uSphereMedium", "uSphereTau",
     "uPlaneGeom", "uPlaneColor", "uPlaneChecker", "uPlaneTangent", "uPlaneBitangent", "uPlaneUV",
     "uLightPos", "uLightColor", "uLightRadius", "uIndirect", "uSeed", "uSample", "uJitter",
+    "uBvhNodes", "uSphereFrame", "uSphereMaterial", "uFrameToBvh", "uBoxSlack",
 ]  # fmt: skip
 
 
 def _required_uniforms(config: ShaderConfig) -> list[str]:
     """The uniforms this configuration must have; any the compiler removed are reported."""
     camera = ["uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution", "uRayOrigin"]
+    bvh = ["uBvhNodes", "uSphereFrame", "uFrameToBvh", "uBoxSlack"]
     if VIEWS[config.view] != "shaded":  # debug views need the geometry, the rest depends on the view
         geometry = (["uSphereGeom"] + ([] if config.naive_intersect else ["uSphereC"])) if config.spheres else []
+        geometry = bvh if config.bvh and config.spheres else geometry
         return camera + geometry + (["uPlaneGeom"] if config.planes else [])
     names = camera + ["uSkyZenith", "uSkyHorizon", "uJitter"]
     if config.counts_are_uniforms:
-        names += ["uSphereCount", "uPlaneCount", "uLightCount", "uMaxBounces"]
+        names += ["uPlaneCount", "uLightCount", "uMaxBounces"] + ([] if config.bvh else ["uSphereCount"])
     if config.spheres or config.planes:
         names.append("uAmbient")
-    if config.spheres:
+    if config.spheres and config.bvh:
+        names += [*bvh, "uSphereMaterial"]
+    elif config.spheres:
         names += ["uSphereGeom", "uSphereColor", "uSphereTau"]
         names += [] if config.naive_intersect else ["uSphereC"]
         names += ["uSphereMedium"] if config.transparent else []
@@ -187,6 +269,11 @@ class RayTracer:
         self.quad = quad
         self.program = link_program(assemble("fullscreen.vert"), ray_tracer_source(config))
         self.uniforms = Uniforms(self.program, ALL_UNIFORMS, "raytrace.frag", required=_required_uniforms(config))
+        self.spheres: SphereBuffers | None = None
+        GL.glUseProgram(self.program)
+        for name, unit in SphereBuffers.UNITS.items():
+            self._set(name, GL.glUniform1i, unit)
+        GL.glUseProgram(0)
         self.set_scene(scene)
 
     def _set(self, name: str, setter, *args) -> None:
@@ -216,6 +303,11 @@ class RayTracer:
         self.scene = scene
         self.arrays = SceneArrays.of(scene)
         s, p = scene.spheres, scene.planes
+        if self.spheres is not None:
+            self.spheres.delete()
+            self.spheres = None
+        if self.config.bvh and s:
+            self.spheres = SphereBuffers(scene, self.arrays)
         GL.glUseProgram(self.program)
         self._vec4s("uSphereColor", np.array([(*o.color, o.reflectivity) for o in s]).reshape(-1, 4))
         self._vec4s("uSphereMedium", np.array([(*o.absorption, o.ior) for o in s]).reshape(-1, 4))
@@ -253,7 +345,11 @@ class RayTracer:
         self._vec3s("uCamUp", u)
         self._floats("uTanHalfFov", [camera.tan_half_fov])
         self._reals("uResolution", [width, height], 2)
-        if len(a.sphere_radii):
+        if self.spheres is not None:
+            offset, slack = self.spheres.upload(origin, cam)
+            self._set("uFrameToBvh", GL.glUniform3f, *offset)
+            self._set("uBoxSlack", GL.glUniform1f, slack)
+        elif len(a.sphere_radii):
             rel = a.sphere_centres - origin
             dist = np.linalg.norm(a.sphere_centres - cam, axis=1)
             self._vec4s("uSphereGeom", np.column_stack([rel, a.sphere_radii]))
@@ -281,6 +377,8 @@ class RayTracer:
         self._set("uSeed", GL.glUniform1ui, s.seed & 0xFFFFFFFF)
         self._set("uSample", GL.glUniform1ui, s.index & 0xFFFFFFFF)
         self._set("uJitter", GL.glUniform1i, int(s.jitter))
+        if self.spheres is not None:
+            self.spheres.bind()
         if s.index > 0:
             GL.glEnable(GL.GL_BLEND)
             GL.glBlendColor(0.0, 0.0, 0.0, 1.0 / (s.index + 1))
@@ -291,6 +389,8 @@ class RayTracer:
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
 
     def delete(self) -> None:
+        if self.spheres is not None:
+            self.spheres.delete()
         GL.glDeleteProgram(self.program)
 
 

@@ -85,6 +85,8 @@ def assemble(
     return Source("\n".join(expand(root)) + "\n", tuple(files))
 
 
+BVH_MIN_SPHERES = 32  # more spheres than this: traverse a BVH instead of testing every sphere
+MAX_ARRAY_SPHERES = 256  # spheres that fit the uniform arrays (the float64 variant's limit)
 VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel")  # index = VIEW define in views.glsl
 
 
@@ -107,6 +109,7 @@ class ShaderConfig:
     area_lights: bool = True
     indirect: bool = True
     double: bool = False  # float64 arithmetic (GLSL 4.00 doubles)
+    bvh: bool = False  # spheres in buffer textures, traversed through a BVH
     counts_are_uniforms: bool = False
     naive_intersect: bool = False
     view: int = 0  # index into VIEWS
@@ -128,14 +131,15 @@ class ShaderConfig:
             naive_intersect=naive_intersect,
             view=view,
             double=double,
+            bvh=len(s) > BVH_MIN_SPHERES and not double,
         )
 
     @classmethod
     def general(cls, naive_intersect: bool = False, view: int = 0, double: bool = False) -> ShaderConfig:
         from .scene_loader import MAX_BOUNCES, MAX_LIGHTS, MAX_PLANES, MAX_SPHERES
 
-        return cls(MAX_SPHERES, MAX_PLANES, MAX_LIGHTS, MAX_BOUNCES, counts_are_uniforms=True,
-                   naive_intersect=naive_intersect, view=view, double=double)  # fmt: skip
+        return cls(MAX_SPHERES if not double else MAX_ARRAY_SPHERES, MAX_PLANES, MAX_LIGHTS, MAX_BOUNCES, counts_are_uniforms=True,
+                   naive_intersect=naive_intersect, view=view, double=double, bvh=not double)  # fmt: skip
 
     def defines(self) -> dict[str, int]:
         counts = {
@@ -156,6 +160,7 @@ class ShaderConfig:
         d["NAIVE_INTERSECT"] = int(self.naive_intersect)
         d["VIEW"] = self.view
         d["DOUBLE_PRECISION"] = int(self.double)
+        d["USE_BVH"] = int(self.bvh)
         if not self.counts_are_uniforms:
             d.update({f"{key}_COUNT": n for key, n in counts.items()})
             d["MAX_BOUNCES"] = self.max_bounces

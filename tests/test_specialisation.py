@@ -22,14 +22,14 @@ def test_specialised_equals_general(render_gpu, kind):
 
 
 @pytest.mark.parametrize(
-    "kind,absent",
+    "kind,absent,general_has",
     [
-        ("spheres only", ["uPlaneGeom", "uLightPos", "uLightColor"]),  # no plane tests, no shadow rays
-        ("no glass", ["uSphereMedium"]),  # no refraction, Fresnel or Beer-Lambert
-        ("no plane", ["uPlaneGeom", "uPlaneChecker"]),
+        ("spheres only", ["uPlaneGeom", "uLightPos", "uLightColor"], ["uPlaneGeom", "uLightPos", "uLightColor"]),
+        ("no glass", ["uSphereMedium"], ["uSphereMaterial"]),  # no refraction, Fresnel or Beer-Lambert
+        ("no plane", ["uPlaneGeom", "uPlaneChecker"], ["uPlaneGeom", "uPlaneChecker"]),
     ],
 )
-def test_unused_features_are_compiled_out(gl, kind, absent):
+def test_unused_features_are_compiled_out(gl, kind, absent, general_has):
     from OpenGL import GL
 
     from raytracer.renderer import Renderer
@@ -40,9 +40,9 @@ def test_unused_features_are_compiled_out(gl, kind, absent):
             assert GL.glGetUniformLocation(r.tracer.program, name) == -1, f"{name} still in the {kind} shader"
     finally:
         r.delete()
-    general = Renderer(bs.reduced(kind), general=True)
+    general = Renderer(bs.reduced(kind), general=True)  # spheres in the BVH's buffers: uSphereMaterial
     try:
-        for name in absent:
+        for name in general_has:
             assert GL.glGetUniformLocation(general.tracer.program, name) >= 0, f"{name} missing in the general shader"
     finally:
         general.delete()

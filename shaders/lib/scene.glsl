@@ -17,11 +17,29 @@ uniform int uMaxBounces;
 #define MAX_BOUNCES uMaxBounces
 #endif
 
+// Spheres: uniform arrays in small scenes; buffer textures in BVH order with USE_BVH.
+#if USE_BVH
+uniform samplerBuffer uSphereFrame;     // 2 texels per slot, per frame: (centre - camera, radius), (c, 0, 0, 0)
+uniform samplerBuffer uSphereMaterial;  // 4 texels per slot: (rho, k_r), (sigma_a, eta), (tau, scene index, 0, 0)
+rvec4 sphereGeom(int i) { return rvec4(texelFetch(uSphereFrame, 2 * i)); }
+real sphereHostC(int i) { return real(texelFetch(uSphereFrame, 2 * i + 1).x); }
+rvec4 sphereColor(int i) { return rvec4(texelFetch(uSphereMaterial, 3 * i)); }
+rvec4 sphereMedium(int i) { return rvec4(texelFetch(uSphereMaterial, 3 * i + 1)); }
+real sphereTau(int i) { return real(texelFetch(uSphereMaterial, 3 * i + 2).x); }
+int sphereSceneId(int i) { return int(texelFetch(uSphereMaterial, 3 * i + 2).y); }
+#else
 uniform rvec4 uSphereGeom[SPHERE_CAP];     // centre - camera, radius
-uniform real uSphereC[SPHERE_CAP];       // |camera - centre|^2 - radius^2, float64 on the host
+uniform real uSphereC[SPHERE_CAP];         // |camera - centre|^2 - radius^2, float64 on the host
 uniform rvec4 uSphereColor[SPHERE_CAP];    // rho, k_r
 uniform rvec4 uSphereMedium[SPHERE_CAP];   // sigma_a, eta
-uniform real uSphereTau[SPHERE_CAP];     // transparency
+uniform real uSphereTau[SPHERE_CAP];       // transparency
+rvec4 sphereGeom(int i) { return uSphereGeom[i]; }
+real sphereHostC(int i) { return uSphereC[i]; }
+rvec4 sphereColor(int i) { return uSphereColor[i]; }
+rvec4 sphereMedium(int i) { return uSphereMedium[i]; }
+real sphereTau(int i) { return uSphereTau[i]; }
+int sphereSceneId(int i) { return i; }
+#endif
 
 uniform rvec4 uPlaneGeom[PLANE_CAP];       // unit normal N, w with N.x + w = 0 (camera space)
 uniform rvec4 uPlaneColor[PLANE_CAP];      // rho, k_r

@@ -34,14 +34,16 @@ Surface surfaceAt(Hit h, rvec3 ro, rvec3 rd) {
     Surface s;
     rvec3 p = ro + h.t * rd;  // eq. (1)
     if (isSphere(h.id)) {
-        rvec4 sph = uSphereGeom[h.id];
+        rvec4 sph = sphereGeom(h.id);
         s.n = sphNormal(p, sph);
         s.p = sph.xyz + sph.w * s.n;  // re-projected onto the surface
-        s.rho = uSphereColor[h.id].rgb;
-        s.kr = uSphereColor[h.id].w;
-        s.tau = uSphereTau[h.id];
-        s.sigma_a = uSphereMedium[h.id].xyz;
-        s.eta = uSphereMedium[h.id].w;
+        rvec4 color = sphereColor(h.id);
+        rvec4 medium = sphereMedium(h.id);
+        s.rho = color.rgb;
+        s.kr = color.w;
+        s.tau = sphereTau(h.id);
+        s.sigma_a = medium.xyz;
+        s.eta = medium.w;
     }
 #if HAS_PLANES
     else {

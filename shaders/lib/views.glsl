@@ -31,7 +31,7 @@ rvec4 debugView(rvec3 ro, rvec3 rd) {
 #if VIEW == VIEW_NORMALS
     return rvec4(0.5 * s.n + 0.5, 1.0);
 #elif VIEW == VIEW_ID
-    int sceneId = isSphere(h.id) ? h.id : h.id - SPHERE_CAP + SPHERE_COUNT;  // scene order: spheres, then planes
+    int sceneId = isSphere(h.id) ? sphereSceneId(h.id) : h.id - SPHERE_CAP + SPHERE_COUNT;  // spheres, then planes
     return rvec4(idColor(sceneId), real(sceneId));
 #elif VIEW == VIEW_DISTANCE
     return rvec4(rvec3(1.0 / (1.0 + 0.1 * h.t)), h.t);
