@@ -74,6 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--general-shader", action="store_true", help="use the shader with every feature on")
     p.add_argument("--view", choices=VIEWS, default="shaded",
                    help="debug view: shaded (default), normals, id, distance, bounces, fresnel")  # fmt: skip
+    p.add_argument("--double", action="store_true",
+                   help="float64 arithmetic in the shader (GLSL 4.00 doubles; up to 256 spheres)")  # fmt: skip
     p.add_argument("--naive-intersect", action="store_true",
                    help="debug: the textbook ray/sphere quadratic instead of the stable form (docs/stability.md)")  # fmt: skip
     p.add_argument("--spp", type=_int_in(1, 1 << 16), default=1,
@@ -92,8 +94,8 @@ def render_headless(args: argparse.Namespace, scene) -> None:
     if args.renderer == "reference":
         from .reference import render_reference
 
-        if args.view != "shaded" or args.naive_intersect or args.general_shader:
-            raise UserError("--renderer reference: --view, --naive-intersect and --general-shader are GPU-only")
+        if args.view != "shaded" or args.naive_intersect or args.general_shader or args.double:
+            raise UserError("--renderer reference: --view, --naive-intersect, --double and --general-shader are GPU-only")
 
         image = render_reference(scene, time=args.time, spp=args.spp, seed=args.seed)
     else:
@@ -105,7 +107,7 @@ def render_headless(args: argparse.Namespace, scene) -> None:
 
         with HeadlessContext():
             renderer = Renderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect,
-                                view=args.view)  # fmt: skip
+                                view=args.view, double=args.double)  # fmt: skip
             camera = FlyCamera.from_scene(scene.camera)
             image = renderer.render(camera, scene.lights_at(args.time), scene.render.width, scene.render.height,
                                     spp=args.spp, seed=args.seed)  # fmt: skip
@@ -126,7 +128,8 @@ def run_window(args: argparse.Namespace, scene) -> None:
     from .window import Window
 
     window = Window(scene.render.width, scene.render.height, TITLE)
-    renderer = Renderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect, view=args.view)
+    renderer = Renderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect, view=args.view,
+                        double=args.double)  # fmt: skip
     app = Application(scene, window, renderer, start_time=args.time)
     try:
         app.run(max_frames=args.frames)

@@ -14,7 +14,8 @@ from OpenGL import GL
 from .camera import FlyCamera
 from .gl_program import Uniforms, link_program
 from .scene import Scene, Vec3
-from .shader_source import VIEWS, ShaderConfig, assemble, ray_tracer_source
+from .errors import UserError
+from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
 
 _F32 = np.float32
 
@@ -443,6 +444,9 @@ class Renderer:
         self._presenter: Presenter | None = None
 
     def config_for(self, scene: Scene) -> ShaderConfig:
+        if self.double and len(scene.spheres) > MAX_ARRAY_SPHERES:
+            raise UserError(f"{scene.source}: --double: the float64 shader holds at most {MAX_ARRAY_SPHERES} "
+                            f"spheres, the scene has {len(scene.spheres)}")  # fmt: skip
         if self.general:
             return ShaderConfig.general(self.naive_intersect, self.view, self.double)
         return ShaderConfig.for_scene(scene, self.naive_intersect, self.view, self.double)

@@ -139,3 +139,12 @@ def test_view_and_naive_switches(tmp_path):
     assert run("--output", str(naive), *SMALL, "--naive-intersect").returncode == 0
     assert np.isfinite(np.load(ids)).all() and np.isfinite(np.load(naive)).all()
     _one_line_error(run("--output", str(ids), *SMALL, "--view", "nope"), "--view")
+
+
+@pytest.mark.gl
+def test_double_flag_and_its_sphere_limit(tmp_path):
+    out = tmp_path / "d.npy"
+    assert run("--output", str(out), *SMALL, "--double").returncode == 0
+    many = tmp_path / "many.toml"
+    many.write_text("".join(f"[[sphere]]\nposition = [{i}, 0, -5]\nradius = 0.3\n" for i in range(300)))
+    _one_line_error(run("--scene", str(many), "--output", str(out), *SMALL, "--double"), "--double", "256")
