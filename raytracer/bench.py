@@ -35,7 +35,7 @@ def default_cases() -> list[Case]:
     cases = [Case(d, "default")]
     cases += [Case(bs.with_size(f, w, h), "full-featured") for w, h in ((600, 400), (1200, 800), (2400, 1600))]
     cases += [Case(bs.with_size(f, 600, 400, mb), f"full-featured mb{mb}") for mb in (1, 2, 5, 10)]
-    cases += [Case(bs.with_size(bs.sphere_grid(n), 600, 400), f"{n} spheres") for n in (1, 8, 64, 256)]
+    cases += [Case(bs.with_size(bs.sphere_grid(n), 600, 400), f"{n} spheres") for n in (1, 8, 64, 512, 4096)]
     return cases
 
 
