@@ -55,26 +55,30 @@ _ENCODERS = {".png": _png_bytes, ".npy": _npy_bytes, ".pfm": _pfm_bytes}
 
 
 def check_output_path(path: str | os.PathLike[str]) -> Path:
-    """Reject an output path before rendering: unknown suffix, missing or unwritable folder, a directory."""
+    """Reject an output path before rendering: unknown suffix, missing or unwritable folder, a directory,
+    a name too long for the file system."""
     p = Path(path)
     shown = one_line(str(p))
     if "\0" in str(p):
         raise UserError(f"{shown}: --output: not a valid file name")
     if p.suffix.lower() not in SUFFIXES:
         raise UserError(f"{shown}: --output: unknown image type '{p.suffix}' (use {', '.join(SUFFIXES)})")
-    if p.is_dir():
-        raise UserError(f"{shown}: --output: is a directory")
     folder = p.parent if str(p.parent) else Path(".")
-    if not folder.is_dir():
-        raise UserError(f"{shown}: --output: folder '{one_line(str(folder))}' does not exist")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise UserError(f"{shown}: --output: folder '{one_line(str(folder))}' is not writable")
     try:
-        name_max = os.pathconf(folder, "PC_NAME_MAX")
-    except (OSError, ValueError):
-        name_max = 255
-    if len(os.fsencode(p.name)) > name_max:
-        raise UserError(f"{shown}: --output: file name longer than {name_max} bytes")
+        try:
+            name_max = os.pathconf(folder, "PC_NAME_MAX")
+        except (OSError, ValueError):
+            name_max = 255
+        if len(os.fsencode(p.name)) > name_max:  # checked first: stat() of such a name fails
+            raise UserError(f"{shown}: --output: file name longer than {name_max} bytes")
+        if p.is_dir():
+            raise UserError(f"{shown}: --output: is a directory")
+        if not folder.is_dir():
+            raise UserError(f"{shown}: --output: folder '{one_line(str(folder))}' does not exist")
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise UserError(f"{shown}: --output: folder '{one_line(str(folder))}' is not writable")
+    except OSError as e:  # stat() refused: a folder we may not search, a path component too long
+        raise UserError(f"{shown}: --output: cannot use this path: {e.strerror or e}") from None
     return p
 
 
