@@ -146,6 +146,12 @@ def _gl_failure(e: BaseException) -> str | None:
     gl_program = sys.modules.get("raytracer.gl_program")  # imported only once GL is loaded
     if gl_program is not None and isinstance(e, gl_program.ShaderCompileError):
         return str(e)  # the mapped driver log: several lines on purpose
+    platform = getattr(sys.modules.get("OpenGL.platform"), "PLATFORM", None)
+    if platform is not None and (getattr(platform, "EGL", 0) is None or getattr(platform, "GL", 0) is None):
+        # PyOpenGL could not load libEGL/libGL and failed later, wherever OpenGL was first imported.
+        from .gl_context import INSTALL_HINT
+
+        return one_line(f"cannot load the EGL or OpenGL library ({type(e).__name__}: {e}); {INSTALL_HINT}")
     gl_error = getattr(sys.modules.get("OpenGL.error"), "Error", None)
     if gl_error is not None and isinstance(e, gl_error):
         op = getattr(getattr(e, "baseOperation", None), "__name__", "a GL call")
