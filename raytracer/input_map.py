@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+from .shader_source import VIEWS
 
 MOVE_SPEED = 3.0  # scene units per second
 MOUSE_SENSITIVITY = 0.1  # degrees of yaw/pitch per screen pixel of mouse motion
+SPEED_STEP = 2.0  # + and - multiply / divide the movement speed by this
+SPEED_LEVELS = 5  # ... at most this many times either way (3/32 to 96 units per second)
 
 
 @dataclass(frozen=True)
@@ -15,6 +19,11 @@ class Binding:
     help: str
 
 
+_VIEW_HELP = {
+    "shaded": "the shaded image (default)", "normals": "surface normals", "id": "object id",
+    "distance": "hit distance", "bounces": "bounce count", "fresnel": "Fresnel term",
+}  # fmt: skip
+
 BINDINGS: tuple[Binding, ...] = (
     Binding(("W",), "forward", "move forward (horizontally, along the view)"),
     Binding(("S",), "back", "move back"),
@@ -23,24 +32,63 @@ BINDINGS: tuple[Binding, ...] = (
     Binding(("SPACE",), "up", "move up (+Y)"),
     Binding(("LEFT_SHIFT", "RIGHT_SHIFT"), "down", "move down (-Y)"),
     Binding(("ESCAPE",), "escape", "release the mouse; again to quit"),
+    Binding(("EQUAL", "KP_ADD"), "faster", "move twice as fast (the =/+ key or keypad +)"),
+    Binding(("MINUS", "KP_SUBTRACT"), "slower", "move half as fast"),
+    Binding(("R",), "reset", "reset the camera to the scene's"),
+    Binding(("P",), "pause", "pause / resume the light rotation"),
+    Binding(("F",), "fullscreen", "toggle fullscreen"),
+    Binding(("F12",), "screenshot", "save screenshot-NNNN.png and its camera state (.json)"),
+    Binding(("H",), "help", "print this key help (to stderr)"),
+    *(Binding((str(i + 1),), f"view:{name}", f"debug view: {_VIEW_HELP[name]}") for i, name in enumerate(VIEWS)),
 )
 MOUSE_HELP: tuple[tuple[str, str], ...] = (
     ("mouse", "look around (yaw, pitch clamped to +-89 degrees)"),
     ("left click", "capture the mouse again"),
 )
+ACTIONS: frozenset[str] = frozenset(b.action for b in BINDINGS)
 
 # (forward, right, up) direction of each movement action
 _AXES = {
     "forward": (1, 0, 0), "back": (-1, 0, 0), "right": (0, 1, 0), "left": (0, -1, 0),
     "up": (0, 0, 1), "down": (0, 0, -1),
 }  # fmt: skip
+_ACTION_OF_KEY = {key: b.action for b in BINDINGS for key in b.keys}
+
+
+@dataclass
+class InputState:
+    """What happened since the last frame: held actions, presses, mouse motion, clicks.
+
+    The window's callbacks fill it, a replay (raytracer/recording.py) refills it from a record.
+    """
+
+    held: set[str] = field(default_factory=set)
+    pressed: list[str] = field(default_factory=list)
+    mouse_dx: float = 0.0
+    mouse_dy: float = 0.0
+    clicked: bool = False
+    last_cursor: tuple[float, float] | None = None
+    log: list[tuple[str, str]] | None = None  # key events in order, while a recording wants them
+
+    def press(self, action: str) -> None:
+        self.held.add(action)
+        self.pressed.append(action)
+        if self.log is not None:
+            self.log.append(("press", action))
+
+    def release(self, action: str) -> None:
+        self.held.discard(action)
+        if self.log is not None:
+            self.log.append(("release", action))
+
+    def take_events(self) -> tuple[list[str], float, float, bool]:
+        events = (self.pressed, self.mouse_dx, self.mouse_dy, self.clicked)
+        self.pressed, self.mouse_dx, self.mouse_dy, self.clicked = [], 0.0, 0.0, False
+        return events
 
 
 def action_for_key(key_name: str) -> str | None:
-    for binding in BINDINGS:
-        if key_name in binding.keys:
-            return binding.action
-    return None
+    return _ACTION_OF_KEY.get(key_name)
 
 
 def movement(held_actions: set[str]) -> tuple[int, int, int]:
@@ -52,8 +100,14 @@ def movement(held_actions: set[str]) -> tuple[int, int, int]:
     return (total[0], total[1], total[2])
 
 
+_LABELS = {
+    "LEFT_SHIFT": "Shift", "RIGHT_SHIFT": "Shift", "SPACE": "Space", "ESCAPE": "Esc",
+    "EQUAL": "+", "KP_ADD": "+", "MINUS": "-", "KP_SUBTRACT": "-",
+}  # fmt: skip
+
+
 def _key_label(name: str) -> str:
-    return {"LEFT_SHIFT": "Shift", "RIGHT_SHIFT": "Shift", "SPACE": "Space", "ESCAPE": "Esc"}.get(name, name)
+    return _LABELS.get(name, name)
 
 
 def help_rows() -> list[tuple[str, str]]:
@@ -65,3 +119,10 @@ def help_text() -> str:
     rows = help_rows()
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"  {k.ljust(width)}  {h}" for k, h in rows)
+
+
+def markdown_table() -> str:
+    """The key table as README.md shows it (a test keeps the two equal)."""
+    lines = ["| key | action |", "|---|---|"]
+    lines += [f"| {k} | {h} |" for k, h in help_rows()]
+    return "\n".join(lines)

@@ -1,33 +1,18 @@
-"""A GLFW window whose OpenGL context is created through EGL, plus its raw input state."""
+"""A GLFW window whose OpenGL context is created through EGL; its callbacks fill an InputState."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import sys
 
 import glfw
 
 from . import platform
 from .errors import GLEnvironmentError
-from .input_map import action_for_key
+from .input_map import InputState, action_for_key
+
+__all__ = ["InputState", "Window"]
 
 _KEY_NAMES = {getattr(glfw, name): name[4:] for name in dir(glfw) if name.startswith("KEY_")}
-
-
-@dataclass
-class InputState:
-    """What happened since the last frame: held actions, presses, mouse motion, clicks."""
-
-    held: set[str] = field(default_factory=set)
-    pressed: list[str] = field(default_factory=list)
-    mouse_dx: float = 0.0
-    mouse_dy: float = 0.0
-    clicked: bool = False
-    last_cursor: tuple[float, float] | None = None
-
-    def take_events(self) -> tuple[list[str], float, float, bool]:
-        events = (self.pressed, self.mouse_dx, self.mouse_dy, self.clicked)
-        self.pressed, self.mouse_dx, self.mouse_dy, self.clicked = [], 0.0, 0.0, False
-        return events
 
 
 class Window:
@@ -57,6 +42,8 @@ class Window:
         glfw.swap_interval(0)  # no vsync: the title shows what a frame really costs
         self.input = InputState()
         self.mouse_captured = False
+        self.grab_cursor = True  # False while replaying: capture_mouse then only keeps the flag
+        self._windowed: tuple[int, int, int, int] | None = None  # position and size before fullscreen
         glfw.set_key_callback(self.handle, self._on_key)
         glfw.set_cursor_pos_callback(self.handle, self._on_cursor)
         glfw.set_mouse_button_callback(self.handle, self._on_button)
@@ -66,10 +53,9 @@ class Window:
         if name is None:
             return
         if action == glfw.PRESS:
-            self.input.held.add(name)
-            self.input.pressed.append(name)
+            self.input.press(name)
         elif action == glfw.RELEASE:
-            self.input.held.discard(name)
+            self.input.release(name)
 
     def _on_cursor(self, _win, x: float, y: float) -> None:
         if self.input.last_cursor is not None and self.mouse_captured:
@@ -83,11 +69,33 @@ class Window:
 
     def capture_mouse(self, captured: bool) -> None:
         """Hide and lock the cursor for mouse-look (raw motion where available), or release it."""
+        self.mouse_captured = captured
+        self.input.last_cursor = None  # the next position starts a new delta, no jump
+        if not self.grab_cursor:
+            return
         glfw.set_input_mode(self.handle, glfw.CURSOR, glfw.CURSOR_DISABLED if captured else glfw.CURSOR_NORMAL)
         if captured and glfw.raw_mouse_motion_supported():
             glfw.set_input_mode(self.handle, glfw.RAW_MOUSE_MOTION, True)
-        self.mouse_captured = captured
-        self.input.last_cursor = None  # the next position starts a new delta, no jump
+
+    def toggle_fullscreen(self) -> None:
+        """Fullscreen on the primary monitor at its current mode, or back to the window it was.
+
+        The framebuffer size changes with it; the application follows framebuffer_size() each frame.
+        The captured cursor's position jumps with the window: the next position starts a new delta.
+        """
+        self.input.last_cursor = None
+        if glfw.get_window_monitor(self.handle):
+            x, y, w, h = self._windowed or (0, 0, 1200, 800)
+            glfw.set_window_monitor(self.handle, None, x, y, w, h, 0)
+            return
+        monitor = glfw.get_primary_monitor()
+        mode = glfw.get_video_mode(monitor) if monitor else None
+        if not mode:
+            print("warning: fullscreen: no monitor found", file=sys.stderr)
+            return
+        self._windowed = (*glfw.get_window_pos(self.handle), *glfw.get_window_size(self.handle))
+        glfw.set_window_monitor(self.handle, monitor, 0, 0, mode.size.width, mode.size.height,
+                                mode.refresh_rate or glfw.DONT_CARE)  # fmt: skip
 
     def framebuffer_size(self) -> tuple[int, int]:
         """Size in pixels (not screen coordinates): what the viewport and the aspect must use."""

@@ -24,3 +24,23 @@ def test_help_lists_every_binding():
     for b in BINDINGS:
         assert b.help in text
     assert "Shift" in text and "Space" in text and "mouse" in text
+
+
+def test_keys_beyond_the_paper():
+    from raytracer.shader_source import VIEWS
+
+    assert action_for_key("F12") == "screenshot" and action_for_key("P") == "pause"
+    assert action_for_key("R") == "reset" and action_for_key("F") == "fullscreen" and action_for_key("H") == "help"
+    assert action_for_key("EQUAL") == action_for_key("KP_ADD") == "faster"
+    assert action_for_key("MINUS") == action_for_key("KP_SUBTRACT") == "slower"
+    assert [action_for_key(str(i)) for i in range(1, 7)] == [f"view:{v}" for v in VIEWS]
+    assert movement({"screenshot", "view:normals", "forward"}) == (1, 0, 0)
+
+
+def test_every_key_is_bound_once_and_is_a_glfw_key():
+    import glfw
+
+    keys = [k for b in BINDINGS for k in b.keys]
+    assert len(keys) == len(set(keys))
+    assert all(hasattr(glfw, f"KEY_{k}") for k in keys)
+
