@@ -1,4 +1,6 @@
-"""Command line: `python main.py` opens the window; `--output FILE` renders one frame headless.
+"""Command line: `python main.py` opens the window; `--output FILE` renders one frame headless;
+`--record FILE` / `--replay FILE` record a flight and replay it (in the window, or headless into
+`--output-dir` as an image sequence).
 
 Exit codes: 0 success, 2 bad input (scene, flags, output path), 1 no usable OpenGL (or any other
 failure that is not the input's fault).  Every error is one line on stderr, never a traceback
@@ -12,6 +14,7 @@ libEGL is missing, and a missing libEGL is reported as such (exit 1).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -55,6 +58,13 @@ def _finite(text: str) -> float:
     return v
 
 
+def _vec3(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"must be X,Y,Z (--camera-position=-1,2,3 for a leading minus), got '{text}'")
+    return tuple(_finite(p.strip()) for p in parts)  # type: ignore[return-value]
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="main.py",
@@ -68,20 +78,43 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--width", type=_int_in(1, MAX_PIXELS), help="image width, overrides [render] width")
     p.add_argument("--height", type=_int_in(1, MAX_PIXELS), help="image height, overrides [render] height")
     p.add_argument("--max-bounces", type=_int_in(0, MAX_BOUNCES), help="overrides [render] max_bounces")
-    p.add_argument("--time", type=_finite, default=0.0, help="animation time in seconds for orbiting lights")
+    p.add_argument("--time", type=_finite, help="animation time in seconds for orbiting lights (default 0)")
     p.add_argument("--renderer", choices=("gpu", "reference"), default="gpu",
                    help="gpu: the GLSL shader (default); reference: the float64 CPU renderer")  # fmt: skip
     p.add_argument("--general-shader", action="store_true", help="use the shader with every feature on")
-    p.add_argument("--view", choices=VIEWS, default="shaded",
+    p.add_argument("--view", choices=VIEWS,
                    help="debug view: shaded (default), normals, id, distance, bounces, fresnel")  # fmt: skip
     p.add_argument("--double", action="store_true",
                    help="float64 arithmetic in the shader (GLSL 4.00 doubles; up to 256 spheres)")  # fmt: skip
     p.add_argument("--naive-intersect", action="store_true",
-                   help="debug: the textbook ray/sphere quadratic instead of the stable form (docs/stability.md)")  # fmt: skip
+                   help="debug: the textbook ray/sphere quadratic, not the stable one (docs/stability.md)")  # fmt: skip
     p.add_argument("--spp", type=_int_in(1, 1 << 16), default=1,
                    help="headless: samples per pixel (jittered when > 1; docs/model.md, 'Sampling')")  # fmt: skip
-    p.add_argument("--seed", type=_int_in(0, 2**32 - 1), default=0, help="seed of the Monte Carlo samples")
-    p.add_argument("--frames", type=_int_in(1, 10**9), help="window: quit after this many frames")
+    p.add_argument("--seed", type=_int_in(0, 2**32 - 1), help="seed of the Monte Carlo samples (default 0)")
+    p.add_argument("--progressive", action="store_true",
+                   help="headless: sample as the window does (sample 0 through pixel centres, the rest jittered), "
+                        "so --spp N equals a window screenshot after N samples")  # fmt: skip
+    cam = p.add_argument_group("camera (overrides the scene's [camera]; the window starts there, R returns there)")
+    cam.add_argument("--camera-position", type=_vec3, metavar="X,Y,Z",
+                     help="position; write --camera-position=-1,2,3 when X is negative")  # fmt: skip
+    cam.add_argument("--yaw", type=_finite, metavar="DEG", help="yaw in degrees (-90 looks down -Z)")
+    cam.add_argument("--pitch", type=_finite, metavar="DEG", help="pitch in degrees (clamped to +-89)")
+    win = p.add_argument_group("window")
+    win.add_argument("--frames", type=_int_in(1, 10**9), help="quit after this many frames")
+    win.add_argument("--max-samples", type=_int_in(1, 1 << 16),
+                     help="stop progressive refinement after N samples (default 4096; 1: no accumulation)")  # fmt: skip
+    win.add_argument("--screenshot-dir", metavar="DIR", help="where F12 saves screenshots (default: current folder)")
+    win.add_argument("--no-reload", action="store_true", help="do not reload the scene and shaders when they change")
+    win.add_argument("--log-state", action="store_true",
+                     help="print one JSON line per frame to stdout: time, camera position, yaw, pitch, fps, ... "
+                          "(also with --replay)")  # fmt: skip
+    rec = p.add_argument_group("record and replay")
+    rec.add_argument("--record", metavar="FILE", help="write each frame's time and input events to FILE (JSON lines)")
+    rec.add_argument("--replay", metavar="FILE",
+                     help="replay a --record FILE in the window (Esc stops), or headless (--output-dir)")  # fmt: skip
+    rec.add_argument("--output-dir", metavar="DIR",
+                     help="with --replay: render headless to DIR/frame-NNNNNN.png (N: the recorded frame)")  # fmt: skip
+    rec.add_argument("--every", type=_int_in(1, 10**9), help="with --output-dir: write every N-th frame (default 1)")
     return p
 
 
@@ -94,8 +127,9 @@ def render_headless(args: argparse.Namespace, scene) -> None:
     if args.renderer == "reference":
         from .reference import render_reference
 
-        if args.view != "shaded" or args.naive_intersect or args.general_shader or args.double:
-            raise UserError("--renderer reference: --view, --naive-intersect, --double and --general-shader are GPU-only")
+        if args.view != "shaded" or args.naive_intersect or args.general_shader or args.double or args.progressive:
+            raise UserError("--renderer reference: --view, --naive-intersect, --double, --general-shader and "
+                            "--progressive are GPU-only")  # fmt: skip
 
         image = render_reference(scene, time=args.time, spp=args.spp, seed=args.seed)
     else:
@@ -103,38 +137,203 @@ def render_headless(args: argparse.Namespace, scene) -> None:
         from .gl_context import HeadlessContext, load_gl
 
         load_gl()
-        from .renderer import Renderer
+        from .renderer import RenderTarget, Sampling
 
         with HeadlessContext():
-            renderer = Renderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect,
-                                view=args.view, double=args.double)  # fmt: skip
+            renderer = _make_renderer(args, scene, args.view)
             camera = FlyCamera.from_scene(scene.camera)
-            image = renderer.render(camera, scene.lights_at(args.time), scene.render.width, scene.render.height,
-                                    spp=args.spp, seed=args.seed)  # fmt: skip
+            lights, w, h = scene.lights_at(args.time), scene.render.width, scene.render.height
+            if args.progressive:  # the window's scheme: Application.draw_frame
+                target = RenderTarget(w, h)
+                for i in range(args.spp):
+                    renderer.draw(camera, lights, target, Sampling(i, args.seed, jitter=i > 0))
+                image = target.read()
+                target.delete()
+            else:
+                image = renderer.render(camera, lights, w, h, spp=args.spp, seed=args.seed)
             renderer.delete()
     write_image(args.output, np.asarray(image, dtype=np.float32))
 
 
-def run_window(args: argparse.Namespace, scene) -> None:
-    from .gl_context import load_gl
-
-    load_gl()
-    try:
-        import glfw  # noqa: F401
-    except Exception as e:  # the wheel bundles libglfw; a broken install raises ImportError
-        raise GLEnvironmentError(f"cannot load GLFW ({one_line(str(e), 300)}); pip install glfw") from None
-    from .app import TITLE, Application
+def _make_renderer(args: argparse.Namespace, scene, view: str):
     from .renderer import Renderer
-    from .window import Window
 
-    window = Window(scene.render.width, scene.render.height, TITLE)
-    renderer = Renderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect, view=args.view,
-                        double=args.double)  # fmt: skip
-    app = Application(scene, window, renderer, start_time=args.time)
+    return Renderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect, view=view,
+                    double=args.double)  # fmt: skip
+
+
+def _load(args: argparse.Namespace):
+    """The scene as the flags make it: [render] and [camera] overrides applied."""
+    from .scene_loader import load_scene
+
+    scene = load_scene(args.scene).with_overrides(args.width, args.height, args.max_bounces)
+    cam = {k: v for k, v in (("position", args.camera_position), ("yaw", args.yaw), ("pitch", args.pitch))
+           if v is not None}  # fmt: skip
+    return dataclasses.replace(scene, camera=dataclasses.replace(scene.camera, **cam)) if cam else scene
+
+
+def _headless_flags(args: argparse.Namespace) -> tuple[str, ...]:
+    """The flags a headless render needs to draw what this window draws (the rest comes per screenshot)."""
+    flags = ["--scene", str(Path(args.scene).resolve())]
+    if args.max_bounces is not None:
+        flags += ["--max-bounces", str(args.max_bounces)]
+    flags += [f for f, on in (("--general-shader", args.general_shader), ("--naive-intersect", args.naive_intersect),
+                              ("--double", args.double)) if on]  # fmt: skip
+    return tuple(flags)
+
+
+def _folder(path: str, flag: str, create: bool = False) -> Path:
+    p = Path(path)
+    shown = one_line(path)
+    if create and not p.exists():
+        try:
+            p.mkdir(parents=True)
+        except OSError as e:
+            raise UserError(f"{shown}: {flag}: cannot create the folder: {e.strerror or e}") from None
+    if not p.is_dir():
+        raise UserError(f"{shown}: {flag}: {'not a folder' if p.exists() else 'no such folder'}")
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise UserError(f"{shown}: {flag}: folder is not writable")
+    return p
+
+
+def _open_record(path: str):
+    shown = one_line(path)
+    if Path(path).is_dir():
+        raise UserError(f"{shown}: --record: is a directory")
     try:
-        app.run(max_frames=args.frames)
+        return open(path, "w", encoding="utf-8", buffering=1)  # line-buffered: a killed run keeps its frames
+    except (OSError, ValueError) as e:
+        raise UserError(f"{shown}: --record: cannot write: {getattr(e, 'strerror', None) or e}") from None
+
+
+def _folders(args: argparse.Namespace) -> tuple[Path, Path | None]:
+    """--screenshot-dir and --output-dir, checked (and the latter made) before anything opens."""
+    shots = _folder(args.screenshot_dir or ".", "--screenshot-dir")
+    return shots, _folder(args.output_dir, "--output-dir", create=True) if args.output_dir else None
+
+
+def _app_options(args: argparse.Namespace, folders, view: str, seed: int, max_samples: int | None, headless: bool):
+    from .app import MAX_SAMPLES, AppOptions  # imports OpenGL: only after load_gl()
+
+    return AppOptions(
+        max_samples=max_samples or MAX_SAMPLES, seed=seed, view=view, screenshot_dir=folders[0],
+        headless_flags=_headless_flags(args), log_state=sys.stdout if args.log_state else None,
+        present=not headless, output_dir=folders[1], every=args.every or 1,
+    )  # fmt: skip
+
+
+def _settings(args: argparse.Namespace, record) -> tuple[float, str, int, int | None]:
+    """Start time, view, seed and sample cap (None: the default): from the flags, and for a replay
+    the recorded run's where no flag says otherwise."""
+    h = record.header if record is not None else {}
+    scene = h.get("scene")
+    if isinstance(scene, str) and Path(scene).resolve() != Path(args.scene).resolve():
+        print(f"warning: --replay: recorded with --scene {one_line(scene)}, replaying on {one_line(args.scene)}",
+              file=sys.stderr)  # fmt: skip
+    pick = lambda flag, key, default: flag if flag is not None else h.get(key, default)  # noqa: E731
+    return (float(pick(args.time, "time", 0.0)), pick(args.view, "view", "shaded"), pick(args.seed, "seed", 0),
+            pick(args.max_samples, "max_samples", None))  # fmt: skip
+
+
+def replay_headless(args: argparse.Namespace, scene) -> None:
+    """--replay FILE --output-dir DIR: the recorded frames through the same Application, no window."""
+    from .gl_context import HeadlessContext, load_gl
+    from .recording import NullWindow, ReplayFrames, read_record
+
+    record = read_record(args.replay)
+    start, view, seed, max_samples = _settings(args, record)
+    folders = _folders(args)
+    load_gl()
+    from .app import Application
+
+    options = _app_options(args, folders, view, seed, max_samples, headless=True)
+    size = (scene.render.width, scene.render.height) if args.width or args.height else None
+    frames = ReplayFrames(record, size=size)
+    with HeadlessContext():
+        app = Application(scene, NullWindow(frames.input), _make_renderer(args, scene, view), start_time=start,
+                          options=options, frames=frames)  # fmt: skip
+        try:
+            app.run(max_frames=args.frames)
+        finally:
+            app.close()
+
+
+def run_window(args: argparse.Namespace, scene) -> None:
+    from .recording import LiveFrames, Recorder, ReplayFrames, read_record
+
+    record = read_record(args.replay) if args.replay else None
+    start, view, seed, max_samples = _settings(args, record)
+    folders = _folders(args)
+    record_file = _open_record(args.record) if args.record else None
+    try:
+        from .gl_context import load_gl
+
+        load_gl()
+        try:
+            import glfw  # noqa: F401
+        except Exception as e:  # the wheel bundles libglfw; a broken install raises ImportError
+            raise GLEnvironmentError(f"cannot load GLFW ({one_line(str(e), 300)}); pip install glfw") from None
+        from .app import TITLE, Application
+        from .hot_reload import Reloader
+        from .shader_source import SHADER_DIR
+        from .window import Window
+
+        options = _app_options(args, folders, view, seed, max_samples, headless=False)
+        width, height = scene.render.width, scene.render.height
+        if record is not None and not (args.width or args.height):
+            width, height = record.header.get("width", width), record.header.get("height", height)
+        window = Window(width, height, TITLE)
+        frames = input_state = None
+        if record is not None:
+            window.grab_cursor = False  # the replay moves the camera; the cursor stays the user's
+            frames = ReplayFrames(record, window=window, pace=True)
+            input_state = frames.input
+        elif record_file is not None:
+            header = {"scene": str(Path(args.scene).resolve()), "time": start, "view": view, "seed": seed,
+                      "max_samples": options.max_samples, "width": width, "height": height}  # fmt: skip
+            frames = Recorder(LiveFrames(window), window.input, record_file, header)
+            record_file = None  # the recorder closes it
+        reloader = None
+        if record is None and not args.no_reload:
+            reloader = Reloader(args.scene, SHADER_DIR, lambda: _load(args),
+                                lambda s, v: _make_renderer(args, s, v))  # fmt: skip
+        app = Application(scene, window, _make_renderer(args, scene, view), start_time=start, options=options,
+                          frames=frames, input=input_state, reloader=reloader)  # fmt: skip
+        try:
+            app.run(max_frames=args.frames)
+        finally:
+            app.close()
     finally:
-        app.close()
+        if record_file is not None:
+            record_file.close()
+
+
+# Flags that mean nothing for a single headless render (--frames is ignored there, as it always was).
+_WINDOW_ONLY = ("max_samples", "screenshot_dir", "no_reload", "log_state", "record")
+_FLAG = lambda name: "--" + name.replace("_", "-")  # noqa: E731
+
+
+def _check_combinations(args: argparse.Namespace) -> None:
+    if args.headless and not (args.output or args.output_dir):
+        raise UserError("--headless: needs --output FILE (or --replay FILE --output-dir DIR)")
+    if args.output:
+        for name in (*_WINDOW_ONLY, "replay", "output_dir", "every"):
+            if getattr(args, name) not in (None, False):
+                raise UserError(f"{_FLAG(name)}: not for a single headless render (--output)"
+                                + ("; replay into --output-dir DIR instead" if name == "replay" else ""))  # fmt: skip
+    if args.output_dir and not args.replay:
+        raise UserError("--output-dir: needs --replay FILE (a single frame is --output FILE)")
+    if args.every is not None and not args.output_dir:
+        raise UserError("--every: needs --replay FILE --output-dir DIR")
+    if args.progressive and not args.output:
+        raise UserError("--progressive: only for a headless render (--output FILE)")
+    if args.record and args.replay:
+        raise UserError("--record and --replay: choose one")
+    if args.output_dir and args.record:
+        raise UserError("--record: only in the window")
+    if not args.output and args.renderer != "gpu":
+        raise UserError("--renderer reference: only for headless renders (add --output FILE)")
 
 
 _GL_ERRORS = {0x500: "GL_INVALID_ENUM", 0x501: "GL_INVALID_VALUE", 0x502: "GL_INVALID_OPERATION",
@@ -165,16 +364,14 @@ def _gl_failure(e: BaseException) -> str | None:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        if args.headless and not args.output:
-            raise UserError("--headless: needs --output FILE")
-        from .scene_loader import load_scene
-
-        scene = load_scene(args.scene).with_overrides(args.width, args.height, args.max_bounces)
+        _check_combinations(args)
+        scene = _load(args)
         if args.output:
+            args.view, args.seed, args.time = args.view or "shaded", args.seed or 0, args.time or 0.0
             render_headless(args, scene)
+        elif args.output_dir:
+            replay_headless(args, scene)
         else:
-            if args.renderer != "gpu":
-                raise UserError("--renderer reference: only for headless renders (add --output FILE)")
             run_window(args, scene)
     except (UserError, GLEnvironmentError) as e:
         print(f"error: {one_line(str(e))}", file=sys.stderr)

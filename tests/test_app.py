@@ -1,12 +1,19 @@
-"""Application logic with a fake window and renderer: input handling, minimise, the frame path."""
+"""Application logic with a fake window and renderer: input handling, minimise, the frame path,
+the keys beyond the paper's, hot reload, the NaN/Inf counter, record and replay."""
 
 from __future__ import annotations
+
+import io
+import json
 
 import numpy as np
 import pytest
 
-from raytracer.app import Application, FrameClock
+from raytracer.app import Application, AppOptions, FrameClock
+from raytracer.errors import UserError
+from raytracer.gl_program import ShaderCompileError
 from raytracer.input_map import MOUSE_SENSITIVITY, MOVE_SPEED
+from raytracer.recording import Frame, NullWindow, Recorder, ReplayFrames, read_record
 from raytracer.scene_loader import parse_scene
 from raytracer.window import InputState
 
@@ -21,6 +28,7 @@ class FakeWindow:
         self.swaps = 0
         self.waits = 0
         self.titles = []
+        self.fullscreen_toggles = 0
 
     def capture_mouse(self, captured):
         self.mouse_captured = captured
@@ -50,23 +58,50 @@ class FakeWindow:
     def set_title(self, title):
         self.titles.append(title)
 
+    def toggle_fullscreen(self):
+        self.fullscreen_toggles += 1
+
 
 class FakeRenderer:
-    def __init__(self):
+    def __init__(self, scene=None, view="shaded", broken_views=()):
         self.draws = []
         self.samplings = []
+        self.scene, self.view = scene, view
+        self.broken_views = broken_views
+        self.deleted = False
+        self.presents = 0
 
     def draw(self, camera, lights, target, sampling=None):
         self.draws.append((target.width, target.height, lights))
         self.samplings.append(sampling)
+        target.value = float(sampling.index) if target.value is not None else None
 
     def present(self, target, width, height):
-        pass
+        self.presents += 1
+
+    def set_view(self, view):
+        self.view = view
+        if view in self.broken_views:
+            raise ShaderCompileError("shaders/raytrace.frag failed to compile:\nshaders/lib/views.glsl:3:1: error: x")
+
+    def set_scene(self, scene):
+        self.scene = scene
+        if not scene.spheres:
+            raise ShaderCompileError("shaders/raytrace.frag failed to compile:\n0:1(1): error: no spheres")
+
+    def delete(self):
+        self.deleted = True
 
 
 class FakeTarget:
     def __init__(self, width, height):
         self.width, self.height = width, height
+        self.value = 0.0  # None: the next draws leave NaN
+        self.reads = 0
+
+    def read(self):
+        self.reads += 1
+        return np.full((self.height, self.width, 3), np.nan if self.value is None else self.value, np.float32)
 
     def delete(self):
         pass
@@ -158,3 +193,371 @@ def test_orbiting_lights_restart_the_mean_every_frame(app):
     a.draw_frame(64, 32, 0.0)
     a.draw_frame(64, 32, 0.1)
     assert [s.index for s in a.renderer.samplings] == [0, 0]
+
+
+# ---- the keys beyond the paper's ----------------------------------------------------------------
+
+
+def still_scene(**extra):
+    return parse_scene({"camera": {"position": [0, 1, 5]}, "sphere": [{"position": [0, 1, 0], "radius": 1.0}],
+                        "light": [{"position": [1, 2, 3], "orbit_speed": 90}], **extra})  # fmt: skip
+
+
+@pytest.fixture
+def make_app(monkeypatch, tmp_path):
+    import raytracer.app as app_module
+
+    monkeypatch.setattr(app_module, "RenderTarget", FakeTarget)
+
+    def make(scene=None, **options):
+        scene = scene or still_scene()
+        opts = AppOptions(screenshot_dir=tmp_path, **options)
+        return Application(scene, FakeWindow([]), FakeRenderer(scene), options=opts)
+
+    return make
+
+
+def press(app, *actions):
+    for a in actions:
+        app.input.press(a)
+        app.input.release(a)
+
+
+def test_pause_freezes_the_light_clock_and_resumes(make_app):
+    a = make_app()
+    a.step(Frame(0.1, (8, 4), (8, 4)))
+    press(a, "pause")
+    for _ in range(3):
+        a.step(Frame(0.1, (8, 4), (8, 4)))
+    assert a.light_time == pytest.approx(0.1) and a.clock == pytest.approx(0.4)
+    assert len({d[2] for d in a.renderer.draws[1:]}) == 1, "paused lights stand still"
+    assert [s.index for s in a.renderer.samplings] == [0, 1, 2, 3], "so the image accumulates"
+    press(a, "pause")
+    a.step(Frame(0.1, (8, 4), (8, 4)))
+    assert a.light_time == pytest.approx(0.2)
+
+
+def test_reset_returns_to_the_scene_camera(make_app):
+    a = make_app()
+    a.window.capture_mouse(True)
+    a.input.held = {"forward", "left"}
+    a.input.mouse_dx = 100.0
+    a.process_input(0.5)
+    assert a.camera.yaw != -90.0
+    a.input.held = set()
+    press(a, "reset")
+    a.process_input(0.1)
+    assert a.camera.position.tolist() == [0.0, 1.0, 5.0] and (a.camera.yaw, a.camera.pitch) == (-90.0, 0.0)
+
+
+def test_plus_and_minus_double_and_halve_the_speed_within_limits(make_app):
+    a = make_app()
+    press(a, "faster")
+    a.input.held = {"forward"}
+    a.process_input(0.5)
+    assert a.move_speed == 2 * MOVE_SPEED
+    assert a.camera.position.tolist() == pytest.approx([0, 1, 5 - 0.5 * 2 * MOVE_SPEED])
+    press(a, *["slower"] * 20)
+    a.process_input(0.0)
+    assert a.move_speed == MOVE_SPEED / 32, "at most 2^5 slower"
+    press(a, *["faster"] * 20)
+    a.process_input(0.0)
+    assert a.move_speed == MOVE_SPEED * 32
+
+
+def test_number_keys_switch_the_view_and_restart_the_mean(make_app):
+    a = make_app()
+    a.paused = True
+    a.step(Frame(0.1, (8, 4), (8, 4)))
+    a.step(Frame(0.1, (8, 4), (8, 4)))
+    press(a, "view:normals")
+    a.step(Frame(0.1, (8, 4), (8, 4)))
+    assert a.renderer.view == a.view == "normals"
+    assert [s.index for s in a.renderer.samplings] == [0, 1, 0]
+
+
+def test_a_view_that_does_not_compile_keeps_the_current_one(make_app, capsys):
+    a = make_app()
+    a.renderer.broken_views = ("fresnel",)
+    press(a, "view:fresnel")
+    a.process_input(0.0)
+    assert a.view == "shaded" and a.renderer.view == "shaded"
+    assert "views.glsl:3:1: error: x" in a.window.titles[-1]
+    assert "views.glsl:3:1" in capsys.readouterr().err
+
+
+def test_fullscreen_and_help_keys(make_app, capsys):
+    a = make_app()
+    press(a, "fullscreen", "help")
+    a.process_input(0.0)
+    assert a.window.fullscreen_toggles == 1
+    err = capsys.readouterr().err
+    assert "F12" in err and "fullscreen" in err and "debug view: Fresnel term" in err
+
+
+def test_title_shows_view_pause_and_speed(make_app):
+    a = make_app()
+    a.view, a.paused, a.speed_level = "id", True, -1
+    assert a._decorate("Raytracer - 1.0 ms/frame (1000 fps) - 1 sample") == (
+        "Raytracer - 1.0 ms/frame (1000 fps) - 1 sample - view id - lights paused - speed x0.5"
+    )
+
+
+# ---- screenshots ------------------------------------------------------------------------------
+
+
+def test_f12_writes_numbered_screenshots_with_a_sidecar_and_never_overwrites(make_app, tmp_path):
+    from PIL import Image
+
+    from raytracer.cli import build_parser
+
+    (tmp_path / "screenshot-0001.png").write_bytes(b"someone else's")
+    a = make_app(headless_flags=("--scene", "/s.toml"))
+    a.paused = True
+    a.step(Frame(0.25, (8, 4), (8, 4)))
+    a.step(Frame(0.25, (8, 4), (8, 4)))
+    press(a, "screenshot", "screenshot")  # twice in one frame: one image
+    a.step(Frame(0.25, (8, 4), (8, 4)))
+    assert (tmp_path / "screenshot-0001.png").read_bytes() == b"someone else's"
+    assert a.screenshots == [tmp_path / "screenshot-0002.png"]
+    png = np.asarray(Image.open(tmp_path / "screenshot-0002.png"))
+    assert png.shape == (4, 8, 3) and (png == 255).all(), "the fake target holds 2.0 after sample 2"
+    side = json.loads((tmp_path / "screenshot-0002.json").read_text())
+    assert side["frame"] == 2 and side["samples"] == 3 and (side["width"], side["height"]) == (8, 4)
+    assert side["light_time"] == 0.0 and side["time"] == 0.75 and side["nonfinite_pixels"] == 0
+    args = build_parser().parse_args(side["headless"])
+    assert args.camera_position == (0.0, 1.0, 5.0) and args.yaw == -90.0 and args.pitch == 0.0
+    assert (args.time, args.spp, args.progressive, args.seed) == (0.0, 3, True, 0)
+    assert args.scene == "/s.toml" and args.output.endswith("screenshot-0002-headless.png")
+    press(a, "screenshot")
+    a.step(Frame(0.25, (8, 4), (8, 4)))
+    assert a.screenshots[-1].name == "screenshot-0003.png"
+    assert not list(tmp_path.glob(".*tmp")), "no temporary file is left"
+
+
+# ---- the NaN / Inf counter --------------------------------------------------------------------
+
+
+def test_nonfinite_pixels_are_counted_once_a_second_and_reported(make_app, capsys):
+    a = make_app()
+    for _ in range(25):
+        a.step(Frame(0.1, (8, 4), (8, 4)))
+    assert a.nan_checks == 3 and a.nonfinite == 0, "frames 0, 10 and 20: once per second"
+    assert a.target.reads == 3
+    a.target.value = None  # the shader starts producing NaN
+    for _ in range(10):
+        a.step(Frame(0.1, (8, 4), (8, 4)))
+    assert a.nonfinite == 32 and "32 pixels are NaN or Inf" in capsys.readouterr().err
+
+
+# ---- hot reload -------------------------------------------------------------------------------
+
+
+def test_scene_reload_keeps_the_last_good_scene_on_a_broken_edit(make_app, tmp_path, capsys):
+    from raytracer.hot_reload import Reloader
+    from raytracer.scene_loader import load_scene
+
+    path = tmp_path / "s.toml"
+    good = "[camera]\nposition = [0, 1, 5]\n[[sphere]]\nposition = [0, 1, 0]\nradius = 1.0\n"
+    path.write_text(good)
+    shaders = tmp_path / "shaders"
+    shaders.mkdir()
+    a = make_app(load_scene(path))
+    a.reloader = Reloader(path, shaders, lambda: load_scene(path), None)
+    a.window.capture_mouse(True)
+    a.input.mouse_dx = 30.0
+    a.step(Frame(0.3, (8, 4), (8, 4)))
+    yaw = a.camera.yaw
+    stamp = [1_000_000_000]
+
+    def edit(text):
+        before = a.scene
+        path.write_text(text)
+        stamp[0] += 10**9
+        import os
+
+        os.utime(path, ns=(stamp[0], stamp[0]))
+        a.step(Frame(0.3, (8, 4), (8, 4)))
+        assert a.scene is before, "an edit is loaded once it has held for one poll"
+        a.step(Frame(0.3, (8, 4), (8, 4)))
+
+    edit(good.replace("radius = 1.0", "radius = 2.0"))
+    assert a.scene.spheres[0].radius == 2.0 and a.camera.yaw == yaw, "a material edit keeps the camera"
+    assert "scene reloaded: " in capsys.readouterr().err
+    last_good = a.scene
+    edit(good.replace("radius = 1.0", "radius = -1"))
+    assert a.scene is last_good and a.renderer.scene is last_good
+    assert "error" in a.window.titles[-1] and "sphere[0].radius" in a.window.titles[-1]
+    err = capsys.readouterr().err
+    assert "keeping the last good scene" in err and "sphere[0].radius" in err and len(err.splitlines()) == 1
+    edit("[camera]\nposition = [0, 1, 5]\n")  # valid TOML, but the renderer cannot compile it (fake)
+    assert a.scene is last_good and a.renderer.scene is last_good, "the renderer is back on the good scene"
+    edit(good.replace("[0, 1, 5]", "[0, 2, 9]"))
+    assert a.scene.camera.position == (0.0, 2.0, 9.0) and a.camera.position.tolist() == [0.0, 2.0, 9.0]
+    assert not a.errors and "error" not in a.window.titles[-1]
+
+
+def test_shader_reload_swaps_in_a_new_renderer_or_keeps_the_old_one(make_app, tmp_path, capsys):
+    import os
+
+    from raytracer.hot_reload import Reloader
+
+    (tmp_path / "s.toml").write_text("")
+    shaders = tmp_path / "shaders"
+    (shaders / "lib").mkdir(parents=True)
+    glsl = shaders / "lib" / "x.glsl"
+    glsl.write_text("// 1")
+    made = []
+
+    def make_renderer(scene, view):
+        if "broken" in glsl.read_text():
+            raise ShaderCompileError("shaders/raytrace.frag failed to compile:\nshaders/lib/x.glsl:1:4: error: boom")
+        made.append(FakeRenderer(scene, view))
+        return made[-1]
+
+    a = make_app()
+    a.reloader = Reloader(tmp_path / "s.toml", shaders, None, make_renderer)
+    a.view = "normals"
+    a.step(Frame(0.6, (8, 4), (8, 4)))
+    first = a.renderer
+    glsl.write_text("// broken")
+    os.utime(glsl, ns=(5 * 10**9, 5 * 10**9))
+    a.step(Frame(0.3, (8, 4), (8, 4)))
+    a.step(Frame(0.3, (8, 4), (8, 4)))
+    assert a.renderer is first and not first.deleted and not made
+    assert a.window.titles[-1] == "Raytracer - error: shaders/lib/x.glsl:1:4: error: boom"
+    err = capsys.readouterr().err
+    assert "failed to compile:\nshaders/lib/x.glsl:1:4: error: boom" in err, "the driver log keeps its lines"
+    glsl.write_text("// fixed")
+    os.utime(glsl, ns=(6 * 10**9, 6 * 10**9))
+    a.step(Frame(0.3, (8, 4), (8, 4)))
+    a.step(Frame(0.3, (8, 4), (8, 4)))
+    assert a.renderer is made[0] and first.deleted and made[0].view == "normals"
+    assert made[0].presents >= 1, "present.frag is compiled at reload, not mid-frame"
+    assert not a.errors and a.samples == 1, "a new program restarts the mean"
+
+
+# ---- record and replay, --log-state -----------------------------------------------------------
+
+
+class ScriptedFrames:
+    """A live window's frame source, driven by a script: events land in the InputState as the
+    window's callbacks put them there (press/release, summed motion only while captured)."""
+
+    def __init__(self, window, script):
+        self.window, self.script = window, list(script)
+
+    def start(self):
+        pass
+
+    def next(self):
+        if not self.script:
+            return None
+        dt, size, events = self.script.pop(0)
+        s = self.window.input
+        for ev in events:
+            if ev[0] == "press":
+                s.press(ev[1])
+            elif ev[0] == "release":
+                s.release(ev[1])
+            elif ev[0] == "mouse" and self.window.mouse_captured:
+                s.mouse_dx += ev[1]
+                s.mouse_dy += ev[2]
+            elif ev[0] == "click":
+                s.clicked = True
+        return Frame(dt, size, size)
+
+    def close(self):
+        pass
+
+
+def flight_script(n=300, seed=1):
+    rng = np.random.default_rng(seed)
+    actions = ["forward", "back", "left", "right", "up", "down", "faster", "slower", "pause", "view:normals",
+               "view:shaded", "reset"]  # fmt: skip
+    script = []
+    for i in range(n):
+        events = []
+        for _ in range(rng.integers(0, 3)):
+            kind = rng.integers(0, 4)
+            if kind == 0:
+                events.append(["press", str(rng.choice(actions))])
+            elif kind == 1:
+                events.append(["release", str(rng.choice(actions))])
+            else:
+                events.append(["mouse", float(rng.normal() * 7), float(rng.normal() * 7)])
+        if i % 50 == 49:
+            events.append(["click"])
+        size = (0, 0) if 100 <= i < 105 else ((16, 8) if i < 200 else (20, 10))
+        script.append((float(rng.uniform(0.001, 0.05)), size, events))
+    script += [(0.01, (20, 10), [["press", "escape"], ["release", "escape"]])] * 2  # release the mouse, quit
+    script += [(0.01, (20, 10), [])] * 5  # never reached
+    return script
+
+
+def test_replay_reproduces_every_camera_state_bit_for_bit(monkeypatch, tmp_path):
+    import raytracer.app as app_module
+
+    monkeypatch.setattr(app_module, "RenderTarget", FakeTarget)
+    scene = still_scene()
+    live_log, record_file = io.StringIO(), io.StringIO()
+    window = FakeWindow([])
+    window.closed = False
+    window.should_close = lambda: window.closed
+    header = {"scene": "s.toml", "time": 0.5, "view": "shaded", "seed": 0, "max_samples": 8, "width": 16, "height": 8}
+    frames = Recorder(ScriptedFrames(window, flight_script()), window.input, record_file, header)
+    live = Application(scene, window, FakeRenderer(scene), start_time=0.5, frames=frames,
+                       options=AppOptions(max_samples=8, log_state=live_log, screenshot_dir=tmp_path))  # fmt: skip
+    live.run()
+    path = tmp_path / "flight.jsonl"
+    path.write_text(record_file.getvalue())
+
+    record = read_record(path)
+    assert len(record.frames) == live.frame_index
+    replay_log = io.StringIO()
+    replay_frames = ReplayFrames(record)
+    replay = Application(scene, NullWindow(replay_frames.input), FakeRenderer(scene), start_time=0.5,
+                         frames=replay_frames, options=AppOptions(max_samples=8, log_state=replay_log,
+                                                                  present=False, screenshot_dir=tmp_path))  # fmt: skip
+    replay.run()
+    a, b = live_log.getvalue().splitlines(), replay_log.getvalue().splitlines()
+    assert len(a) == len(b) == 302, "both end at the recorded Esc Esc"
+    for x, y in zip(a, b, strict=True):
+        x, y = json.loads(x), json.loads(y)
+        assert x["captured"] == y["captured"]
+        x.pop("captured"), y.pop("captured")
+        assert x == y  # positions, yaw, pitch, time, sizes, samples, views: equal floats, not close ones
+    states = [json.loads(line) for line in a]
+    assert len({tuple(s["position"]) for s in states}) > 50 and len({s["yaw"] for s in states}) > 50
+    assert {tuple(s["size"]) for s in states} == {(16, 8), (0, 0), (20, 10)}
+    assert len(replay.renderer.draws) == len(live.renderer.draws)
+
+
+def test_log_state_line(make_app):
+    out = io.StringIO()
+    a = make_app(log_state=out)
+    a.step(Frame(0.02, (8, 4), (8, 4)))
+    line = json.loads(out.getvalue())
+    assert list(line)[:5] == ["time", "position", "yaw", "pitch", "fps"]
+    assert line["time"] == 0.02 and line["position"] == [0.0, 1.0, 5.0] and line["fps"] == 50.0
+    assert line["size"] == [8, 4] and line["samples"] == 1 and line["nonfinite"] == 0 and line["nan_checks"] == 1
+
+
+@pytest.mark.parametrize(
+    "lines,needle",
+    [
+        (['{"format": "other"}'], ":1: --replay: not a recording"),
+        (['{"format": "raytracer-record", "version": 1}', '{"dt": -1}'], ":2: --replay: 'dt'"),
+        (['{"format": "raytracer-record", "version": 1}', '{"dt": 0}', '{"dt": 0.1, "events": [["press", "fly"]]}'],
+         ":3: --replay: 'press' needs one known action name"),
+        (['{"format": "raytracer-record", "version": 1}', '{"dt": 0.1, "events": [["resize", 1, -1]]}'],
+         ":2: --replay: 'resize'"),
+        (['{"format": "raytracer-record", "version": 1}', "[1"], ":2: --replay: not a JSON line"),
+    ],
+)  # fmt: skip
+def test_bad_records_are_one_line_errors_naming_the_line(tmp_path, lines, needle):
+    path = tmp_path / "r.jsonl"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(UserError) as e:
+        read_record(path)
+    assert needle in str(e.value) and "\n" not in str(e.value)

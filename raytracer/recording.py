@@ -1,0 +1,304 @@
+"""Where each frame's time and input come from: the live window, or a recording replayed.
+
+`--record FILE` writes JSON lines: a header (the start state), then one line per frame with its
+frame time `dt` and the input events that arrived before it, in order:
+
+    {"format": "raytracer-record", "version": 1, "scene": "/abs/scene.toml", "time": 0.0, "view": "shaded", ...}
+    {"dt": 0.0, "events": [["resize", 320, 200]]}
+    {"dt": 0.0161, "events": [["press", "forward"], ["mouse", 12.0, -3.0]]}
+    {"dt": 0.0158}
+
+Events: ["press", ACTION] / ["release", ACTION] (action names of input_map.BINDINGS), ["mouse", DX, DY]
+(the frame's summed motion while the mouse was captured), ["click"], ["resize", W, H] (the
+framebuffer size from this frame on; 0 x 0 is minimised).  Floats are written with Python's
+shortest round-trip repr, so a replay feeds Application.process_input the same InputState with
+the same dt and reproduces every camera state bit for bit.  Changes to the scene or shader files
+are not recorded: a replay uses the files as they are when it runs.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+from .errors import UserError, one_line
+from .input_map import ACTIONS, InputState
+from .shader_source import VIEWS
+
+FORMAT = "raytracer-record"
+VERSION = 1
+MAX_SIZE = 16384  # per side, as scene_loader.MAX_PIXELS
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One frame's input: its time step, the size to draw at (0 x 0: nothing), where to show it."""
+
+    dt: float
+    size: tuple[int, int]
+    present_size: tuple[int, int] | None  # None: nowhere (headless)
+
+
+class LiveFrames:
+    """Frames as the window delivers them: events polled, dt from the window clock, framebuffer size."""
+
+    def __init__(self, window) -> None:
+        self.window = window
+        self.last = 0.0
+
+    def start(self) -> None:
+        self.last = self.window.time()
+
+    def next(self) -> Frame | None:
+        self.window.poll()
+        now = self.window.time()
+        dt, self.last = now - self.last, now
+        size = self.window.framebuffer_size()
+        return Frame(dt, size, size)
+
+    def close(self) -> None:
+        pass
+
+
+class Recorder:
+    """Wraps a frame source and writes, per frame, its dt and the events the application will see."""
+
+    def __init__(self, frames, input_state: InputState, file: TextIO, header: dict[str, Any]) -> None:
+        self.frames, self.input, self.file = frames, input_state, file
+        self.size: tuple[int, int] | None = None
+        input_state.log = []
+        file.write(json.dumps({"format": FORMAT, "version": VERSION, **header}) + "\n")
+
+    def start(self) -> None:
+        self.frames.start()
+
+    def next(self) -> Frame | None:
+        frame = self.frames.next()
+        if frame is None:
+            return None
+        s = self.input
+        events: list[list] = [list(e) for e in s.log]
+        s.log.clear()
+        if s.mouse_dx or s.mouse_dy:
+            events.append(["mouse", s.mouse_dx, s.mouse_dy])
+        if s.clicked:
+            events.append(["click"])
+        if frame.size != self.size:
+            self.size = frame.size
+            events.append(["resize", *frame.size])
+        line: dict[str, Any] = {"dt": frame.dt}
+        if events:
+            line["events"] = events
+        self.file.write(json.dumps(line) + "\n")
+        return frame
+
+    def close(self) -> None:
+        self.frames.close()
+        self.file.close()
+
+
+@dataclass(frozen=True)
+class Record:
+    header: dict[str, Any]
+    frames: list[tuple[float, list[list]]]  # (dt, events)
+
+    @property
+    def duration(self) -> float:
+        return math.fsum(dt for dt, _ in self.frames)
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _size(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= MAX_SIZE
+
+
+def _check_event(ev: Any) -> str | None:
+    """What is wrong with one event, or None."""
+    if not isinstance(ev, list) or not ev or not isinstance(ev[0], str):
+        return "an event must be a list starting with its kind"
+    kind, args = ev[0], ev[1:]
+    if kind in ("press", "release"):
+        if len(args) != 1 or args[0] not in ACTIONS:
+            return f"'{kind}' needs one known action name, got {one_line(json.dumps(args), 80)}"
+    elif kind == "mouse":
+        if len(args) != 2 or not all(_number(a) for a in args):
+            return "'mouse' needs two finite numbers"
+    elif kind == "click":
+        if args:
+            return "'click' takes no arguments"
+    elif kind == "resize":
+        if len(args) != 2 or not all(_size(a) for a in args):
+            return f"'resize' needs two integers in [0, {MAX_SIZE}]"
+    else:
+        return f"unknown event '{one_line(kind, 40)}'"
+    return None
+
+
+def read_record(path: str | Path) -> Record:
+    """Read and check a --record file; any problem is a one-line UserError naming the line."""
+    name = one_line(str(path))
+    try:
+        with open(path, encoding="utf-8") as f:
+            lines = f.read().splitlines()
+    except FileNotFoundError:
+        raise UserError(f"{name}: --replay: no such file") from None
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise UserError(f"{name}: --replay: cannot read: {one_line(str(getattr(e, 'strerror', None) or e))}") from None
+    if not lines:
+        raise UserError(f"{name}: --replay: empty file, not a recording")
+
+    def fail(number: int, problem: str):
+        raise UserError(f"{name}:{number}: --replay: {problem}")
+
+    def parse(number: int, text: str) -> dict[str, Any]:
+        try:
+            value = json.loads(text)
+        except (ValueError, RecursionError):
+            fail(number, "not a JSON line")
+        if not isinstance(value, dict):
+            fail(number, "each line must be a JSON object")
+        return value
+
+    header = parse(1, lines[0])
+    if header.get("format") != FORMAT or header.get("version") != VERSION:
+        fail(1, f"not a recording of this program (the first line must hold format '{FORMAT}', version {VERSION})")
+    if "time" in header and not (_number(header["time"]) and abs(header["time"]) <= 1e9):
+        fail(1, "'time' must be a finite number")
+    if "view" in header and header["view"] not in VIEWS:
+        fail(1, f"'view' must be one of {', '.join(VIEWS)}")
+    for key, lo, hi in (("seed", 0, 2**32 - 1), ("max_samples", 1, 1 << 16), ("width", 1, MAX_SIZE),
+                        ("height", 1, MAX_SIZE)):  # fmt: skip
+        v = header.get(key, lo)
+        if not (isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi):
+            fail(1, f"'{key}' must be an integer in [{lo}, {hi}]")
+    frames = []
+    for number, text in enumerate(lines[1:], start=2):
+        if not text.strip():
+            continue
+        line = parse(number, text)
+        dt, events = line.get("dt"), line.get("events", [])
+        if not (_number(dt) and 0 <= dt <= 1e6):
+            fail(number, "'dt' must be a finite number of seconds >= 0")
+        if not isinstance(events, list):
+            fail(number, "'events' must be a list")
+        for ev in events:
+            problem = _check_event(ev)
+            if problem:
+                fail(number, problem)
+        frames.append((float(dt), events))
+    return Record(header, frames)
+
+
+class ReplayFrames:
+    """Frames from a Record: each one's events applied to `input` exactly as the window's callbacks
+    applied them, and its recorded dt.
+
+    With a live `window` (replay in the window) its events are polled and dropped (Esc stops the
+    replay), frames are paced to the recorded times, and each is shown at the window's own size.
+    `size`, when given, replaces the recorded sizes (except 0 x 0) for a headless image sequence.
+    """
+
+    def __init__(self, record: Record, window=None, pace: bool = False, size: tuple[int, int] | None = None) -> None:
+        self.record = record
+        self.window = window
+        self.pace = pace
+        self.size_override = size
+        self.input = InputState()
+        h = record.header
+        self.size = (int(h.get("width", 0)), int(h.get("height", 0)))
+        self.index = 0
+        self._elapsed = 0.0
+        self._t0 = 0.0
+
+    def start(self) -> None:
+        self._t0 = time.monotonic()
+
+    def next(self) -> Frame | None:
+        present = None
+        if self.window is not None:
+            self.window.poll()
+            pressed, *_ = self.window.input.take_events()
+            if "escape" in pressed:
+                return None
+            present = self.window.framebuffer_size()
+        if self.index >= len(self.record.frames):
+            return None
+        dt, events = self.record.frames[self.index]
+        self.index += 1
+        s = self.input
+        for ev in events:
+            kind = ev[0]
+            if kind == "press":
+                s.press(ev[1])
+            elif kind == "release":
+                s.release(ev[1])
+            elif kind == "mouse":
+                s.mouse_dx, s.mouse_dy = s.mouse_dx + ev[1], s.mouse_dy + ev[2]
+            elif kind == "click":
+                s.clicked = True
+            elif kind == "resize":
+                self.size = (ev[1], ev[2])
+        if self.pace:
+            self._elapsed += dt
+            ahead = self._elapsed - (time.monotonic() - self._t0)
+            if ahead > 0:
+                time.sleep(min(ahead, 1.0))
+        size = self.size
+        if self.size_override is not None and size[0] and size[1]:
+            size = self.size_override
+        return Frame(dt, size, present)
+
+    def close(self) -> None:
+        pass
+
+
+class NullWindow:
+    """The window's stand-in for a headless replay: no display; the input comes from the record."""
+
+    grab_cursor = False
+
+    def __init__(self, input_state: InputState | None = None) -> None:
+        self.input = input_state or InputState()
+        self.mouse_captured = False
+        self._close = False
+
+    def capture_mouse(self, captured: bool) -> None:
+        self.mouse_captured = captured
+
+    def request_close(self) -> None:
+        self._close = True
+
+    def should_close(self) -> bool:
+        return self._close
+
+    def poll(self) -> None:
+        pass
+
+    def wait(self, seconds: float) -> None:
+        pass
+
+    def swap(self) -> None:
+        pass
+
+    def set_title(self, title: str) -> None:
+        pass
+
+    def toggle_fullscreen(self) -> None:
+        pass
+
+    @staticmethod
+    def time() -> float:
+        return 0.0
+
+    def framebuffer_size(self) -> tuple[int, int]:
+        return (0, 0)
+
+    def close(self) -> None:
+        pass
