@@ -44,3 +44,11 @@ def test_every_key_is_bound_once_and_is_a_glfw_key():
     assert len(keys) == len(set(keys))
     assert all(hasattr(glfw, f"KEY_{k}") for k in keys)
 
+
+def test_readme_shows_the_same_key_table():
+    from pathlib import Path
+
+    from raytracer.input_map import markdown_table
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    assert markdown_table() in readme, "README.md's Controls table differs from raytracer/input_map.py"
