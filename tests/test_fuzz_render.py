@@ -37,8 +37,11 @@ def test_fuzzed_scenes_render_finite_with_the_specialised_shader(render_gpu, doc
 
 @pytest.mark.gl
 @examples(6)
-@given(doc=st.tuples(scene_dicts(max_spheres=0, max_planes=1, max_lights=2), st.lists(sphere(), min_size=33, max_size=48))
-       .map(lambda t: {**t[0], "sphere": t[1]}))  # more than BVH_MIN_SPHERES
+@given(
+    doc=st.tuples(
+        scene_dicts(max_spheres=0, max_planes=1, max_lights=2), st.lists(sphere(), min_size=33, max_size=48)
+    ).map(lambda t: {**t[0], "sphere": t[1]})  # more than BVH_MIN_SPHERES
+)
 def test_fuzzed_scenes_render_finite_through_the_bvh(render_gpu, doc):
     assert np.isfinite(render_gpu(parse_scene(small(doc, 3), "fuzz.toml"))).all()
 
@@ -81,7 +84,8 @@ def _edge_scenes(draw):
                 "ior": draw(_EDGE)}  # fmt: skip
 
     def plane():
-        return {"position": draw(vec3(_EDGE_COORD)), "normal": draw(st.sampled_from([[0, 1, 0], [1, 1e-3, 0], [0, 0, -1]])),
+        normal = draw(st.sampled_from([[0, 1, 0], [1, 1e-3, 0], [0, 0, -1]]))
+        return {"position": draw(vec3(_EDGE_COORD)), "normal": normal,
                 "checker_color": draw(COLOUR), "checker_size": draw(_EDGE)}  # fmt: skip
 
     def light():

@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 from raytracer import scene_loader
 from raytracer.errors import UserError, one_line
 from raytracer.scene_loader import MAX_LIGHTS, MAX_PLANES, MAX_SPHERES, load_scene, parse_scene
-from tests.fuzz_support import ARRAYS, KINDS, REQUIRED, examples, scene_dicts, sphere, to_toml
+from tests.fuzz_support import ARRAYS, KINDS, REQUIRED, examples, scene_dicts, to_toml
 
 ROOT = Path(__file__).resolve().parent.parent
 FILE = "bad.toml"
@@ -269,7 +269,9 @@ def test_valid_documents_with_junk_spliced_in_give_a_scene_or_one_line(doc, path
         assert_clear(e, f"{FILE}: ")
 
 
-_TOML_ALPHABET = st.sampled_from(list('[]{}=,."\'#\n\t 0123456789+-_eE.xobinfa:TZ') + ["\\", "\x00", "\u00e9", "\ud7ff"])
+_TOML_ALPHABET = st.sampled_from(
+    list("[]{}=,.\"'#\n\t 0123456789+-_eE.xobinfa:TZ") + ["\\", "\x00", "\u00e9", "\ud7ff"]
+)
 _TOML_WORDS = st.sampled_from(["[[sphere]]\n", "[camera]\n", "position = [0, 1, 2]\n", "radius = 1\n", "nan", "inf",
                                "1e400", "0x" + "f" * 40, "= ", '"\\u0000"', "[[", "]]", "{", "}", "1979-05-27",
                                "\n", "'''", '"""', "9" * 5000])  # fmt: skip
@@ -454,4 +456,3 @@ def test_main_control_characters_in_names_stay_on_one_line(tmp_path):
 def test_main_time_flag_must_keep_orbits_finite():
     # orbit_speed * time used to reach inf, and math.cos(inf) raised ValueError
     assert_exit_2_one_line(run_main("--time", "1e300", "--output", "x.png"), "--time", "1e+09")
-

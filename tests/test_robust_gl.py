@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SMALL = ["--width", "16", "--height", "12"]
 
 
-def run(*args: str, env: dict | None = None, code: str | None = None, timeout: float = 60) -> subprocess.CompletedProcess:
+def run(*args: str, env: dict | None = None, code: str | None = None, timeout: float = 60):
     base = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     cmd = [sys.executable, "-c", code, *args] if code else [sys.executable, str(ROOT / "main.py"), *args]
     return subprocess.run(cmd, cwd=ROOT, env={**base, **(env or {})}, capture_output=True, text=True, timeout=timeout)
@@ -122,7 +122,8 @@ renderer.ray_tracer_source = lambda config: shader_source.assemble("f.frag", sha
 @pytest.mark.gl
 def test_shader_compile_error_prints_the_mapped_log_exit_1(tmp_path):
     (tmp_path / "lib").mkdir()
-    (tmp_path / "f.frag").write_text('#version 330 core\n#include "lib/b.glsl"\nout vec4 c;\nvoid main() { c = g(); }\n')
+    main = '#version 330 core\n#include "lib/b.glsl"\nout vec4 c;\nvoid main() { c = g(); }\n'
+    (tmp_path / "f.frag").write_text(main)
     (tmp_path / "lib" / "b.glsl").write_text("\n\nvec4 g() { return nope; }\n")
     r = run("--output", str(tmp_path / "x.png"), *SMALL, code=_HARNESS.format(patch=_BROKEN_SHADER),
             env={"BROKEN_SHADERS": str(tmp_path)})  # fmt: skip

@@ -187,7 +187,8 @@ def test_main_failed_runs_never_touch_an_existing_file(folder):
     finally:
         bad.unlink()
     assert_one_line(run_main("--output", str(folder / "img.npy"), "--width", "0"), 2, "--width")
-    r = run_main("--output", str(folder / "img.npy"), *SMALL, env={"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent.json"})
+    no_driver = {"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent.json"}
+    r = run_main("--output", str(folder / "img.npy"), *SMALL, env=no_driver)
     assert r.returncode in (0, 1), r.stderr  # 0 only where libEGL is not libglvnd (then the render succeeded)
     if r.returncode == 1:
         assert_one_line(r, 1, "EGL")
