@@ -185,7 +185,7 @@ class Application:
             self.renderer.set_view(view)
         except (ShaderCompileError, UserError) as e:
             self.renderer.set_view(self.view)  # the current view's program is cached
-            self._failed("shaders", e)
+            self._failed("shaders", e, f"view {view} does not compile, staying in view {self.view}")
             return
         self.view = view
 
@@ -201,7 +201,7 @@ class Application:
         except (UserError, ShaderCompileError) as e:
             if getattr(self.renderer, "scene", old) is not old:
                 self.renderer.set_scene(old)  # its program is cached: nothing compiles
-            self._failed("scene", e)
+            self._failed("scene", e, "scene edit not applied, keeping the last good scene")
             return
         if scene.camera != old.camera:
             self.camera = FlyCamera.from_scene(scene.camera)
@@ -219,17 +219,17 @@ class Application:
         except (ShaderCompileError, UserError) as e:
             if renderer is not None:
                 renderer.delete()
-            self._failed("shaders", e)
+            self._failed("shaders", e, "shader edit not applied, keeping the last good shaders")
             return
         self.renderer.delete()
         self.renderer = renderer
         self._generation += 1
         self._recovered("shaders", "shaders reloaded")
 
-    def _failed(self, what: str, e: Exception) -> None:
+    def _failed(self, what: str, e: Exception, doing: str) -> None:
         self.errors[what] = _title_line(e)
         text = str(e) if isinstance(e, ShaderCompileError) else one_line(str(e))  # a driver log keeps its lines
-        print(f"error: {what} edit not applied, keeping the last good {what}: {text}", file=sys.stderr, flush=True)
+        print(f"error: {doing}: {text}", file=sys.stderr, flush=True)
         self.window.set_title(self._decorate(self._title))
 
     def _recovered(self, what: str, message: str) -> None:

@@ -561,3 +561,19 @@ def test_bad_records_are_one_line_errors_naming_the_line(tmp_path, lines, needle
     with pytest.raises(UserError) as e:
         read_record(path)
     assert needle in str(e.value) and "\n" not in str(e.value)
+
+
+def test_a_replay_in_the_window_ignores_live_input_but_stops_on_esc(tmp_path):
+    path = tmp_path / "r.jsonl"
+    lines = [{"format": "raytracer-record", "version": 1, "width": 16, "height": 8}]
+    lines += [{"dt": 0.01, "events": [["resize", 16, 8], ["press", "forward"]]}] + [{"dt": 0.01}] * 3
+    path.write_text("\n".join(json.dumps(x) for x in lines) + "\n")
+    window = FakeWindow([(640, 480)] * 3)
+    frames = ReplayFrames(read_record(path), window=window)
+    frames.start()
+    window.input.press("back")  # the live user's key: not the recording's
+    first = frames.next()
+    assert (first.dt, first.size, first.present_size) == (0.01, (16, 8), (640, 480))
+    assert frames.input.held == {"forward"} and window.input.pressed == []
+    window.input.press("escape")
+    assert frames.next() is None, "the live Esc ends the replay"
