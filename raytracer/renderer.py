@@ -439,20 +439,25 @@ class Renderer:
         self.naive_intersect = naive_intersect
         self.quad = FullscreenQuad()
         self._programs: dict[ShaderConfig, RayTracer] = {}
-        self.scene = scene
-        self.tracer = self._tracer_for(scene)
         self._presenter: Presenter | None = None
+        try:
+            self.tracer = self._tracer_for(scene, self.view)
+        except Exception:  # a failed compile must not leak the quad
+            self.quad.delete()
+            raise
+        self.scene = scene
 
-    def config_for(self, scene: Scene) -> ShaderConfig:
+    def config_for(self, scene: Scene, view: int | None = None) -> ShaderConfig:
+        view = self.view if view is None else view
         if self.double and len(scene.spheres) > MAX_ARRAY_SPHERES:
             raise UserError(f"{scene.source}: --double: the float64 shader holds at most {MAX_ARRAY_SPHERES} "
                             f"spheres, the scene has {len(scene.spheres)}")  # fmt: skip
         if self.general:
-            return ShaderConfig.general(self.naive_intersect, self.view, self.double)
-        return ShaderConfig.for_scene(scene, self.naive_intersect, self.view, self.double)
+            return ShaderConfig.general(self.naive_intersect, view, self.double)
+        return ShaderConfig.for_scene(scene, self.naive_intersect, view, self.double)
 
-    def _tracer_for(self, scene: Scene) -> RayTracer:
-        config = self.config_for(scene)
+    def _tracer_for(self, scene: Scene, view: int) -> RayTracer:
+        config = self.config_for(scene, view)
         tracer = self._programs.get(config)
         if tracer is None:
             tracer = self._programs[config] = RayTracer(scene, config, self.quad, self.prune, self.rebase)
@@ -461,14 +466,16 @@ class Renderer:
         return tracer
 
     def set_scene(self, scene: Scene) -> None:
-        """Switch scenes; a new feature set compiles once, a known one reuses its program."""
+        """Switch scenes; a new feature set compiles once, a known one reuses its program.
+        If the compile fails the renderer keeps its previous scene."""
+        self.tracer = self._tracer_for(scene, self.view)
         self.scene = scene
-        self.tracer = self._tracer_for(scene)
 
     def set_view(self, view: str) -> None:
-        """Switch the debug view (compiled once per view, then cached)."""
-        self.view = VIEWS.index(view)
-        self.tracer = self._tracer_for(self.scene)
+        """Switch the debug view (compiled once per view, then cached); a failure keeps the old view."""
+        index = VIEWS.index(view)
+        self.tracer = self._tracer_for(self.scene, index)
+        self.view = index
 
     def draw(
         self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget, sampling: Sampling | None = None
