@@ -10,6 +10,7 @@ logic is the same for all, so a replay reproduces the camera states of the recor
 from __future__ import annotations
 
 import json
+import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +35,8 @@ MAX_SAMPLES = 4096  # progressive refinement stops here; the converged image is 
 # seconds, on every screenshot and on every frame a replay writes; never every frame (a read-back
 # of a 1200x800 float target costs milliseconds).  A NaN in any sample stays in the running mean.
 NAN_CHECK_INTERVAL = 1.0
+MOTION_FRAME_MS = 25.0  # while the view moves, render at 1/s of the size so a frame takes about this long
+MAX_MOTION_SCALE = 8
 
 
 class FrameClock:
@@ -64,6 +67,7 @@ class AppOptions:
     output_dir: Path | None = None  # write frame-NNNNNN.png of every `every`-th frame here
     every: int = 1
     nan_check_interval: float = NAN_CHECK_INTERVAL
+    motion_frame_ms: float | None = None  # live window: reduced resolution while moving (None: never)
 
 
 def count_nonfinite(image: np.ndarray) -> int:
@@ -120,6 +124,10 @@ class Application:
         self._screenshot_wanted = False
         self.screenshots: list[Path] = []
         self._title = TITLE
+        self.motion_scale = 1  # 1/s resolution for frames drawn while the view moves
+        self._last_scale = 1  # the scale the previous frame was drawn at
+        self._motion_target: RenderTarget | None = None
+        self._drawn: RenderTarget | None = None  # what this frame drew into (the motion target or the full one)
 
     # ---- input -------------------------------------------------------------------------------
 
@@ -246,27 +254,59 @@ class Application:
             self.target = RenderTarget(width, height)
         return self.target
 
+    def _adapt_motion_scale(self, dt: float) -> None:
+        """From the last frame's time, the scale at which a moving frame takes about MOTION_FRAME_MS:
+        the cost of a full-size frame is about dt * s^2 when it was drawn at 1/s of the size."""
+        target = self.options.motion_frame_ms
+        if target is None or dt <= 0.0:
+            return
+        full_ms = 1000.0 * dt * self._last_scale**2
+        self.motion_scale = min(MAX_MOTION_SCALE, max(1, math.ceil(math.sqrt(full_ms / target))))
+
+    def _motion_target_for(self, width: int, height: int) -> RenderTarget:
+        size = (max(1, width // self.motion_scale), max(1, height // self.motion_scale))
+        t = self._motion_target
+        if t is None or (t.width, t.height) != size:
+            if t is not None:
+                t.delete()
+            t = self._motion_target = RenderTarget(*size)
+        return t
+
     def draw_frame(self, width: int, height: int, time: float, present_size: tuple[int, int] | None = None) -> None:
         """Trace one more sample into the running mean while nothing moves; any change starts over.
+        While the view moves in the live window, frames are drawn at reduced resolution (docs/performance.md).
         Shown at `present_size` (default: the drawn size) unless the application is headless."""
         lights = self.scene.lights_at(time)
         cam = self.camera
         state = (width, height, tuple(cam.position), cam.yaw, cam.pitch, cam.fov, lights, self.scene, self.view,
                  self._generation)  # fmt: skip
-        if state != self._view_state:
+        moving = state != self._view_state
+        if moving:
             self._view_state, self.samples = state, 0
-        target = self._target_for(width, height)
+        reduced = (moving and self.options.motion_frame_ms is not None and self.motion_scale > 1
+                   and not self._screenshot_wanted)  # fmt: skip
+        self._last_scale = self.motion_scale if reduced else 1
+        if reduced:
+            small = self._drawn = self._motion_target_for(width, height)
+            self.renderer.draw(cam, lights, small, Sampling(0, seed=self.options.seed))
+            self._present(small, width, height, present_size)
+            self.frames_drawn += 1
+            return
+        target = self._drawn = self._target_for(width, height)
         if self.samples < self.options.max_samples:
             # The first sample goes through pixel centres (the deterministic image), later ones are jittered.
             sampling = Sampling(self.samples, seed=self.options.seed, jitter=self.samples > 0)
             self.renderer.draw(cam, lights, target, sampling)
             self.samples += 1
+        self._present(target, width, height, present_size)
+        self.frames_drawn += 1
+
+    def _present(self, target: RenderTarget, width: int, height: int, present_size) -> None:
         if self.options.present:
             pw, ph = present_size or (width, height)
             if pw and ph:
                 self.renderer.present(target, pw, ph)
                 self.window.swap()
-        self.frames_drawn += 1
 
     def _check(self, image: np.ndarray) -> int:
         bad = count_nonfinite(image)
@@ -288,7 +328,7 @@ class Application:
         }  # fmt: skip
 
     def _after_draw(self) -> None:
-        target = self.target
+        target = self._drawn
         image = None
         if self._screenshot_wanted:
             self._screenshot_wanted = False
@@ -325,6 +365,7 @@ class Application:
 
     def step(self, frame: Frame) -> bool:
         """One frame: input, clocks, hot reload, draw (unless minimised); True if it drew."""
+        self._adapt_motion_scale(frame.dt)
         self.process_input(frame.dt)
         self.clock += frame.dt
         if not self.paused:
@@ -336,6 +377,8 @@ class Application:
         if drew:
             self.draw_frame(width, height, self.light_time, frame.present_size)
             self._after_draw()
+            if self.samples >= self.options.max_samples and self.options.present:
+                self.window.wait(1.0 / 60.0)  # converged: idle until input instead of spinning
         else:  # minimised: nothing to draw into
             self.window.wait(0.1)
         if self.options.log_state is not None:
@@ -374,7 +417,8 @@ class Application:
 
     def close(self) -> None:
         self.frames.close()
-        if self.target is not None:
-            self.target.delete()
+        for t in (self.target, self._motion_target):
+            if t is not None:
+                t.delete()
         self.renderer.delete()
         self.window.close()

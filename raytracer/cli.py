@@ -103,6 +103,9 @@ def build_parser() -> argparse.ArgumentParser:
     win.add_argument("--frames", type=_int_in(1, 10**9), help="quit after this many frames")
     win.add_argument("--max-samples", type=_int_in(1, 1 << 16),
                      help="stop progressive refinement after N samples (default 4096; 1: no accumulation)")  # fmt: skip
+    win.add_argument("--motion-frame-ms", type=_finite, metavar="MS",
+                     help="while the view moves, render at reduced resolution so a frame takes about MS "
+                          "(default 25; 0: always full resolution; a replay uses the recorded value)")  # fmt: skip
     win.add_argument("--screenshot-dir", metavar="DIR", help="where F12 saves screenshots (default: current folder)")
     win.add_argument("--no-reload", action="store_true", help="do not reload the scene and shaders when they change")
     win.add_argument("--log-state", action="store_true",
@@ -223,6 +226,16 @@ def _app_options(args: argparse.Namespace, folders, view: str, seed: int, max_sa
     )  # fmt: skip
 
 
+def _motion_frame_ms(args: argparse.Namespace, record) -> float | None:
+    """Reduced-resolution motion frames: the flag, else the recording's value, else the default.
+    The scale follows from the frame times alone, so a replay reproduces it frame by frame."""
+    from .app import MOTION_FRAME_MS
+
+    h = record.header if record is not None else {}
+    ms = args.motion_frame_ms if args.motion_frame_ms is not None else h.get("motion_frame_ms", MOTION_FRAME_MS)
+    return float(ms) if isinstance(ms, (int, float)) and ms > 0 else None
+
+
 def _settings(args: argparse.Namespace, record) -> tuple[float, str, int, int | None]:
     """Start time, view, seed and sample cap (None: the default): from the flags, and for a replay
     the recorded run's where no flag says otherwise."""
@@ -248,6 +261,7 @@ def replay_headless(args: argparse.Namespace, scene) -> None:
     from .app import Application
 
     options = _app_options(args, folders, view, seed, max_samples, headless=True)
+    options.motion_frame_ms = _motion_frame_ms(args, record)
     size = (scene.render.width, scene.render.height) if args.width or args.height else None
     frames = ReplayFrames(record, size=size)
     with HeadlessContext():
@@ -280,6 +294,7 @@ def run_window(args: argparse.Namespace, scene) -> None:
         from .window import Window
 
         options = _app_options(args, folders, view, seed, max_samples, headless=False)
+        options.motion_frame_ms = _motion_frame_ms(args, record)
         width, height = scene.render.width, scene.render.height
         if record is not None and not (args.width or args.height):
             width, height = record.header.get("width", width), record.header.get("height", height)
@@ -291,7 +306,8 @@ def run_window(args: argparse.Namespace, scene) -> None:
             input_state = frames.input
         elif record_file is not None:
             header = {"scene": str(Path(args.scene).resolve()), "time": start, "view": view, "seed": seed,
-                      "max_samples": options.max_samples, "width": width, "height": height}  # fmt: skip
+                      "max_samples": options.max_samples, "width": width, "height": height,
+                      "motion_frame_ms": options.motion_frame_ms or 0}  # fmt: skip
             frames = Recorder(LiveFrames(window), window.input, record_file, header)
             record_file = None  # the recorder closes it
         reloader = None
@@ -310,7 +326,7 @@ def run_window(args: argparse.Namespace, scene) -> None:
 
 
 # Flags that mean nothing for a single headless render (--frames is ignored there, as it always was).
-_WINDOW_ONLY = ("max_samples", "screenshot_dir", "no_reload", "log_state", "record")
+_WINDOW_ONLY = ("max_samples", "motion_frame_ms", "screenshot_dir", "no_reload", "log_state", "record")
 _FLAG = lambda name: "--" + name.replace("_", "-")  # noqa: E731
 
 

@@ -577,3 +577,23 @@ def test_a_replay_in_the_window_ignores_live_input_but_stops_on_esc(tmp_path):
     assert frames.input.held == {"forward"} and window.input.pressed == []
     window.input.press("escape")
     assert frames.next() is None, "the live Esc ends the replay"
+
+
+def test_moving_views_render_at_reduced_resolution_and_still_ones_in_full(app):
+    from raytracer.app import MOTION_FRAME_MS
+
+    a = app()
+    a.scene = a.scene.__class__(**{**a.scene.__dict__, "lights": ()})
+    a.options.motion_frame_ms = MOTION_FRAME_MS
+    a.window.sizes = [(640, 400)] * 6
+    a.run(max_frames=1)  # the first frame is full size and tells what a full frame costs
+    a._adapt_motion_scale(0.2)  # 200 ms at full size: a moving frame needs 1/3 of the size for 25 ms
+    assert a.motion_scale == 3
+    a.camera.move(0.5, 0.0, 0.0)
+    a.draw_frame(640, 400, 0.0)
+    assert a.renderer.draws[-1][:2] == (213, 133)
+    a.draw_frame(640, 400, 0.0)  # still again: full size, accumulation restarts at sample 0
+    assert a.renderer.draws[-1][:2] == (640, 400) and a.renderer.samplings[-1].index == 0
+    a._last_scale = 3
+    a._adapt_motion_scale(0.01)  # a cheap 1/3-size frame: 90 ms at full size -> 1/2
+    assert a.motion_scale == 2
