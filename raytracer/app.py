@@ -280,10 +280,11 @@ class Application:
         cam = self.camera
         state = (width, height, tuple(cam.position), cam.yaw, cam.pitch, cam.fov, lights, self.scene, self.view,
                  self._generation)  # fmt: skip
-        moving = state != self._view_state
-        if moving:
+        changed = state != self._view_state
+        camera_moved = self._view_state is None or state[:6] != self._view_state[:6]  # not just the lights
+        if changed:
             self._view_state, self.samples = state, 0
-        reduced = (moving and self.options.motion_frame_ms is not None and self.motion_scale > 1
+        reduced = (camera_moved and self.options.motion_frame_ms is not None and self.motion_scale > 1
                    and not self._screenshot_wanted)  # fmt: skip
         self._last_scale = self.motion_scale if reduced else 1
         if reduced:
