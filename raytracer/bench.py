@@ -77,8 +77,8 @@ def specialisation_rows(frames: int) -> list[dict]:
         general = measure(case, frames, general=True)
         special = measure(case, frames)
         diff = float(np.abs(general.pop("image") - special.pop("image")).max())
-        rows.append({**special, "general_median_ms": general["median_ms"],
-                     "speedup": round(general["median_ms"] / special["median_ms"], 2), "max_abs_diff": diff})  # fmt: skip
+        speedup = round(general["median_ms"] / special["median_ms"], 2)
+        rows.append({**special, "general_median_ms": general["median_ms"], "speedup": speedup, "max_abs_diff": diff})
     return rows
 
 

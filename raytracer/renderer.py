@@ -12,9 +12,9 @@ import numpy as np
 from OpenGL import GL
 
 from .camera import FlyCamera
+from .errors import UserError
 from .gl_program import Uniforms, link_program
 from .scene import Scene, Vec3
-from .errors import UserError
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
 
 _F32 = np.float32

@@ -141,7 +141,7 @@ def plot(path: Path, rows: list[dict], title: str) -> None:
         x = [max(p["wall_ms"], 1e-3) for p in pts]
         y = [max(p["rmse"], 1e-9) for p in pts]
         ax.loglog(x, y, marker="o", label=key)
-        for p, xi, yi in zip(pts, x, y):
+        for p, xi, yi in zip(pts, x, y, strict=False):
             tag = f"b{p['max_bounces']}" if key == "max_bounces" else f"{p['spp']}spp"
             ax.annotate(tag, (xi, yi), textcoords="offset points", xytext=(3, 3), fontsize=7)
     ax.set_xlabel("time per image (ms, wall)")

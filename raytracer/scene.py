@@ -67,8 +67,8 @@ class Plane:
         """Checker axes (t, b): t = x-axis (z-axis for normals near x) made orthogonal to n, b = n x t."""
         n = self.unit_normal
         a = (0.0, 0.0, 1.0) if abs(n[0]) > 0.9 else (1.0, 0.0, 0.0)
-        an = sum(x * y for x, y in zip(a, n))
-        t = tuple(x - an * y for x, y in zip(a, n))
+        an = sum(x * y for x, y in zip(a, n, strict=False))
+        t = tuple(x - an * y for x, y in zip(a, n, strict=False))
         tl = math.sqrt(sum(c * c for c in t))
         t = (t[0] / tl, t[1] / tl, t[2] / tl)
         b = (n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0])

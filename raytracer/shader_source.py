@@ -138,7 +138,8 @@ class ShaderConfig:
     def general(cls, naive_intersect: bool = False, view: int = 0, double: bool = False) -> ShaderConfig:
         from .scene_loader import MAX_BOUNCES, MAX_LIGHTS, MAX_PLANES, MAX_SPHERES
 
-        return cls(MAX_SPHERES if not double else MAX_ARRAY_SPHERES, MAX_PLANES, MAX_LIGHTS, MAX_BOUNCES, counts_are_uniforms=True,
+        spheres = MAX_SPHERES if not double else MAX_ARRAY_SPHERES
+        return cls(spheres, MAX_PLANES, MAX_LIGHTS, MAX_BOUNCES, counts_are_uniforms=True,
                    naive_intersect=naive_intersect, view=view, double=double, bvh=not double)  # fmt: skip
 
     def defines(self) -> dict[str, int]:

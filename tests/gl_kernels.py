@@ -41,7 +41,7 @@ def run_kernel(name: str, *inputs: np.ndarray, naive: bool = False) -> np.ndarra
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, target.fbo)
         GL.glViewport(0, 0, width, height)
         GL.glUseProgram(program)
-        for unit, (tex, name_) in enumerate(zip(textures, ("uIn0", "uIn1", "uIn2"))):
+        for unit, (tex, name_) in enumerate(zip(textures, ("uIn0", "uIn1", "uIn2"), strict=False)):
             GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
             GL.glBindTexture(GL.GL_TEXTURE_2D, tex)
             if uniforms[name_] >= 0:

@@ -79,7 +79,7 @@ def test_stored_reference_is_up_to_date(case):
 def test_every_scene_file_has_a_case():
     names = {c.scene for c in CASES}
     files = {p.name for p in (HERE / "scenes").glob("*.toml")}
-    assert files == names, f"files without a case: {sorted(files - names)}; cases without a file: {sorted(names - files)}"
+    assert files == names, f"files without a case: {sorted(files - names)}; cases without one: {sorted(names - files)}"
 
 
 def test_scene_files_say_what_they_exercise():

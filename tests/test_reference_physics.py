@@ -79,9 +79,9 @@ def exact_roots(o, d, c, r) -> tuple[float, float]:
     fo = [Fraction(float(x)) for x in o]
     fd = [Fraction(float(x)) for x in d]
     fc = [Fraction(float(x)) for x in c]
-    f = [a - b for a, b in zip(fo, fc)]
+    f = [a - b for a, b in zip(fo, fc, strict=False)]
     a = sum(x * x for x in fd)
-    b = sum(x * y for x, y in zip(f, fd))
+    b = sum(x * y for x, y in zip(f, fd, strict=False))
     cc = sum(x * x for x in f) - Fraction(float(r)) ** 2
     disc = b * b - a * cc
     with localcontext() as ctx:
@@ -184,7 +184,7 @@ def test_fresnel_index_matched_is_zero() -> None:
 def test_fresnel_vectorised_over_eta() -> None:
     cos = np.array([1.0, 0.5, -0.5, -0.1])
     eta = np.array([1.5, 2.0, 1.5, 1.5])
-    expected = [fr_dielectric(c, e) for c, e in zip(cos, eta)]
+    expected = [fr_dielectric(c, e) for c, e in zip(cos, eta, strict=False)]
     np.testing.assert_array_equal(fr_dielectric(cos, eta), expected)
 
 
@@ -511,7 +511,7 @@ def test_checker_plane_colours() -> None:
     pts = np.array([[0.1, 0.0, 0.1], [0.6, 0.0, 0.1], [-0.1, 0.0, 0.1], [-0.6, 0.0, -0.7], [1.2, 0.0, -0.2]])
     origin = np.array([0.05, 5.0, 0.02])
     out = trace_rays(scene, origin[None], pts - origin)
-    for p, got in zip(pts, out):
+    for p, got in zip(pts, out, strict=False):
         even = (math.floor(np.dot(p, t) / 0.5) + math.floor(np.dot(p, bt) / 0.5)) % 2 == 0
         np.testing.assert_allclose(got, a if even else b, rtol=1e-15)
 

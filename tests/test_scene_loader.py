@@ -33,7 +33,7 @@ def test_plane_normal_is_normalised_and_frame_orthonormal():
     assert p.unit_normal == pytest.approx((0, 0.6, 0.8))
     t, b = p.tangent_frame()
     for a, c in ((t, b), (t, p.unit_normal), (b, p.unit_normal)):
-        assert sum(x * y for x, y in zip(a, c)) == pytest.approx(0, abs=1e-12)
+        assert sum(x * y for x, y in zip(a, c, strict=False)) == pytest.approx(0, abs=1e-12)
 
 
 def test_sampling_keys_default_to_the_deterministic_model():

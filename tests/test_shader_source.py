@@ -42,7 +42,8 @@ def test_compile_error_names_the_glsl_file_line(gl, tmp_path):
 
     (tmp_path / "v.vert").write_text("#version 330 core\nvoid main() { gl_Position = vec4(0.0); }\n")
     (tmp_path / "lib").mkdir()
-    (tmp_path / "f.frag").write_text('#version 330 core\n#include "lib/b.glsl"\nout vec4 c;\nvoid main() { c = g(); }\n')
+    frag = '#version 330 core\n#include "lib/b.glsl"\nout vec4 c;\nvoid main() { c = g(); }\n'
+    (tmp_path / "f.frag").write_text(frag)
     (tmp_path / "lib" / "b.glsl").write_text("\n\nvec4 g() { return nope; }\n")
     with pytest.raises(ShaderCompileError) as e:
         link_program(assemble("v.vert", shader_dir=tmp_path), assemble("f.frag", shader_dir=tmp_path))
