@@ -6,28 +6,30 @@
 Not part of the default pytest run (tests/test_soak_short.py runs a 300-frame version).
 
 Headless: frames are drawn the way the window draws them (`Renderer.draw` into one reused
-`RenderTarget`, camera turning, lights orbiting), each finished with glFinish so its time is
-real; every `--resize-every` frames the target is recreated at another size, as a window resize
+`RenderTarget`; the camera sways and the lights orbit with a period of 100 frames, so every tenth
+of the run sees the same), each finished with glFinish so its time is real; every
+`--resize-every` frames the target is recreated at another size and back, as a window resize
 does, and one `Renderer.render` makes and deletes a target of its own. Sampled at intervals: RSS
 (VmRSS of /proc/self/status), live GL objects counted two ways (glGen*/glCreate* minus
 glDelete* calls, and the driver's own glIs* answers over the ids handed out), and whether the
-image is finite.
+image is finite; between blocks of frames, how much CPU other processes took (/proc/stat).
 
 Window: Xvfb -displayfd, then this module as a child (`--window-child`) running raytracer.cli.main
-exactly as main.py does, with the same GL call counters written to a file every second; the
-parent samples the child's VmRSS from /proc/PID/status and the frame time from the window title,
-and quits with Esc Esc through xdotool.  At exit the child reports what is still alive after
-Application.close (should be nothing).
+exactly as main.py does, with the same GL call counters, a frame counter (wrapped
+glfw.swap_buffers) and CPU figures written to a file every second; the parent samples the child's
+VmRSS from /proc/PID/status and quits with Esc Esc through xdotool.  At exit the child reports
+what is still alive after Application.close (should be nothing).
 
-Exit status 1 when RSS grows more than --max-rss-growth-mib, live GL objects grow, the last 10 %
-of frames are more than --max-slowdown times slower than the first 10 %, a frame is not finite,
-or the window does not quit cleanly.
+Exit status 1 when RSS grows more than --max-rss-growth-mib, live GL objects grow, the fast end
+of the frame times (see FAST_QUANTILE) in the last tenth of the run is more than --max-slowdown
+times that of the first tenth, a frame is not finite, or the window does not quit cleanly.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import shutil
 import statistics
@@ -45,7 +47,11 @@ if str(ROOT) not in sys.path:
 
 import raytracer  # noqa: E402,F401  (PyOpenGL's EGL platform before any OpenGL import)
 
-SLOWDOWN_QUANTILE = 0.05
+# The slowdown check compares the fast end of the frame times, not the median: on a shared VM
+# the median moves with other processes and with how quickly idle vCPUs wake up (llvmpipe's
+# threads hand every frame over), by up to 1.8x either way with the renderer unchanged; a
+# renderer that really degrades (more work per frame) moves the fast end as well.
+FAST_QUANTILE = 0.02
 KINDS = ("texture", "framebuffer", "buffer", "vertex_array", "program", "shader")
 _GEN = {"glGenTextures": "texture", "glGenFramebuffers": "framebuffer", "glGenBuffers": "buffer",
         "glGenVertexArrays": "vertex_array"}  # fmt: skip
@@ -190,32 +196,22 @@ class HeadlessReport:
     height: int
     seconds: float
     samples: list[Sample]
-    # Per frame, wall-clock and CPU (process_time: every thread of the process, llvmpipe's too)
-    # milliseconds; array('d') while running, so the harness itself does not grow per frame.
-    frame_ms: list[float]
-    cpu_ms: list[float]
+    frame_ms: list[float]  # per frame, wall clock; array('d') while running, so the harness does not grow
+    blocks: list[tuple[float, float]]  # per `period` frames: (mean ms per frame, other processes' cores)
     nonfinite_frames: int
-    others_cores: list[float] = field(default_factory=list)  # CPU other processes used, per sample interval
 
     def rss_mib(self) -> tuple[float, float, float]:
         """(after warm-up, end, max) in MiB; the first sample is taken after the warm-up frames."""
         values = [s.rss_kib / 1024 for s in self.samples]
         return values[0], values[-1], max(values)
 
-    def tenths(self, cpu: bool = False, q: float = 0.5) -> list[float]:
-        """The q-quantile of frame time (ms; CPU time if `cpu`) in each tenth of the run."""
-        values = self.cpu_ms if cpu else self.frame_ms
-        n = max(1, len(values) // 10)
-        return [_quantile(values[i * n : (i + 1) * n], q) for i in range(min(10, len(values)))]
+    def tenths(self, q: float = 0.5) -> list[float]:
+        """The q-quantile of frame time (ms) in each tenth of the run."""
+        return _tenths(self.frame_ms, q)
 
-    def slowdown(self, cpu: bool = True) -> float:
-        """5th-percentile frame time of the last 10 % of frames over that of the first 10 %.
-
-        On a shared machine other processes move the median frame time, and on a VM whose vCPUs
-        are hyperthreads of one core even a frame's CPU time (~1.2 ms alone, ~1.8 ms with the
-        sibling busy); the fast end of each tenth is what a frame costs, so the check uses it.
-        """
-        t = self.tenths(cpu, q=SLOWDOWN_QUANTILE)
+    def slowdown(self) -> float:
+        """Fast-end (FAST_QUANTILE) frame time of the last tenth of the run over the first tenth."""
+        t = self.tenths(FAST_QUANTILE)
         return t[-1] / t[0]
 
     def gl_growth(self) -> dict[str, int]:
@@ -230,7 +226,8 @@ class HeadlessReport:
         a, b = self.samples[0], self.samples[-1]
         live = ", ".join(f"{k} {a.live[k]}->{b.live[k]}" for k in KINDS)
         driver = ", ".join(f"{k} {a.driver_live[k]}->{b.driver_live[k]}" for k in KINDS)
-        wall, cpu, fast = self.tenths(), self.tenths(cpu=True), self.tenths(q=SLOWDOWN_QUANTILE)
+        wall, fast = self.tenths(), self.tenths(FAST_QUANTILE)
+        busy = [o for _, o in self.blocks] or [0.0]
         return "\n".join([
             f"headless soak: {self.frames} frames at {self.width}x{self.height} in {self.seconds:.1f} s",
             f"  RSS MiB: {start:.1f} after warm-up, {end:.1f} at the end, {peak:.1f} max "
@@ -238,20 +235,30 @@ class HeadlessReport:
             f"  RSS MiB by sample: {' '.join(f'{x.rss_kib / 1024:.1f}' for x in self.samples)}",
             f"  live GL objects (calls): {live}",
             f"  live GL objects (driver glIs*): {driver}",
-            f"  frame time ms, median of each tenth of the run: {' '.join(f'{x:.2f}' for x in wall)} "
-            f"(last/first {wall[-1] / wall[0]:.3f}; mean {statistics.fmean(self.frame_ms):.3f})",
-            f"  frame time ms, 5th percentile of each tenth: {' '.join(f'{x:.2f}' for x in fast)} "
+            f"  frame time ms, median of each tenth: {' '.join(f'{x:.2f}' for x in wall)} "
+            f"(mean {statistics.fmean(self.frame_ms):.3f})",
+            f"  frame time ms, {FAST_QUANTILE:.0%} quantile of each tenth: {' '.join(f'{x:.2f}' for x in fast)} "
             f"(last/first {fast[-1] / fast[0]:.3f})",
-            f"  CPU ms per frame, median of each tenth: {' '.join(f'{x:.2f}' for x in cpu)} "
-            f"(last/first {cpu[-1] / cpu[0]:.3f})",
-            f"  other processes' CPU use (cores) by sample: {' '.join(f'{x:.1f}' for x in self.others_cores)}",
+            f"  other processes' CPU use (cores) while it ran: mean {statistics.fmean(busy):.2f}, "
+            f"max {max(busy):.2f}",
             f"  non-finite frames: {self.nonfinite_frames} of {len(self.samples)} checked",
         ])  # fmt: skip
 
 
+def _tenths(values: list[float], q: float) -> list[float]:
+    n = max(1, len(values) // 10)
+    return [_quantile(values[i * n : (i + 1) * n], q) for i in range(min(10, len(values)))]
+
+
 def soak_headless(frames: int, width: int = 64, height: int = 48, scene_path: str | Path | None = None,
-                  samples: int = 20, resize_every: int = 1000, warmup: int = 100) -> HeadlessReport:  # fmt: skip
-    """Draw `frames` frames with one Renderer; needs a current GL context (see main())."""
+                  samples: int = 20, resize_every: int = 1000, warmup: int = 100,
+                  period: int = 100) -> HeadlessReport:  # fmt: skip
+    """Draw `frames` frames with one Renderer; needs a current GL context (see main()).
+
+    The camera sways and the lights orbit with a period of `period` frames, so that every tenth
+    of the run (a whole number of periods) costs the same if nothing degrades: what a frame
+    costs depends on what it sees.
+    """
     import numpy as np
     from OpenGL import GL
 
@@ -265,19 +272,24 @@ def soak_headless(frames: int, width: int = 64, height: int = 48, scene_path: st
     try:
         renderer = Renderer(scene)
         camera = FlyCamera.from_scene(scene.camera)
+        yaw0, pitch0 = camera.yaw, camera.pitch
+        period = max(1, min(period, frames // 10))
         sizes = [(width, height), (width + 16, height + 12)]
         target = RenderTarget(*sizes[0])
         every = max(1, frames // samples)
-        report = HeadlessReport(frames, width, height, 0.0, [], array("d", bytes(8 * frames)),
-                                array("d", bytes(8 * frames)), 0)  # fmt: skip
+        report = HeadlessReport(frames, width, height, 0.0, [], array("d", bytes(8 * frames)), [], 0)
+        block_ms, block_others = array("d", bytes(8 * (frames // period))), array("d", bytes(8 * (frames // period)))
+        block_start = [0.0, 0.0, 0.0]  # wall, machine busy, our CPU
 
-        last = [time.perf_counter(), machine_busy_s(), process_cpu_s()]
+        def block_edge(i: int) -> None:  # between frames, every `period` frames: who else used the CPU
+            now, busy, ours = time.perf_counter(), machine_busy_s(), process_cpu_s()
+            if i:
+                b = i // period - 1
+                block_ms[b] = sum(report.frame_ms[i - period : i]) / period
+                block_others[b] = max(0.0, (busy - block_start[1]) - (ours - block_start[2])) / (now - block_start[0])
+            block_start[:] = [now, busy, ours]
 
         def sample(frame: int, t0: float) -> None:
-            now, busy, ours = time.perf_counter(), machine_busy_s(), process_cpu_s()
-            if frame:
-                report.others_cores.append(max(0.0, (busy - last[1]) - (ours - last[2])) / (now - last[0]))
-            last[:] = [now, busy, ours]
             image = target.read()
             report.nonfinite_frames += int(not np.isfinite(image).all())
             report.samples.append(Sample(frame, time.perf_counter() - t0, rss_kib(), counter.live(),
@@ -285,14 +297,22 @@ def soak_headless(frames: int, width: int = 64, height: int = 48, scene_path: st
 
         def frame(i: int) -> None:
             nonlocal target
-            if resize_every and i and i % resize_every == 0:  # as Application._target_for on a resize
-                size = sizes[(i // resize_every) % 2]
-                target.delete()
-                target = RenderTarget(*size)
-                image = renderer.render(camera, scene.lights_at(i / 60), 16, 12)  # the headless path
+            if resize_every and i and i % resize_every == 0:
+                # A resize there and back, as Application._target_for does it (the timed frames all
+                # stay at the first size: a frame's cost depends on its pixel count), and one
+                # Renderer.render, the headless path, with a target of its own.
+                for size in (sizes[1], sizes[0]):
+                    target.delete()
+                    target = RenderTarget(*size)
+                    renderer.draw(camera, scene.lights_at(0.0), target)
+                image = renderer.render(camera, scene.lights_at(0.0), 16, 12)
                 report.nonfinite_frames += int(not np.isfinite(image).all())
-            camera.rotate(0.3, 0.05 if (i // 200) % 2 else -0.05)
-            renderer.draw(camera, scene.lights_at(i / 60.0), target)
+            phase = (i % period) / period
+            camera.yaw, camera.pitch = (
+                yaw0 + 20.0 * math.sin(2 * math.pi * phase),
+                pitch0 + 5.0 * math.sin(4 * math.pi * phase),
+            )
+            renderer.draw(camera, scene.lights_at(12.0 * phase), target)  # lights: one turn at 30 deg/s
             GL.glFinish()
 
         for i in range(warmup):
@@ -300,14 +320,18 @@ def soak_headless(frames: int, width: int = 64, height: int = 48, scene_path: st
         t0 = time.perf_counter()
         sample(0, t0)
         for i in range(frames):
-            start, cpu = time.perf_counter(), time.process_time()
+            if i % period == 0:
+                block_edge(i)
+            start = time.perf_counter()
             frame(warmup + i)
             report.frame_ms[i] = 1000.0 * (time.perf_counter() - start)
-            report.cpu_ms[i] = 1000.0 * (time.process_time() - cpu)
             if (i + 1) % every == 0 or i + 1 == frames:
                 sample(i + 1, t0)
+        if frames % period == 0:
+            block_edge(frames)
         report.seconds = time.perf_counter() - t0
-        report.frame_ms, report.cpu_ms = report.frame_ms.tolist(), report.cpu_ms.tolist()
+        report.frame_ms = report.frame_ms.tolist()
+        report.blocks = list(zip(block_ms.tolist(), block_others.tolist(), strict=True))
         return report
     finally:
         if target is not None:
@@ -324,8 +348,9 @@ def headless_failures(report: HeadlessReport, max_rss_growth_mib: float, max_slo
         out.append(f"RSS grew {end - start:.1f} MiB (limit {max_rss_growth_mib})")
     if report.gl_growth():
         out.append(f"live GL objects grew: {report.gl_growth()}")
-    if report.slowdown() > max_slowdown:
-        out.append(f"frames slowed down {report.slowdown():.2f}x (limit {max_slowdown})")
+    ratio = report.slowdown()
+    if ratio > max_slowdown:
+        out.append(f"frames slowed down {ratio:.2f}x (limit {max_slowdown})")
     if report.nonfinite_frames:
         out.append(f"{report.nonfinite_frames} frames were not finite")
     return out
@@ -354,8 +379,11 @@ def _window_child(stats_path: str, cli_args: list[str]) -> int:
     stop = threading.Event()
     t0 = time.monotonic()
 
+    ours = ("self", *os.environ.get("SOAK_OTHER_PIDS", "").split())  # Xvfb and the parent: part of the run
+
     def write(final: bool = False) -> None:
-        line = {"t": time.monotonic() - t0, "frames": frames[0], "live": counter.live(), "final": final}
+        line = {"t": time.monotonic() - t0, "frames": frames[0], "live": counter.live(), "final": final,
+                "busy": machine_busy_s(), "ours": sum(process_cpu_s(p) for p in ours)}  # fmt: skip
         with open(stats_path, "a") as f:
             f.write(json.dumps(line) + "\n")
 
@@ -398,7 +426,7 @@ def soak_window(seconds: float, width: int = 320, height: int = 200, extra: list
     server, display = _start_xvfb()
     stats = Path(f"/tmp/raytracer-soak-{os.getpid()}.jsonl")
     stats.unlink(missing_ok=True)
-    env = {**os.environ, "DISPLAY": display}
+    env = {**os.environ, "DISPLAY": display, "SOAK_OTHER_PIDS": f"{server.pid} {os.getpid()}"}
     cmd = [sys.executable, "-m", "tests.soak", "--window-child", str(stats), "--",
            "--width", str(width), "--height", str(height), *(extra or [])]  # fmt: skip
     child = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -413,14 +441,9 @@ def soak_window(seconds: float, width: int = 320, height: int = 200, extra: list
         if window is None:
             raise RuntimeError(f"no window appeared: {child.stderr.read() if child.poll() is not None else ''}")
         t0 = time.monotonic()
-        ours = (child.pid, server.pid, "self")
-        last = (time.monotonic(), machine_busy_s(), sum(process_cpu_s(p) for p in ours))
         while (now := time.monotonic() - t0) < seconds and child.poll() is None:
+            samples.append({"t": now, "rss_kib": rss_kib(child.pid)})
             time.sleep(1.0)
-            sample = (time.monotonic(), machine_busy_s(), sum(process_cpu_s(p) for p in ours))
-            others = max(0.0, (sample[1] - last[1]) - (sample[2] - last[2])) / (sample[0] - last[0])
-            last = sample
-            samples.append({"t": now, "rss_kib": rss_kib(child.pid), "others": others})
         _xdotool(display, "windowfocus", "--sync", window)
         _xdotool(display, "key", "Escape")  # releases the mouse
         time.sleep(0.5)
@@ -448,13 +471,14 @@ def window_summary(result: dict, max_rss_growth_mib: float, max_slowdown: float,
     running = [g for g in result["gl"] if not g["final"]]
     steady = [g for g in running if g["t"] >= warmup_s] or running[-1:]
     final = next((g for g in result["gl"] if g["final"]), {"live": {}, "frames": 0})
-    ms = [1000.0 * (b["t"] - a["t"]) / (b["frames"] - a["frames"])
-          for a, b in zip(steady, steady[1:], strict=False) if b["frames"] > a["frames"]]  # fmt: skip
-    n = max(1, len(ms) // 10)
-    first, last = (statistics.median(ms[:n]), statistics.median(ms[-n:])) if ms else (float("nan"),) * 2
-    p_first, p_last = (min(ms[:n]), min(ms[-n:])) if ms else (float("nan"),) * 2  # the fast end, as headless
+    blocks = [(1000.0 * (b["t"] - a["t"]) / (b["frames"] - a["frames"]),
+               max(0.0, (b["busy"] - a["busy"]) - (b["ours"] - a["ours"])) / (b["t"] - a["t"]))
+              for a, b in zip(steady, steady[1:], strict=False) if b["frames"] > a["frames"]]  # fmt: skip
+    ms = [m for m, _ in blocks]
+    tenths, fast = _tenths(ms, 0.5), _tenths(ms, 0.0)  # a second's mean already smooths single frames
+    ratio = fast[-1] / fast[0] if ms else float("nan")
+    busy = [o for _, o in blocks] or [0.0]
     gl_first, gl_last = (steady[0]["live"], steady[-1]["live"]) if steady else ({}, {})
-    others = [statistics.fmean(s["others"] for s in samples[i : i + 10]) for i in range(0, len(samples), 10)]
     text = "\n".join([
         f"window soak: {result['seconds']:.0f} s at {result['width']}x{result['height']} under Xvfb, "
         f"{final['frames']} frames, exit {result['rc']}",
@@ -463,11 +487,10 @@ def window_summary(result: dict, max_rss_growth_mib: float, max_slowdown: float,
         f"  RSS MiB every 10 s: {' '.join(f'{x:.1f}' for x in rss[::10])}",
         f"  live GL objects at {warmup_s:.0f} s: {gl_first}",
         f"  live GL objects at the end: {gl_last}; after close: {final['live']}",
-        f"  frame time ms per second-long interval (median): first 10 % {first:.2f}, last 10 % {last:.2f} "
-        f"(ratio {last / first:.3f}); fastest second {p_first:.2f} -> {p_last:.2f} (ratio {p_last / p_first:.3f})",
-        f"  frame time ms, median of each 10 s: "
-        f"{' '.join(f'{statistics.median(ms[i:i + 10]):.1f}' for i in range(0, len(ms), 10))}",
-        f"  other processes' CPU use (cores), mean of each 10 s: {' '.join(f'{x:.1f}' for x in others)}",
+        f"  frame time ms (per second), median of each tenth: {' '.join(f'{x:.2f}' for x in tenths)}",
+        f"  frame time ms (per second), fastest second of each tenth: {' '.join(f'{x:.2f}' for x in fast)} "
+        f"(last/first {ratio:.3f})",
+        f"  other processes' CPU use (cores) while it ran: mean {statistics.fmean(busy):.2f}, max {max(busy):.2f}",
     ])  # fmt: skip
     final = final["live"]
     failures = []
@@ -481,8 +504,8 @@ def window_summary(result: dict, max_rss_growth_mib: float, max_slowdown: float,
         failures.append(f"GL objects left after close: {final}")
     if rss[-1] - rss[0] > max_rss_growth_mib:
         failures.append(f"RSS grew {rss[-1] - rss[0]:.1f} MiB (limit {max_rss_growth_mib})")
-    if ms and p_last / p_first > max_slowdown:  # the fast end: other processes' load moves the median
-        failures.append(f"frames slowed down {p_last / p_first:.2f}x (limit {max_slowdown})")
+    if ratio > max_slowdown:
+        failures.append(f"frames slowed down {ratio:.2f}x (limit {max_slowdown})")
     return text, failures
 
 

@@ -137,6 +137,24 @@ def test_hand_picked_extremes_render_finite(render_gpu, name, general):
 
 
 @pytest.mark.gl
+@pytest.mark.xfail(
+    strict=True,
+    reason="shaders/lib/shading.glsl irradiance(): at a shading point that is a point light, dist = 0, "
+    "wl = 0/0 = NaN and `if (cosL <= 0.0) continue;` lets the NaN through (reference.py skips it: "
+    "`lit = cos > 0.0`); found by HYPOTHESIS_PROFILE=dev. Remove this mark once fixed.",
+)
+def test_a_point_light_exactly_on_a_surface_renders_finite(render_gpu):
+    # The camera and the light sit at the centre of a glass sphere, on a plane: every ray reflects
+    # straight back from the sphere and hits the plane exactly at the light.
+    scene = parse_scene({
+        "camera": {"position": [0, -1, 0], "fov": 60}, "render": {**SMALL, "max_bounces": 1},
+        "sphere": [{"position": [0, -1, 0], "radius": 1, "transparency": 1, "ior": 1.5}],
+        "plane": [{"position": [0, -1, 0]}], "light": [{"position": [0, -1, 0]}],
+    })  # fmt: skip
+    assert np.isfinite(render_gpu(scene)).all()
+
+
+@pytest.mark.gl
 def test_ten_thousand_spheres_render(render_gpu):
     if MAX_SPHERES < 10_000:
         pytest.skip(f"MAX_SPHERES = {MAX_SPHERES}: test_fuzz_scenes checks the clear error instead")
