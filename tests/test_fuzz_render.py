@@ -137,12 +137,6 @@ def test_hand_picked_extremes_render_finite(render_gpu, name, general):
 
 
 @pytest.mark.gl
-@pytest.mark.xfail(
-    strict=True,
-    reason="shaders/lib/shading.glsl irradiance(): at a shading point that is a point light, dist = 0, "
-    "wl = 0/0 = NaN and `if (cosL <= 0.0) continue;` lets the NaN through (reference.py skips it: "
-    "`lit = cos > 0.0`); found by HYPOTHESIS_PROFILE=dev. Remove this mark once fixed.",
-)
 def test_a_point_light_exactly_on_a_surface_renders_finite(render_gpu):
     # The camera and the light sit at the centre of a glass sphere, on a plane: every ray reflects
     # straight back from the sphere and hits the plane exactly at the light.

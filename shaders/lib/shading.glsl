@@ -96,7 +96,7 @@ rvec3 irradiance(rvec3 p, rvec3 nf, int id, bool inside) {
         real dist = length(toLight);
         rvec3 wl = toLight / dist;
         real cosL = dot(nf, wl);
-        if (cosL <= 0.0) continue;
+        if (!(cosL > 0.0)) continue;  // also skips a light at p itself (0/0 = NaN), as the reference does
         // A shadow ray leaving through the inside of its sphere goes into it.
         gRayCount += 1.0;
         E += shadowTransmittance(p, wl, dist, id, inside) * uLightColor[l] * cosL;
