@@ -46,6 +46,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 import raytracer  # noqa: E402,F401  (PyOpenGL's EGL platform before any OpenGL import)
+from tests.xvfb import start_xvfb, xdotool  # noqa: E402
 
 # The slowdown check compares the fast end of the frame times, not the median: on a shared VM
 # the median moves with other processes and with how quickly idle vCPUs wake up (llvmpipe's
@@ -401,29 +402,11 @@ def _window_child(stats_path: str, cli_args: list[str]) -> int:
         write(final=True)  # after Application.close: what is still alive
 
 
-def _start_xvfb() -> tuple[subprocess.Popen, str]:
-    read, write = os.pipe()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
-                              pass_fds=(write,), stderr=subprocess.DEVNULL)  # fmt: skip
-    os.close(write)
-    with os.fdopen(read) as f:
-        number = f.readline().strip()
-    if not number:
-        server.kill()
-        raise RuntimeError("Xvfb did not start")
-    return server, f":{number}"
-
-
-def _xdotool(display: str, *args: str) -> str:
-    env = {**os.environ, "DISPLAY": display}
-    return subprocess.run(["xdotool", *args], env=env, capture_output=True, text=True, timeout=30).stdout.strip()
-
-
 def soak_window(seconds: float, width: int = 320, height: int = 200, extra: list[str] | None = None) -> dict:
     """Run the window for `seconds` under a private Xvfb; returns the samples and the child's exit."""
     if not (shutil.which("Xvfb") and shutil.which("xdotool")):
         raise SystemExit("the window soak needs Xvfb and xdotool (apt-get install xvfb xdotool)")
-    server, display = _start_xvfb()
+    server, display = start_xvfb()
     stats = Path(f"/tmp/raytracer-soak-{os.getpid()}.jsonl")
     stats.unlink(missing_ok=True)
     env = {**os.environ, "DISPLAY": display, "SOAK_OTHER_PIDS": f"{server.pid} {os.getpid()}"}
@@ -435,7 +418,7 @@ def soak_window(seconds: float, width: int = 320, height: int = 200, extra: list
         end = time.monotonic() + 60
         window = None
         while time.monotonic() < end and window is None and child.poll() is None:
-            found = _xdotool(display, "search", "--name", "^Raytracer").split()
+            found = xdotool(display, "search", "--name", "^Raytracer").split()
             window = found[0] if found else None
             time.sleep(0.2)
         if window is None:
@@ -444,10 +427,10 @@ def soak_window(seconds: float, width: int = 320, height: int = 200, extra: list
         while (now := time.monotonic() - t0) < seconds and child.poll() is None:
             samples.append({"t": now, "rss_kib": rss_kib(child.pid)})
             time.sleep(1.0)
-        _xdotool(display, "windowfocus", "--sync", window)
-        _xdotool(display, "key", "Escape")  # releases the mouse
+        xdotool(display, "windowfocus", "--sync", window)
+        xdotool(display, "key", "Escape")  # releases the mouse
         time.sleep(0.5)
-        _xdotool(display, "key", "Escape")  # quits
+        xdotool(display, "key", "Escape")  # quits
         rc = child.wait(60)
     finally:
         if child.poll() is None:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import time
@@ -11,28 +10,23 @@ from pathlib import Path
 
 import pytest
 
+from tests.xvfb import start_xvfb, xdotool
+
 ROOT = Path(__file__).resolve().parent.parent
 pytestmark = pytest.mark.window
 
 
 @pytest.fixture(scope="module")
 def display():
-    if not (shutil.which("Xvfb") and shutil.which("xdotool")):
-        pytest.fail("Xvfb and xdotool are needed (apt-get install xvfb xdotool; .ci/run installs them)")
-    read, write = os.pipe()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
-                              pass_fds=(write,), stderr=subprocess.DEVNULL)  # fmt: skip
-    os.close(write)
-    with os.fdopen(read) as f:
-        number = f.readline().strip()
-    yield f":{number}"
+    try:
+        server, name = start_xvfb()
+    except RuntimeError as e:
+        pytest.fail(str(e))
+    yield name
     server.terminate()
     server.wait(10)
 
 
-def xdotool(display: str, *args: str) -> str:
-    env = {**os.environ, "DISPLAY": display}
-    return subprocess.run(["xdotool", *args], env=env, capture_output=True, text=True, timeout=30).stdout.strip()
 
 
 def wait_for(predicate, timeout: float, what: str):

@@ -24,6 +24,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from tests.xvfb import start_xvfb
+
 ROOT = Path(__file__).resolve().parent.parent
 pytestmark = [pytest.mark.window, pytest.mark.slow]
 SIZE = (320, 200)
@@ -60,15 +62,11 @@ MOVES = {"forward": "w", "left": "a", "back": "s", "right": "d", "up": "space", 
 
 @pytest.fixture(scope="module")
 def display():
-    if not (shutil.which("Xvfb") and shutil.which("xdotool")):
-        pytest.fail("Xvfb and xdotool are needed (apt-get install xvfb xdotool; .ci/run installs them)")
-    read, write = os.pipe()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
-                              pass_fds=(write,), stderr=subprocess.DEVNULL)  # fmt: skip
-    os.close(write)
-    with os.fdopen(read) as f:
-        number = f.readline().strip()
-    yield f":{number}"
+    try:
+        server, name = start_xvfb()
+    except RuntimeError as e:
+        pytest.fail(str(e))
+    yield name
     server.terminate()
     server.wait(10)
 
