@@ -5,7 +5,6 @@ The same `RayTracer.draw` serves the window and headless renders; only the targe
 
 from __future__ import annotations
 
-import ctypes
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,151 +12,14 @@ from OpenGL import GL
 
 from .camera import FlyCamera
 from .errors import UserError
+from .gl_objects import BufferTexture, FullscreenQuad, RenderTarget
 from .gl_program import Uniforms, link_program
+from .pruning import prune_weight
 from .scene import Scene, Vec3
+from .scene_upload import SceneArrays, SphereBuffers
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
 
-_F32 = np.float32
-
-
-class FullscreenQuad:
-    """Two triangles covering clip space, given as 2D corners (the paper's fullscreen quad)."""
-
-    def __init__(self) -> None:
-        corners = np.array([-1, -1, 1, -1, -1, 1, 1, 1], dtype=_F32)
-        self.vao = GL.glGenVertexArrays(1)
-        self.vbo = GL.glGenBuffers(1)
-        GL.glBindVertexArray(self.vao)
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.vbo)
-        GL.glBufferData(GL.GL_ARRAY_BUFFER, corners.nbytes, corners, GL.GL_STATIC_DRAW)
-        GL.glEnableVertexAttribArray(0)
-        GL.glVertexAttribPointer(0, 2, GL.GL_FLOAT, GL.GL_FALSE, 0, ctypes.c_void_p(0))
-        GL.glBindVertexArray(0)
-
-    def draw(self) -> None:
-        GL.glBindVertexArray(self.vao)
-        GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
-        GL.glBindVertexArray(0)
-
-    def delete(self) -> None:
-        GL.glDeleteBuffers(1, [self.vbo])
-        GL.glDeleteVertexArrays(1, [self.vao])
-
-
-class RenderTarget:
-    """An offscreen RGBA32F framebuffer holding linear radiance."""
-
-    def __init__(self, width: int, height: int) -> None:
-        self.width, self.height = width, height
-        self.texture = GL.glGenTextures(1)
-        GL.glBindTexture(GL.GL_TEXTURE_2D, self.texture)
-        GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA32F, width, height, 0, GL.GL_RGBA, GL.GL_FLOAT, None)
-        for param in (GL.GL_TEXTURE_MIN_FILTER, GL.GL_TEXTURE_MAG_FILTER):
-            GL.glTexParameteri(GL.GL_TEXTURE_2D, param, GL.GL_LINEAR)  # the window may show it scaled
-        for param in (GL.GL_TEXTURE_WRAP_S, GL.GL_TEXTURE_WRAP_T):
-            GL.glTexParameteri(GL.GL_TEXTURE_2D, param, GL.GL_CLAMP_TO_EDGE)
-        self.fbo = GL.glGenFramebuffers(1)
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
-        GL.glFramebufferTexture2D(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_TEXTURE_2D, self.texture, 0)
-        status = GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER)
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
-        if status != GL.GL_FRAMEBUFFER_COMPLETE:
-            self.delete()
-            raise RuntimeError(f"float framebuffer {width}x{height} incomplete (status 0x{status:x})")
-
-    def read(self, channels: int = 3) -> np.ndarray:
-        """Float32 (H, W, channels), row 0 = top (GL rows run bottom-up: flipped once here).
-
-        RGB is the linear radiance; alpha (channels=4) the number of rays each pixel traced.
-        """
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
-        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
-        fmt = GL.GL_RGBA if channels == 4 else GL.GL_RGB
-        data = GL.glReadPixels(0, 0, self.width, self.height, fmt, GL.GL_FLOAT)
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
-        image = np.frombuffer(data, dtype=_F32).reshape(self.height, self.width, channels)
-        return np.ascontiguousarray(image[::-1])
-
-    def delete(self) -> None:
-        GL.glDeleteFramebuffers(1, [self.fbo])
-        GL.glDeleteTextures(1, [self.texture])
-
-
-class BufferTexture:
-    """A buffer texture (GL 3.1) of RGBA32F texels, read in GLSL with texelFetch(samplerBuffer, i)."""
-
-    def __init__(self, texels: np.ndarray, dynamic: bool = False) -> None:
-        data = np.ascontiguousarray(texels, dtype=np.float32).reshape(-1, 4)
-        self.size = len(data)
-        self.buffer = GL.glGenBuffers(1)
-        GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, self.buffer)
-        GL.glBufferData(GL.GL_TEXTURE_BUFFER, data.nbytes, data, GL.GL_DYNAMIC_DRAW if dynamic else GL.GL_STATIC_DRAW)
-        self.texture = GL.glGenTextures(1)
-        GL.glBindTexture(GL.GL_TEXTURE_BUFFER, self.texture)
-        GL.glTexBuffer(GL.GL_TEXTURE_BUFFER, GL.GL_RGBA32F, self.buffer)
-        GL.glBindTexture(GL.GL_TEXTURE_BUFFER, 0)
-        GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, 0)
-
-    def update(self, texels: np.ndarray) -> None:
-        data = np.ascontiguousarray(texels, dtype=np.float32).reshape(-1, 4)
-        GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, self.buffer)
-        GL.glBufferSubData(GL.GL_TEXTURE_BUFFER, 0, data.nbytes, data)
-        GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, 0)
-
-    def bind(self, unit: int) -> None:
-        GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
-        GL.glBindTexture(GL.GL_TEXTURE_BUFFER, self.texture)
-        GL.glActiveTexture(GL.GL_TEXTURE0)
-
-    def delete(self) -> None:
-        GL.glDeleteTextures(1, [self.texture])
-        GL.glDeleteBuffers(1, [self.buffer])
-
-
-class SphereBuffers:
-    """Spheres in BVH order for the USE_BVH shader: nodes and materials once, positions per frame."""
-
-    UNITS = {"uBvhNodes": 1, "uSphereFrame": 2, "uSphereMaterial": 3}
-
-    def __init__(self, scene: Scene, arrays: SceneArrays) -> None:
-        from .bvh import build_bvh
-
-        self.bvh = build_bvh(arrays.sphere_centres, arrays.sphere_radii)
-        order = self.bvh.order
-        self.centres, self.radii = arrays.sphere_centres[order], arrays.sphere_radii[order]
-        sp = [scene.spheres[i] for i in order]
-        material = np.stack([
-            np.array([(*o.color, o.reflectivity) for o in sp]),
-            np.array([(*o.absorption, o.ior) for o in sp]),
-            np.column_stack([[o.transparency for o in sp], order, np.zeros((len(sp), 2))]),
-        ], axis=1)  # fmt: skip
-        self.nodes = BufferTexture(self.bvh.texels())
-        self.material = BufferTexture(material)
-        self.frame = BufferTexture(np.zeros((2 * len(sp), 4)), dynamic=True)
-        extent = float(np.abs(np.concatenate([self.bvh.lo, self.bvh.hi])).max())
-        self._extent = extent
-
-    def upload(self, origin: np.ndarray, camera: np.ndarray) -> tuple[np.ndarray, float]:
-        """Per-frame positions relative to `origin`; returns uFrameToBvh and uBoxSlack."""
-        rel = self.centres - origin
-        dist = np.linalg.norm(self.centres - camera, axis=1)
-        c = (dist - self.radii) * (dist + self.radii)  # |f|^2 - r^2 without cancellation
-        texels = np.zeros((len(self.radii), 2, 4))
-        texels[:, 0, :3], texels[:, 0, 3], texels[:, 1, 0] = rel, self.radii, c
-        self.frame.update(texels)
-        offset = origin - self.bvh.origin
-        # float32 rounding of the ray origin in the BVH frame, with a wide margin (2^-18 relative)
-        slack = 2.0**-18 * (float(np.abs(offset).max()) + self._extent)
-        return offset, slack
-
-    def bind(self) -> None:
-        self.nodes.bind(1)
-        self.frame.bind(2)
-        self.material.bind(3)
-
-    def delete(self) -> None:
-        for b in (self.nodes, self.material, self.frame):
-            b.delete()
+__all__ = ["BufferTexture", "FullscreenQuad", "RayTracer", "Renderer", "RenderTarget", "Sampling", "Presenter"]
 
 
 @dataclass(frozen=True)
@@ -168,30 +30,6 @@ class Sampling:
     index: int = 0
     seed: int = 0
     jitter: bool = False
-
-
-@dataclass(frozen=True)
-class SceneArrays:
-    """The scene as float64 arrays, prepared once; per frame only the camera is subtracted."""
-
-    sphere_centres: np.ndarray
-    sphere_radii: np.ndarray
-    plane_normals: np.ndarray
-    plane_points: np.ndarray
-    plane_tangents: np.ndarray
-    plane_bitangents: np.ndarray
-
-    @classmethod
-    def of(cls, scene: Scene) -> SceneArrays:
-        frames = [p.tangent_frame() for p in scene.planes]
-        return cls(
-            np.array([s.position for s in scene.spheres], dtype=np.float64).reshape(-1, 3),
-            np.array([s.radius for s in scene.spheres], dtype=np.float64),
-            np.array([p.unit_normal for p in scene.planes], dtype=np.float64).reshape(-1, 3),
-            np.array([p.position for p in scene.planes], dtype=np.float64).reshape(-1, 3),
-            np.array([t for t, _ in frames], dtype=np.float64).reshape(-1, 3),
-            np.array([b for _, b in frames], dtype=np.float64).reshape(-1, 3),
-        )
 
 
 ALL_UNIFORMS = [
@@ -234,27 +72,6 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
     if config.max_bounces > 0 and (config.spheres or config.planes):
         names.append("uPruneWeight")
     return names
-
-
-PRUNE_RADIANCE = 2.0**-13  # a pruned branch changes its pixel by less than this (linear radiance)
-
-
-def radiance_bound(scene: Scene) -> float:
-    """An upper bound of any radiance in the scene: L is a weighted mean of sky and local terms."""
-    sky = max(*scene.sky.zenith, *scene.sky.horizon)
-    irradiance = [scene.render.ambient[c] + sum(light.color[c] for light in scene.lights) for c in range(3)]
-    albedo = [o.color for o in (*scene.spheres, *scene.planes)] + [
-        o.checker_color for o in scene.planes if o.checker_color
-    ]
-    local = max((rho[c] * irradiance[c] for rho in albedo for c in range(3)), default=0.0)
-    return max(sky, local)
-
-
-def prune_weight(scene: Scene, prune: bool) -> float:
-    """Smallest branch weight worth tracing: PRUNE_RADIANCE / radiance_bound, or only > 0 when exact."""
-    tiny = float(np.finfo(np.float32).tiny)
-    bound = radiance_bound(scene)
-    return max(PRUNE_RADIANCE / bound, tiny) if prune and bound > 0 else tiny
 
 
 class RayTracer:
