@@ -54,3 +54,17 @@ def render_gpu(gl):
     yield render
     for r in renderers:
         r.delete()
+
+
+@pytest.fixture(scope="module")
+def display():
+    """A private Xvfb display ':N' for the window tests of one module."""
+    from tests.xvfb import start_xvfb
+
+    try:
+        server, name = start_xvfb()
+    except RuntimeError as e:
+        pytest.fail(str(e))
+    yield name
+    server.terminate()
+    server.wait(10)

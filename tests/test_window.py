@@ -10,21 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from tests.xvfb import start_xvfb, xdotool
+from tests.xvfb import xdotool
 
 ROOT = Path(__file__).resolve().parent.parent
 pytestmark = pytest.mark.window
-
-
-@pytest.fixture(scope="module")
-def display():
-    try:
-        server, name = start_xvfb()
-    except RuntimeError as e:
-        pytest.fail(str(e))
-    yield name
-    server.terminate()
-    server.wait(10)
 
 
 

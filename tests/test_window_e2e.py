@@ -24,8 +24,6 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tests.xvfb import start_xvfb
-
 ROOT = Path(__file__).resolve().parent.parent
 pytestmark = [pytest.mark.window, pytest.mark.slow]
 SIZE = (320, 200)
@@ -58,17 +56,6 @@ orbit_speed = 30.0
 radius = 0.3
 """
 MOVES = {"forward": "w", "left": "a", "back": "s", "right": "d", "up": "space", "down": "shift"}
-
-
-@pytest.fixture(scope="module")
-def display():
-    try:
-        server, name = start_xvfb()
-    except RuntimeError as e:
-        pytest.fail(str(e))
-    yield name
-    server.terminate()
-    server.wait(10)
 
 
 class Session:
