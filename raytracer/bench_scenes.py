@@ -6,7 +6,7 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
-from .scene import Light, Plane, Render, Scene, Sphere
+from .scene import Light, Render, Scene, Sphere
 from .scene_loader import load_scene
 
 DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "scenes" / "default.toml"
@@ -79,5 +79,3 @@ def with_size(scene: Scene, width: int, height: int, max_bounces: int | None = N
         render = replace(render, max_bounces=max_bounces)
     return replace(scene, render=render)
 
-
-__all__ = ["Plane", "default_scene", "full_featured", "sphere_grid", "reduced", "REDUCED_KINDS", "with_size"]

@@ -26,10 +26,6 @@ class BVH:
     origin: np.ndarray  # (3,) float64
     depth: int
 
-    @property
-    def node_count(self) -> int:
-        return len(self.count)
-
     def texels(self) -> np.ndarray:
         """(2M, 4) float32: (lo, first) and (hi, count) per node; the integers are exact below 2^24."""
         a = np.column_stack([self.lo, self.first.astype(np.float32)])

@@ -20,9 +20,6 @@ class Timing:
     def median_ms(self) -> float:
         return float(np.median(self.gpu_ms))
 
-    def percentile(self, q: float) -> float:
-        return float(np.percentile(self.gpu_ms, q))
-
 
 def time_frames(draw: Callable[[], None], frames: int = 20, warmup: int = 3) -> Timing:
     """Run `draw` warmup + frames times; each timed frame is bracketed by a GL_TIME_ELAPSED query."""

@@ -44,10 +44,6 @@ class Sphere:
     absorption: Vec3 = (0.0, 0.0, 0.0)  # sigma_a per unit length (Beer-Lambert)
     ior: float = 1.5  # eta
 
-    @property
-    def is_transparent(self) -> bool:
-        return self.transparency > 0.0
-
 
 @dataclass(frozen=True)
 class Plane:
