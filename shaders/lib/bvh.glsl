@@ -26,7 +26,11 @@ vec3 safeInverse(vec3 d) {
     return 1.0 / mix(d, tiny, lessThan(abs(d), vec3(1e-30)));
 }
 
-void bvhClosest(rvec3 ro, rvec3 rd, int from, bool into, bool primary, inout Hit h) {
+// One traversal for both queries: it visits the leaves whose boxes the ray enters before the closest
+// hit so far (closest-hit query) or before the light (shadow query, which multiplies T and returns
+// false at the first opaque sphere). `shadow` is a literal at each call, so each copy compiles lean.
+bool bvhTraverse(bool shadow, rvec3 ro, rvec3 rd, real dist, int from, bool into, bool primary,
+                 inout Hit h, inout rvec3 T) {
     vec3 roB = vec3(ro) + uFrameToBvh;
     vec3 invD = safeInverse(vec3(rd));
     int stack[BVH_STACK];
@@ -36,34 +40,16 @@ void bvhClosest(rvec3 ro, rvec3 rd, int from, bool into, bool primary, inout Hit
         int node = stack[--sp];
         vec4 a = texelFetch(uBvhNodes, 2 * node);
         vec4 b = texelFetch(uBvhNodes, 2 * node + 1);
-        if (!boxHit(a.xyz, b.xyz, roB, invD, float(h.t))) continue;
-        int first = int(a.w);
-        int count = int(b.w);
-        if (count > 0) {
-            for (int k = 0; k < count; ++k) closestSphere(first + k, ro, rd, from, into, primary, h);
-        } else {
-            stack[sp++] = first + 1;
-            stack[sp++] = first;
-        }
-    }
-}
-
-bool bvhShadow(rvec3 p, rvec3 wl, real dist, int from, bool into, inout rvec3 T) {
-    vec3 roB = vec3(p) + uFrameToBvh;
-    vec3 invD = safeInverse(vec3(wl));
-    int stack[BVH_STACK];
-    int sp = 0;
-    stack[sp++] = 0;
-    while (sp > 0) {
-        int node = stack[--sp];
-        vec4 a = texelFetch(uBvhNodes, 2 * node);
-        vec4 b = texelFetch(uBvhNodes, 2 * node + 1);
-        if (!boxHit(a.xyz, b.xyz, roB, invD, float(dist))) continue;
+        if (!boxHit(a.xyz, b.xyz, roB, invD, float(shadow ? dist : h.t))) continue;
         int first = int(a.w);
         int count = int(b.w);
         if (count > 0) {
             for (int k = 0; k < count; ++k) {
-                if (!shadowSphere(first + k, p, wl, dist, from, into, T)) return false;
+                if (!shadow) {
+                    closestSphere(first + k, ro, rd, from, into, primary, h);
+                } else if (!shadowSphere(first + k, ro, rd, dist, from, into, T)) {
+                    return false;
+                }
             }
         } else {
             stack[sp++] = first + 1;
@@ -71,4 +57,14 @@ bool bvhShadow(rvec3 p, rvec3 wl, real dist, int from, bool into, inout rvec3 T)
         }
     }
     return true;
+}
+
+void bvhClosest(rvec3 ro, rvec3 rd, int from, bool into, bool primary, inout Hit h) {
+    rvec3 unused = rvec3(1.0);
+    bvhTraverse(false, ro, rd, h.t, from, into, primary, h, unused);
+}
+
+bool bvhShadow(rvec3 p, rvec3 wl, real dist, int from, bool into, inout rvec3 T) {
+    Hit unused = Hit(dist, NO_PRIM);
+    return bvhTraverse(true, p, wl, dist, from, into, false, unused, T);
 }
