@@ -278,10 +278,10 @@ class Application:
         Shown at `present_size` (default: the drawn size) unless the application is headless."""
         lights = self.scene.lights_at(time)
         cam = self.camera
-        state = (width, height, tuple(cam.position), cam.yaw, cam.pitch, cam.fov, lights, self.scene, self.view,
-                 self._generation)  # fmt: skip
+        camera = (width, height, tuple(cam.position), cam.yaw, cam.pitch, cam.fov)
+        state = (camera, lights, self.scene, self.view, self._generation)  # anything that changes the image
         changed = state != self._view_state
-        camera_moved = self._view_state is None or state[:6] != self._view_state[:6]  # not just the lights
+        camera_moved = self._view_state is None or camera != self._view_state[0]  # not just the lights
         if changed:
             self._view_state, self.samples = state, 0
         reduced = (camera_moved and self.options.motion_frame_ms is not None and self.motion_scale > 1
