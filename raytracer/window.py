@@ -13,14 +13,24 @@ from .input_map import InputState, action_for_key
 __all__ = ["InputState", "Window"]
 
 _KEY_NAMES = {getattr(glfw, name): name[4:] for name in dir(glfw) if name.startswith("KEY_")}
+_last_glfw_error = [""]  # GLFW's own description of its latest error, so a failure can say why
+
+
+def _on_glfw_error(_code: int, description: bytes) -> None:
+    _last_glfw_error[0] = description.decode(errors="replace")
+
+
+def _why() -> str:
+    return f" (GLFW: {_last_glfw_error[0]})" if _last_glfw_error[0] else ""
 
 
 class Window:
     def __init__(self, width: int, height: int, title: str, visible: bool = True) -> None:
-        glfw.ERROR_REPORTING = "ignore"
+        glfw.set_error_callback(_on_glfw_error)
         if not glfw.init():
             raise GLEnvironmentError(
                 "cannot open a window: GLFW found no display (set DISPLAY, or render headless with --output FILE)"
+                + _why()
             )
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
         glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
@@ -36,7 +46,7 @@ class Window:
             glfw.terminate()
             raise GLEnvironmentError(
                 "cannot create an OpenGL 3.3 core window context through EGL; install Mesa's EGL drivers "
-                "(Debian: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri)"
+                "(Debian: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri)" + _why()
             )
         glfw.make_context_current(self.handle)
         glfw.swap_interval(0)  # no vsync: the title shows what a frame really costs

@@ -12,8 +12,10 @@ def start_xvfb() -> tuple[subprocess.Popen, str]:
     if not (shutil.which("Xvfb") and shutil.which("xdotool")):
         raise RuntimeError("Xvfb and xdotool are needed (apt-get install xvfb xdotool; .ci/run installs them)")
     read, write = os.pipe()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
-                              pass_fds=(write,), stderr=subprocess.DEVNULL)  # fmt: skip
+    # -noreset: by default Xvfb resets when its last client leaves, and a client connecting during the
+    # reset fails XOpenDisplay (the known race fixed this way in openscad PR 3037 and pyvista PR 9188)
+    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x1024x24", "-nolisten", "tcp",
+                               "-noreset"], pass_fds=(write,), stderr=subprocess.DEVNULL)  # fmt: skip
     os.close(write)
     with os.fdopen(read) as f:
         number = f.readline().strip()
