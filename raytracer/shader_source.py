@@ -86,8 +86,15 @@ def assemble(
 
 
 BVH_MIN_SPHERES = 32  # more spheres than this: traverse a BVH instead of testing every sphere
+GLASS_MASK_BITS = 32  # spheres whose transparency a specialised shader knows one by one (a 32-bit mask)
 MAX_ARRAY_SPHERES = 256  # spheres that fit the uniform arrays (the float64 variant's limit)
 VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel")  # index = VIEW define in views.glsl
+
+
+def _glass_mask(spheres) -> int:
+    if len(spheres) > GLASS_MASK_BITS:
+        return -1
+    return sum(1 << i for i, o in enumerate(spheres) if o.transparency > 0.0)
 
 
 @dataclass(frozen=True)
@@ -113,6 +120,7 @@ class ShaderConfig:
     counts_are_uniforms: bool = False
     naive_intersect: bool = False
     view: int = 0  # index into VIEWS
+    glass_mask: int = -1  # bit i: sphere i has transparency > 0; -1: not known at compile time
 
     @classmethod
     def for_scene(cls, scene, naive_intersect: bool = False, view: int = 0, double: bool = False) -> ShaderConfig:
@@ -132,6 +140,7 @@ class ShaderConfig:
             view=view,
             double=double,
             bvh=len(s) > BVH_MIN_SPHERES and not double,
+            glass_mask=_glass_mask(s),
         )
 
     @classmethod
@@ -162,6 +171,9 @@ class ShaderConfig:
         d["VIEW"] = self.view
         d["DOUBLE_PRECISION"] = int(self.double)
         d["USE_BVH"] = int(self.bvh)
+        known = self.glass_mask >= 0 and not (self.counts_are_uniforms or self.bvh)
+        d["KNOWN_GLASS"] = int(known)  # opaque spheres then compile to the cheap shadow test
+        d["GLASS_MASK"] = self.glass_mask if known else 0  # up to 2^32 - 1: GLSL keeps an int literal's bits
         if not self.counts_are_uniforms:
             d.update({f"{key}_COUNT": n for key, n in counts.items()})
             d["MAX_BOUNCES"] = self.max_bounces

@@ -19,6 +19,7 @@ out vec4 result;
 #define KERNEL_BEER_LAMBERT 3
 #define KERNEL_SPHERE 4
 #define KERNEL_PLANE 5
+#define KERNEL_SPHERE_OCCLUDES 6
 
 void main() {
     ivec2 texel = ivec2(gl_FragCoord.xy);
@@ -41,5 +42,7 @@ void main() {
     result = vec4(sphIntersect(a.xyz, b.xyz, c, cc), 0.0, 0.0);
 #elif KERNEL == KERNEL_PLANE
     result = vec4(plaIntersect(a.xyz, b.xyz, c), 0.0, 0.0, 0.0);
+#elif KERNEL == KERNEL_SPHERE_OCCLUDES
+    result = vec4(sphOccludes(a.xyz, b.xyz, a.w, c) ? 1.0 : 0.0, 0.0, 0.0, 0.0);  // ro, rd, tMax, sphere
 #endif
 }

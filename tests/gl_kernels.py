@@ -9,7 +9,8 @@ from raytracer.gl_program import Uniforms, link_program
 from raytracer.renderer import FullscreenQuad, RenderTarget
 from raytracer.shader_source import assemble
 
-KERNELS = {"fr_dielectric": 0, "fr_schlick": 1, "refract": 2, "beer_lambert": 3, "sphere": 4, "plane": 5}
+KERNELS = {"fr_dielectric": 0, "fr_schlick": 1, "refract": 2, "beer_lambert": 3, "sphere": 4, "plane": 5,
+           "sphere_occludes": 6}  # fmt: skip
 ROW = 1024  # texels per row of the input textures
 
 

@@ -3,6 +3,8 @@ programs are cached, and throughput pruning stays inside its documented bound (d
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -58,6 +60,24 @@ def test_feature_flags_follow_the_scene():
     clear = clear.__class__(**{**clear.__dict__, "spheres": tuple(
         s.__class__(**{**s.__dict__, "absorption": (0.0, 0.0, 0.0)}) for s in clear.spheres)})  # fmt: skip
     assert ShaderConfig.for_scene(clear).defines()["HAS_ABSORPTION"] == 0
+
+
+def test_each_spheres_transparency_is_known_to_the_specialised_shader():
+    full = bs.reduced("full")
+    defines = ShaderConfig.for_scene(full).defines()
+    glass = sum(1 << i for i, o in enumerate(full.spheres) if o.transparency > 0.0)
+    assert defines["KNOWN_GLASS"] == 1 and defines["GLASS_MASK"] == glass and 0 < glass < (1 << len(full.spheres)) - 1
+    assert ShaderConfig.general().defines()["KNOWN_GLASS"] == 0  # reads tau at run time
+    assert ShaderConfig.for_scene(bs.sphere_grid(64)).defines()["KNOWN_GLASS"] == 0  # BVH: spheres by index
+
+
+def test_thirty_two_glass_spheres_use_the_whole_mask(render_gpu):
+    """Bit 31 set: the mask is written as an int literal past 2^31, whose bits GLSL keeps."""
+    grid = bs.sphere_grid(32)
+    glass = replace(grid, spheres=tuple(replace(o, transparency=0.9) for o in grid.spheres))
+    assert ShaderConfig.for_scene(glass).defines()["GLASS_MASK"] == 2**32 - 1
+    scene = bs.with_size(glass, 96, 64)
+    assert np.abs(render_gpu(scene) - render_gpu(scene, general=True)).max() <= 1e-6
 
 
 def test_programs_compile_once_per_feature_set(gl, monkeypatch):

@@ -78,6 +78,44 @@ def test_huge_ground_sphere_hit_distance(gl):
     assert np.nanmax(naive) > 100 * ours.max()
 
 
+def _occludes_truth(ro, rd, t_max, centre, radius):
+    """float64 roots of the same float32 inputs: blocked iff [near, far] meets [0, t_max]; and a margin."""
+    near, far = reference.sph_intersect(ro, rd, centre, radius)
+    hit = ~np.isnan(near)
+    blocked = hit & (far > 0) & (near < t_max)
+    f = ro - centre
+    b = np.sum(f * rd, axis=1)
+    disc = radius**2 - np.sum((f - b[:, None] * rd) ** 2, axis=1)
+    margin = 64 * np.finfo(np.float32).eps * np.maximum(np.linalg.norm(f, axis=1), radius)  # float32 rounding
+    clear = np.abs(disc) > margin * radius  # not grazing
+    for t in (near, far):  # no root within rounding of either end of the segment
+        clear &= ~hit | ((np.abs(t) > margin) & (np.abs(t - t_max) > margin))
+    return blocked, clear
+
+
+@pytest.mark.parametrize("far_away", [False, True])
+def test_opaque_shadow_test_agrees_with_the_roots(gl, far_away):
+    """sphOccludes (closest point of the segment, no root) against the float64 stable roots."""
+    rng = np.random.default_rng(11)
+    n = 6000
+    if far_away:  # a unit sphere 1e4 away, rays within its angular radius, segments ending around it
+        centre, radius = np.array([0.0, 0.0, -1e4]), 1.0
+        ro, rd = np.zeros((n, 3)), _unit(_cone(n, 1.2e-4))
+        t_max = rng.uniform(9998.0, 10002.0, n)
+    else:
+        centre, radius = np.array([0.3, -0.2, 0.1]), 1.0
+        ro = rng.uniform(-4, 4, (n, 3))  # some inside the sphere
+        rd = _unit(centre + rng.uniform(-1.3, 1.3, (n, 3)) - ro)  # aimed near it
+        t_max = rng.uniform(0.0, 8.0, n)
+    ro, rd, t_max = (np.asarray(x, np.float32).astype(float) for x in (ro, rd, t_max))
+    out = run_kernel("sphere_occludes", np.column_stack([ro, t_max]), np.column_stack([rd, np.zeros(n)]),
+                     np.tile([*centre, radius], (n, 1)))[:, 0]  # fmt: skip
+    blocked, clear = _occludes_truth(ro, rd, t_max, centre, radius)
+    assert clear.mean() > 0.8  # most cases are decided well clear of rounding
+    assert 0.2 < blocked[clear].mean() < 0.8
+    assert np.array_equal(out[clear] == 1.0, blocked[clear])
+
+
 ETAS = (0.25, 0.5, 1 / 1.5, 1.0, 1.33, 1.5, 2.0, 4.0)
 
 

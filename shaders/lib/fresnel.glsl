@@ -14,39 +14,32 @@ real frSchlick(real F0, real cosTheta) {
 // Total internal reflection (sin theta_t >= 1, eq. 11) gives 1; eta == 1 is no interface: 0.
 real frDielectric(real cosTheta_i, real eta) {
     cosTheta_i = clamp(cosTheta_i, -1.0, 1.0);
-    if (cosTheta_i < 0.0) {
-        eta = 1.0 / eta;
-        cosTheta_i = -cosTheta_i;
-    }
-    if (eta == 1.0) return real(0.0);
+    bool inside = cosTheta_i < 0.0;
+    eta = inside ? 1.0 / eta : eta;
+    cosTheta_i = abs(cosTheta_i);
     real sin2Theta_i = max(0.0, 1.0 - cosTheta_i * cosTheta_i);
     real sin2Theta_t = sin2Theta_i / (eta * eta);
-    if (sin2Theta_t >= 1.0) return real(1.0);
     real cosTheta_t = sqrt(max(0.0, 1.0 - sin2Theta_t));
     real r_parl = (eta * cosTheta_i - cosTheta_t) / (eta * cosTheta_i + cosTheta_t);
     real r_perp = (cosTheta_i - eta * cosTheta_t) / (cosTheta_i + eta * cosTheta_t);
-    return 0.5 * (r_parl * r_parl + r_perp * r_perp);
+    real R = sin2Theta_t >= 1.0 ? real(1.0) : 0.5 * (r_parl * r_parl + r_perp * r_perp);
+    return eta == 1.0 ? real(0.0) : R;
 }
 
 // Snell's law (pbrt's Refract): wi points away from the surface, n is the outward normal,
 // eta = eta_t / eta_i seen from outside.  False on total internal reflection.
 bool refractDir(rvec3 wi, rvec3 n, real eta, out rvec3 wt) {
     real cosTheta_i = dot(n, wi);
-    if (cosTheta_i < 0.0) {
-        eta = 1.0 / eta;
-        cosTheta_i = -cosTheta_i;
-        n = -n;
-    }
-    if (eta == 1.0) {  // index-matched: the ray goes straight on
-        wt = -wi;
-        return true;
-    }
+    bool inside = cosTheta_i < 0.0;
+    eta = inside ? 1.0 / eta : eta;
+    cosTheta_i = abs(cosTheta_i);
+    n = inside ? -n : n;
     real sin2Theta_i = max(0.0, 1.0 - cosTheta_i * cosTheta_i);
     real sin2Theta_t = sin2Theta_i / (eta * eta);
-    if (sin2Theta_t >= 1.0) return false;
-    real cosTheta_t = sqrt(1.0 - sin2Theta_t);
-    wt = normalize(-wi / eta + (cosTheta_i / eta - cosTheta_t) * n);
-    return true;
+    real cosTheta_t = sqrt(max(0.0, 1.0 - sin2Theta_t));
+    bool matched = eta == 1.0;  // index-matched: the ray goes straight on
+    wt = matched ? -wi : normalize(-wi / eta + (cosTheta_i / eta - cosTheta_t) * n);
+    return matched || sin2Theta_t < 1.0;
 }
 
 // Beer-Lambert attenuation exp(-sigma_a d), eq. (12); underflows to exactly 0.

@@ -1,5 +1,7 @@
 // ============================================================================
 // Intersectors in Inigo Quilez's form, one per primitive.
+// Written without branches: on a SIMD CPU driver (llvmpipe) a select costs one instruction, an
+// `if` a mask test and a jump; measured in docs/performance.md ("branch-free hot paths").
 // ============================================================================
 
 // Ray/sphere, eqs. (2)-(4) with unit rd. sph = (centre, radius); c = |ro - C|^2 - r^2.
@@ -19,17 +21,26 @@ rvec2 sphIntersect(rvec3 ro, rvec3 rd, rvec4 sph, real c) {
 #else
     rvec3 fd = f - b * rd;
     real disc = (b * b >= r2) ? r2 - dot(fd, fd) : b * b - c;
-    if (disc < 0.0) return rvec2(-1.0);
-    real q = -b - (b >= 0.0 ? 1.0 : -1.0) * sqrt(disc);
-    if (q == 0.0) return rvec2(0.0);
-    real t0 = c / q;
-    return t0 < q ? rvec2(t0, q) : rvec2(q, t0);
+    real q = -b - (b >= 0.0 ? 1.0 : -1.0) * sqrt(max(disc, real(0.0)));
+    real t0 = c / q;  // q == 0 (ro on the surface, tangent) is selected away below
+    rvec2 t = t0 < q ? rvec2(t0, q) : rvec2(q, t0);
+    t = q == 0.0 ? rvec2(0.0) : t;
+    return disc < 0.0 ? rvec2(-1.0) : t;
 #endif
 }
 
 real sphC(rvec3 ro, rvec4 sph) {
     rvec3 f = ro - sph.xyz;
     return dot(f, f) - sph.w * sph.w;
+}
+
+// Any-hit for shadow rays against an opaque sphere: does ro + t rd, 0 <= t <= tMax, come closer
+// to the centre than the radius?  The segment's closest point decides, so no root is needed:
+// |f + clamp(-f.d, 0, tMax) d|^2 < r^2 with f = ro - C (the Hearn-Baker form of RTG ch. 7).
+bool sphOccludes(rvec3 ro, rvec3 rd, real tMax, rvec4 sph) {
+    rvec3 f = ro - sph.xyz;
+    rvec3 g = f + clamp(-dot(f, rd), real(0.0), tMax) * rd;
+    return dot(g, g) < sph.w * sph.w;
 }
 
 // Outward unit normal at p on the sphere.
@@ -40,6 +51,6 @@ rvec3 sphNormal(rvec3 p, rvec4 sph) {
 // Ray/plane, eq. (7): t = -(N.ro + w) / (N.rd); -1 when the ray runs parallel.
 real plaIntersect(rvec3 ro, rvec3 rd, rvec4 pla) {
     real denom = dot(pla.xyz, rd);
-    if (denom == 0.0) return real(-1.0);
-    return -(dot(pla.xyz, ro) + pla.w) / denom;
+    real t = -(dot(pla.xyz, ro) + pla.w) / denom;
+    return denom == 0.0 ? real(-1.0) : t;
 }

@@ -18,36 +18,48 @@ real sphereC(int i, rvec3 ro, bool primary) {
 #endif
 }
 
-// Sphere i against the closest hit so far, under the same-primitive rule.
+// Sphere i against the closest hit so far, under the same-primitive rule (selects, no branch).
 void closestSphere(int i, rvec3 ro, rvec3 rd, int from, bool into, bool primary, inout Hit h) {
     bool own = (i == from);
-    if (own && !into) return;
     rvec2 t = sphIntersect(ro, rd, sphereGeom(i), sphereC(i, ro, primary));
     real ti = (own || t.x <= 0.0) ? t.y : t.x;
-    if (ti > 0.0 && ti < h.t) h = Hit(ti, i);
+    bool closer = !(own && !into) && ti > 0.0 && ti < h.t;
+    h.t = closer ? ti : h.t;
+    h.id = closer ? i : h.id;
+}
+
+// Whether sphere i stops all light: a literal per sphere in a specialised shader (KNOWN_GLASS,
+// GLASS_MASK from ShaderConfig), so each unrolled opaque sphere compiles to sphOccludes alone.
+bool sphereOpaque(int i) {
+#if !HAS_TRANSPARENT
+    return true;
+#elif KNOWN_GLASS
+    return ((GLASS_MASK >> i) & 1) == 0;
+#else
+    return sphereTau(i) == 0.0;
+#endif
 }
 
 // Multiplies T by sphere i's transmittance tau exp(-sigma chord) along p + t wl, 0 < t < dist;
 // false once nothing can pass (an opaque sphere on the segment).
 bool shadowSphere(int i, rvec3 p, rvec3 wl, real dist, int from, bool into, inout rvec3 T) {
     bool own = (i == from);
-    if (own && !into) return true;
     rvec4 sph = sphereGeom(i);
+    if (sphereOpaque(i)) return own ? !into : !sphOccludes(p, wl, dist, sph);
+#if HAS_TRANSPARENT
     rvec3 f = p - sph.xyz;
     real c = dot(f, f) - sph.w * sph.w;
-    if (!own && c > 0.0 && dot(f, wl) > 0.0) return true;  // outside and receding: cannot cross
     rvec2 t = sphIntersect(p, wl, sph, c);
     real t0 = own ? real(0.0) : max(t.x, real(0.0));
     real chord = min(t.y, dist) - t0;
-    if (chord <= 0.0 || t.y < 0.0) return true;
-#if HAS_TRANSPARENT
-    real tau = sphereTau(i);
-    if (tau == 0.0) return false;
+    bool receding = !own && c > 0.0 && dot(f, wl) > 0.0;  // outside and receding: cannot cross
+    bool crosses = !(own && !into) && !receding && chord > 0.0 && t.y >= 0.0;
 #if HAS_ABSORPTION
-    T *= tau * rexp(-sphereMedium(i).xyz * chord);
+    rvec3 Ti = sphereTau(i) * rexp(-sphereMedium(i).xyz * chord);
 #else
-    T *= tau;
+    rvec3 Ti = rvec3(sphereTau(i));
 #endif
+    T = crosses ? T * Ti : T;
     return max(T.r, max(T.g, T.b)) > 0.0;
 #else
     return false;
@@ -67,9 +79,10 @@ Hit closestHit(rvec3 ro, rvec3 rd, int from, bool into, bool primary) {
 #endif
 #if HAS_PLANES
     for (int j = 0; j < PLANE_COUNT; ++j) {
-        if (planeId(j) == from) continue;
         real t = plaIntersect(ro, rd, uPlaneGeom[j]);
-        if (t > 0.0 && t < h.t) h = Hit(t, planeId(j));
+        bool closer = planeId(j) != from && t > 0.0 && t < h.t;
+        h.t = closer ? t : h.t;
+        h.id = closer ? planeId(j) : h.id;
     }
 #endif
     return h;
@@ -77,22 +90,25 @@ Hit closestHit(rvec3 ro, rvec3 rd, int from, bool into, bool primary) {
 
 // Fraction of a light's colour that reaches p along unit wl over distance dist:
 // the product of tau * exp(-sigma * chord) over the spheres crossed; 0 past any plane
-// or opaque sphere (the search stops at the first opaque occluder).
+// or opaque sphere. A blocking plane skips the sphere tests (often true of a whole SIMD group);
+// the unrolled sphere tests run without early exits (cheaper on llvmpipe than one branch each).
 rvec3 shadowTransmittance(rvec3 p, rvec3 wl, real dist, int from, bool into) {
 #if HAS_PLANES
     for (int j = 0; j < PLANE_COUNT; ++j) {
-        if (planeId(j) == from) continue;
         real t = plaIntersect(p, wl, uPlaneGeom[j]);
-        if (t > 0.0 && t < dist) return rvec3(0.0);
+        if (planeId(j) != from && t > 0.0 && t < dist) return rvec3(0.0);
     }
 #endif
     rvec3 T = rvec3(1.0);
 #if USE_BVH
     if (!bvhShadow(p, wl, dist, from, into, T)) return rvec3(0.0);
 #else
+    bool open = true;
     for (int i = 0; i < SPHERE_COUNT; ++i) {
-        if (!shadowSphere(i, p, wl, dist, from, into, T)) return rvec3(0.0);
+        bool passes = shadowSphere(i, p, wl, dist, from, into, T);
+        open = open && passes;
     }
+    if (!open) return rvec3(0.0);
 #endif
     return T;
 }
