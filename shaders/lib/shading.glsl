@@ -156,8 +156,9 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
     int sp = 0;
 #endif
     Ray ray = Ray(ro, rd, rvec3(1.0), 0, NO_PRIM, false);
+    Hit h = closestHit(ro, rd, NO_PRIM, false, true);  // primary ray outside the loop: `primary` is a literal
     for (;;) {
-        Hit h = closestHit(ray.ro, ray.rd, ray.from, ray.into, ray.depth == 0);
+        if (ray.depth > 0) h = closestHit(ray.ro, ray.rd, ray.from, ray.into, false);
         gRayCount += 1.0;
         bool haveNext = false;
         Ray next;
