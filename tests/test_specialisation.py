@@ -72,12 +72,25 @@ def test_each_spheres_transparency_is_known_to_the_specialised_shader():
 
 
 def test_thirty_two_glass_spheres_use_the_whole_mask(render_gpu):
-    """Bit 31 set: the mask is written as an int literal past 2^31, whose bits GLSL keeps."""
+    """Bit 31 set: the mask is written as an int literal past 2^31, whose bits GLSL keeps. 32 spheres
+    take the BVH path by default, so the array path is compiled explicitly (as the float64 variant does)."""
+    from raytracer.camera import FlyCamera
+    from raytracer.renderer import FullscreenQuad, RayTracer, RenderTarget
+
     grid = bs.sphere_grid(32)
-    glass = replace(grid, spheres=tuple(replace(o, transparency=0.9) for o in grid.spheres))
-    assert ShaderConfig.for_scene(glass).defines()["GLASS_MASK"] == 2**32 - 1
-    scene = bs.with_size(glass, 96, 64)
-    assert np.abs(render_gpu(scene) - render_gpu(scene, general=True)).max() <= 1e-6
+    scene = bs.with_size(replace(grid, spheres=tuple(replace(o, transparency=0.9) for o in grid.spheres)), 96, 64)
+    config = replace(ShaderConfig.for_scene(scene), bvh=False)
+    assert config.defines()["KNOWN_GLASS"] == 1 and config.defines()["GLASS_MASK"] == 2**32 - 1
+    quad, target = FullscreenQuad(), RenderTarget(96, 64)
+    tracer = RayTracer(scene, config, quad)
+    try:
+        tracer.draw(FlyCamera.from_scene(scene.camera), scene.lights_at(0.0), target)
+        arrays = target.read()
+    finally:
+        tracer.delete()
+        target.delete()
+        quad.delete()
+    assert np.abs(arrays - render_gpu(scene, general=True)).max() <= 1e-6
 
 
 def test_programs_compile_once_per_feature_set(gl, monkeypatch):
