@@ -149,6 +149,7 @@ bool worthTracing(rvec3 weight) {
 
 // The tree is walked depth first: the reflected child continues in registers, a refracted
 // sibling waits on a small stack (at most one per depth), so opaque scenes need no stack.
+// Both children are formed with selects; only pushing a second one branches.
 rvec3 radiance(rvec3 ro, rvec3 rd) {
     rvec3 L = rvec3(0.0);
 #if HAS_TRANSPARENT && MAX_BOUNCES_CAP > 0
@@ -189,36 +190,32 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
             real wLocal = (1.0 - s.tau) * (1.0 - k);
             if (wLocal > 0.0) L += w * wLocal * localTerm(s, nf, h.id, inside);
 #if MAX_BOUNCES_CAP > 0
-            if (ray.depth < MAX_BOUNCES) {
-                rvec3 wR = w * ((1.0 - s.tau) * k + s.tau * F);
-                if (worthTracing(wR)) {
-                    next = Ray(s.p, reflect(ray.rd, s.n), wR, ray.depth + 1, h.id, inside);
-                    haveNext = true;
-                }
+            bool deeper = ray.depth < MAX_BOUNCES;
+            rvec3 wR = w * ((1.0 - s.tau) * k + s.tau * F);
+            bool reflects = deeper && worthTracing(wR);
+            next = Ray(s.p, reflect(ray.rd, s.n), wR, ray.depth + 1, h.id, inside);
+            haveNext = reflects;
 #if HAS_TRANSPARENT
-                rvec3 wT = w * (s.tau * (1.0 - F));
-                rvec3 dt;
-                if (worthTracing(wT) && refractDir(-ray.rd, s.n, s.eta, dt)) {
-                    Ray refracted = Ray(s.p, dt, wT, ray.depth + 1, h.id, sphereHit && !inside);
-                    if (haveNext) stack[sp++] = refracted;
-                    else next = refracted;
-                    haveNext = true;
-                }
+            rvec3 wT = w * (s.tau * (1.0 - F));
+            rvec3 dt;
+            bool bends = refractDir(-ray.rd, s.n, s.eta, dt);
+            bool refracts = deeper && worthTracing(wT) && bends;
+            Ray refracted = Ray(s.p, dt, wT, ray.depth + 1, h.id, sphereHit && !inside);
+            if (reflects && refracts) stack[sp++] = refracted;
+            next = reflects ? next : refracted;
+            haveNext = reflects || refracts;
 #endif
-            }
 #endif
         }
-        if (haveNext) {
-            ray = next;
-            continue;
-        }
+        if (!haveNext) {
 #if HAS_TRANSPARENT && MAX_BOUNCES_CAP > 0
-        if (sp > 0) {
-            ray = stack[--sp];
-            continue;
-        }
+            if (sp == 0) break;
+            next = stack[--sp];
+#else
+            break;
 #endif
-        break;
+        }
+        ray = next;
     }
     return L;
 }
