@@ -3,6 +3,8 @@
     python -m raytracer.bench [--json PATH]                     the default set
     python -m raytracer.bench --scene S [--width W --height H] --json PATH
     python -m raytracer.bench --suite specialisation [--json PATH]
+    python -m raytracer.bench --suite crossover [--json PATH]   arrays against the BVH
+    python -m raytracer.bench --suite profile [--json PATH]     the default scene stage by stage
 
 Each row: median, p10 and p90 of the frame time over >= 20 frames after warm-up. On Mesa's
 llvmpipe a GL_TIME_ELAPSED query does not cover the rasteriser threads, so the frame time is the
@@ -82,6 +84,44 @@ def specialisation_rows(frames: int) -> list[dict]:
     return rows
 
 
+CROSSOVER_COUNTS = (8, 10, 12, 14, 16, 24, 32, 64)
+
+
+def crossover_rows(frames: int) -> list[dict]:
+    """The sphere grid at 600x400 with every sphere tested (arrays) and through the BVH: the
+    measurement behind shader_source.BVH_MIN_SPHERES."""
+    from dataclasses import replace
+    from functools import partial
+
+    from .camera import FlyCamera
+    from .gl_objects import FullscreenQuad, RenderTarget
+    from .gpu_timer import time_frames
+    from .renderer import RayTracer
+    from .shader_source import ShaderConfig
+
+    rows, quad = [], FullscreenQuad()
+    try:
+        for n in CROSSOVER_COUNTS:
+            scene = bs.with_size(bs.sphere_grid(n), 600, 400)
+            camera, lights = FlyCamera.from_scene(scene.camera), scene.lights_at(0.0)
+            row: dict = {"spheres": n}
+            for key, bvh in (("arrays_ms", False), ("bvh_ms", True)):
+                tracer = RayTracer(scene, replace(ShaderConfig.for_scene(scene), bvh=bvh), quad)
+                target = RenderTarget(600, 400)
+                try:
+                    timing = time_frames(partial(tracer.draw, camera, lights, target), frames=frames)
+                finally:
+                    target.delete()
+                    tracer.delete()
+                row[key] = round(float(np.median(timing.wall_ms)), 3)
+            row["faster"] = "bvh" if row["bvh_ms"] < row["arrays_ms"] else "arrays"
+            rows.append(row)
+            print(f"  {n} spheres: arrays {row['arrays_ms']:.1f} ms, BVH {row['bvh_ms']:.1f} ms", file=sys.stderr)
+    finally:
+        quad.delete()
+    return rows
+
+
 def print_table(rows: list[dict], out=sys.stdout) -> None:
     cols = [k for k in rows[0] if k != "image"]
     print("| " + " | ".join(cols) + " |", file=out)
@@ -98,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--width", type=int)
     p.add_argument("--height", type=int)
     p.add_argument("--frames", type=int, default=20, help="timed frames per row (>= 20 recommended)")
-    p.add_argument("--suite", choices=("default", "specialisation"), default="default")
+    p.add_argument("--suite", choices=("default", "specialisation", "crossover", "profile"), default="default")
     p.add_argument("--json", metavar="PATH", help="write the rows as a JSON list")
     args = p.parse_args(argv)
     try:
@@ -108,12 +148,16 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             if args.suite == "specialisation":
                 rows = specialisation_rows(args.frames)
+            elif args.suite == "crossover":
+                rows = crossover_rows(args.frames)
             else:
                 if args.scene:
                     from .scene_loader import load_scene
 
                     scene = load_scene(args.scene).with_overrides(args.width, args.height)
                     cases = [Case(scene, args.scene)]
+                elif args.suite == "profile":
+                    cases = [Case(scene, label) for label, scene in bs.profile_stages()]
                 else:
                     cases = default_cases()
                 rows = []

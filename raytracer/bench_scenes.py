@@ -73,6 +73,18 @@ def reduced(kind: str) -> Scene:
 REDUCED_KINDS = ("full", "spheres only", "no glass", "one light", "max_bounces 1", "no plane")
 
 
+def profile_stages() -> list[tuple[str, Scene]]:
+    """The default scene at 1200x800 built up stage by stage: where its frame time goes."""
+    d = with_size(default_scene(), 1200, 800)
+    return [
+        ("sky only (no objects, no lights)", replace(d, spheres=(), planes=(), lights=())),
+        ("objects, max_bounces 0, no lights", replace(with_size(d, 1200, 800, 0), lights=())),
+        ("+ 2 lights (shadow rays)", with_size(d, 1200, 800, 0)),
+        ("max_bounces 1", with_size(d, 1200, 800, 1)),
+        ("max_bounces 5 (the default)", d),
+    ]
+
+
 def with_size(scene: Scene, width: int, height: int, max_bounces: int | None = None) -> Scene:
     render: Render = replace(scene.render, width=width, height=height)
     if max_bounces is not None:

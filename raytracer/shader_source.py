@@ -85,7 +85,7 @@ def assemble(
     return Source("\n".join(expand(root)) + "\n", tuple(files))
 
 
-BVH_MIN_SPHERES = 12  # more spheres than this: traverse a BVH (the measured break-even, docs/performance.md)
+BVH_MIN_SPHERES = 14  # more spheres than this: traverse a BVH (the measured break-even, docs/performance.md)
 GLASS_MASK_BITS = 32  # spheres whose transparency a specialised shader knows one by one (a 32-bit mask)
 MAX_ARRAY_SPHERES = 256  # spheres that fit the uniform arrays (the float64 variant's limit)
 VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel")  # index = VIEW define in views.glsl

@@ -1,0 +1,30 @@
+"""The benchmark's fixed scenes and its command line (GL-free); timings are measured, never asserted."""
+
+from __future__ import annotations
+
+import pytest
+
+from raytracer import bench, bench_scenes
+from raytracer.shader_source import BVH_MIN_SPHERES
+
+
+def test_profile_stages_add_one_thing_at_a_time():
+    stages = dict(bench_scenes.profile_stages())
+    sky, objects, lit, mb1, full = stages.values()
+    default = bench_scenes.default_scene()
+    assert not (sky.spheres or sky.planes or sky.lights)
+    assert objects.spheres == default.spheres and objects.planes == default.planes and not objects.lights
+    assert objects.render.max_bounces == lit.render.max_bounces == 0 and lit.lights == default.lights
+    assert mb1.render.max_bounces == 1 and full.render.max_bounces == default.render.max_bounces
+    assert all((s.render.width, s.render.height) == (1200, 800) for s in stages.values())
+
+
+def test_crossover_counts_straddle_the_bvh_threshold():
+    counts = bench.CROSSOVER_COUNTS
+    assert min(counts) <= BVH_MIN_SPHERES < max(counts)
+
+
+def test_unknown_suite_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as e:
+        bench.main(["--suite", "nope"])
+    assert e.value.code == 2 and "invalid choice" in capsys.readouterr().err

@@ -1,0 +1,91 @@
+"""Frame times of `python main.py` in a window, as a person flies: still, then W held, then still.
+
+    python -m tests.window_frame_times [--scene S] [--hold-seconds 4] [--still-seconds 4]
+
+Runs the program under a private Xvfb with --log-state, holds W through xdotool, quits with Esc Esc,
+and prints the median and p90 of the logged frame times (`dt`) while the key was held (reduced
+resolution, docs/performance.md "Targets") and while the camera stood still (full size, the lights
+orbiting). Not part of the pytest run: it measures, it does not assert.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tests.xvfb import start_xvfb, xdotool
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _wait_for_window(display: str, proc: subprocess.Popen, timeout: float = 60.0) -> str:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        ids = xdotool(display, "search", "--name", "^Raytracer").split()
+        if ids:
+            return ids[0]
+        if proc.poll() is not None:
+            raise RuntimeError(f"the program exited ({proc.returncode}) before its window appeared")
+        time.sleep(0.1)
+    raise RuntimeError("no window appeared")
+
+
+def fly(scene: str | None, hold: float, still: float) -> list[dict]:
+    server, display = start_xvfb()
+    args = [sys.executable, str(ROOT / "main.py"), "--log-state"] + (["--scene", scene] if scene else [])
+    with tempfile.TemporaryFile("w+") as log:
+        proc = subprocess.Popen(args, stdout=log, stderr=subprocess.DEVNULL, env={**os.environ, "DISPLAY": display},
+                                cwd=ROOT)  # fmt: skip
+        try:
+            window = _wait_for_window(display, proc)
+            time.sleep(still)  # warm-up and the first still frames
+            xdotool(display, "windowfocus", "--sync", window)
+            xdotool(display, "keydown", "w")
+            time.sleep(hold)
+            xdotool(display, "keyup", "w")
+            time.sleep(still)
+            xdotool(display, "key", "Escape")
+            time.sleep(0.5)
+            xdotool(display, "key", "Escape")
+            proc.wait(60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+            server.terminate()
+            server.wait(10)
+        log.seek(0)
+        return [json.loads(line) for line in log if line.strip()]
+
+
+def summary(label: str, ms: list[float]) -> str:
+    if not ms:
+        return f"{label}: no frames"
+    return f"{label}: {len(ms)} frames, median {np.median(ms):.1f} ms, p90 {np.percentile(ms, 90):.1f} ms"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--scene", help="scene file (default: the built-in default scene)")
+    parser.add_argument("--hold-seconds", type=float, default=4.0)
+    parser.add_argument("--still-seconds", type=float, default=4.0)
+    args = parser.parse_args(argv)
+    states = fly(args.scene, args.hold_seconds, args.still_seconds)[5:]  # the first frames compile and warm up
+    moving = [1e3 * s["dt"] for s in states if "forward" in s["held"]]
+    still = [1e3 * s["dt"] for s in states if not s["held"]]
+    size = states[-1]["size"] if states else None
+    print(f"window {size}, {len(states)} frames logged")
+    print(summary("W held (reduced resolution)", moving))
+    print(summary("camera still (full size)", still))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
