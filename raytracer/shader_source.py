@@ -86,7 +86,9 @@ def assemble(
 
 
 BVH_MIN_SPHERES = 14  # more spheres than this: traverse a BVH (the measured break-even, docs/performance.md)
-GLASS_MASK_BITS = 32  # spheres whose transparency a specialised shader knows one by one (a 32-bit mask)
+# Spheres whose transparency a specialised shader knows one by one: bits of a positive int literal
+# (GLSL 3.30 rejects an int literal too large for a signed int, so bit 31 stays unused).
+GLASS_MASK_BITS = 31
 MAX_ARRAY_SPHERES = 256  # spheres that fit the uniform arrays (the float64 variant's limit)
 VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel")  # index = VIEW define in views.glsl
 
@@ -173,7 +175,7 @@ class ShaderConfig:
         d["USE_BVH"] = int(self.bvh)
         known = self.glass_mask >= 0 and not (self.counts_are_uniforms or self.bvh)
         d["KNOWN_GLASS"] = int(known)  # opaque spheres then compile to the cheap shadow test
-        d["GLASS_MASK"] = self.glass_mask if known else 0  # up to 2^32 - 1: GLSL keeps an int literal's bits
+        d["GLASS_MASK"] = self.glass_mask if known else 0
         if not self.counts_are_uniforms:
             d.update({f"{key}_COUNT": n for key, n in counts.items()})
             d["MAX_BOUNCES"] = self.max_bounces

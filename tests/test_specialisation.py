@@ -71,16 +71,19 @@ def test_each_spheres_transparency_is_known_to_the_specialised_shader():
     assert ShaderConfig.for_scene(bs.sphere_grid(64)).defines()["KNOWN_GLASS"] == 0  # BVH: spheres by index
 
 
-def test_thirty_two_glass_spheres_use_the_whole_mask(render_gpu):
-    """Bit 31 set: the mask is written as an int literal past 2^31, whose bits GLSL keeps. 32 spheres
-    take the BVH path by default, so the array path is compiled explicitly (as the float64 variant does)."""
+def test_thirty_one_glass_spheres_use_the_whole_mask(render_gpu):
+    """All 31 bits set (the largest positive int literal); a 32nd sphere makes the mask unknown. Past 14
+    spheres the BVH path is the default, so the array path is compiled explicitly (as the float64
+    variant does)."""
     from raytracer.camera import FlyCamera
     from raytracer.renderer import FullscreenQuad, RayTracer, RenderTarget
 
     grid = bs.sphere_grid(32)
-    scene = bs.with_size(replace(grid, spheres=tuple(replace(o, transparency=0.9) for o in grid.spheres)), 96, 64)
+    glass = replace(grid, spheres=tuple(replace(o, transparency=0.9) for o in grid.spheres))
+    assert replace(ShaderConfig.for_scene(glass), bvh=False).defines()["KNOWN_GLASS"] == 0
+    scene = bs.with_size(replace(glass, spheres=glass.spheres[:31]), 96, 64)
     config = replace(ShaderConfig.for_scene(scene), bvh=False)
-    assert config.defines()["KNOWN_GLASS"] == 1 and config.defines()["GLASS_MASK"] == 2**32 - 1
+    assert config.defines()["KNOWN_GLASS"] == 1 and config.defines()["GLASS_MASK"] == 2**31 - 1
     quad, target = FullscreenQuad(), RenderTarget(96, 64)
     tracer = RayTracer(scene, config, quad)
     try:
