@@ -26,23 +26,27 @@ vec3 safeInverse(vec3 d) {
     return 1.0 / mix(d, tiny, lessThan(abs(d), vec3(1e-30)));
 }
 
+// Does the ray enter the box of `node` before tMax?
+bool nodeHit(int node, vec3 roB, vec3 invD, float tMax) {
+    return boxHit(texelFetch(uBvhNodes, 2 * node).xyz, texelFetch(uBvhNodes, 2 * node + 1).xyz, roB, invD, tMax);
+}
+
 // One traversal for both queries: it visits the leaves whose boxes the ray enters before the closest
 // hit so far (closest-hit query) or before the light (shadow query, which multiplies T and returns
 // false at the first opaque sphere). `shadow` is a literal at each call, so each copy compiles lean.
+// Both children's boxes are tested at their parent and only those hit are pushed, so a pop is
+// always a node to open (measured against testing each node after its pop in docs/performance.md).
 bool bvhTraverse(bool shadow, rvec3 ro, rvec3 rd, real dist, int from, bool into, bool primary,
                  inout Hit h, inout rvec3 T) {
     vec3 roB = vec3(ro) + uFrameToBvh;
     vec3 invD = safeInverse(vec3(rd));
     int stack[BVH_STACK];
     int sp = 0;
-    stack[sp++] = 0;
+    if (nodeHit(0, roB, invD, float(shadow ? dist : h.t))) stack[sp++] = 0;
     while (sp > 0) {
         int node = stack[--sp];
-        vec4 a = texelFetch(uBvhNodes, 2 * node);
-        vec4 b = texelFetch(uBvhNodes, 2 * node + 1);
-        if (!boxHit(a.xyz, b.xyz, roB, invD, float(shadow ? dist : h.t))) continue;
-        int first = int(a.w);
-        int count = int(b.w);
+        int first = int(texelFetch(uBvhNodes, 2 * node).w);
+        int count = int(texelFetch(uBvhNodes, 2 * node + 1).w);
         if (count > 0) {
             for (int k = 0; k < count; ++k) {
                 if (!shadow) {
@@ -52,8 +56,11 @@ bool bvhTraverse(bool shadow, rvec3 ro, rvec3 rd, real dist, int from, bool into
                 }
             }
         } else {
-            stack[sp++] = first + 1;
-            stack[sp++] = first;
+            float tMax = float(shadow ? dist : h.t);
+            bool left = nodeHit(first, roB, invD, tMax);
+            bool right = nodeHit(first + 1, roB, invD, tMax);
+            if (right) stack[sp++] = first + 1;
+            if (left) stack[sp++] = first;
         }
     }
     return true;
