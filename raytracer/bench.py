@@ -141,6 +141,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--suite", choices=("default", "specialisation", "crossover", "profile"), default="default")
     p.add_argument("--json", metavar="PATH", help="write the rows as a JSON list")
     args = p.parse_args(argv)
+    if args.scene and args.suite != "default":
+        p.error(f"--scene benchmarks one scene; it cannot be combined with --suite {args.suite}")
     try:
         from .gl_context import HeadlessContext
 

@@ -22,7 +22,7 @@ from typing import Any
 from .errors import UserError, one_line
 from .scene import Camera, Light, Plane, Render, Scene, Sky, Sphere, Vec3
 
-MAX_SPHERES = 10_000  # beyond 32 the shader traverses a BVH (docs/performance.md)
+MAX_SPHERES = 10_000  # past shader_source.BVH_MIN_SPHERES the shader traverses a BVH (docs/performance.md)
 MAX_PLANES = 16
 MAX_LIGHTS = 16
 MAX_BOUNCES = 32

@@ -27,6 +27,7 @@ def _why() -> str:
 class Window:
     def __init__(self, width: int, height: int, title: str, visible: bool = True) -> None:
         glfw.set_error_callback(_on_glfw_error)
+        _last_glfw_error[0] = ""  # only this window's errors explain its failure
         if not glfw.init():
             raise GLEnvironmentError(
                 "cannot open a window: GLFW found no display (set DISPLAY, or render headless with --output FILE)"

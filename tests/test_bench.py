@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import pytest
 
 from raytracer import bench, bench_scenes
 from raytracer.shader_source import BVH_MIN_SPHERES
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_profile_stages_add_one_thing_at_a_time():
@@ -19,9 +24,18 @@ def test_profile_stages_add_one_thing_at_a_time():
     assert all((s.render.width, s.render.height) == (1200, 800) for s in stages.values())
 
 
-def test_crossover_counts_straddle_the_bvh_threshold():
-    counts = bench.CROSSOVER_COUNTS
-    assert min(counts) <= BVH_MIN_SPHERES < max(counts)
+def test_the_bvh_threshold_is_the_measured_break_even():
+    """BVH_MIN_SPHERES against the committed crossover measurement (docs/data/crossover.json): the
+    array path was faster at every count up to it, the BVH at every count past it."""
+    rows = json.loads((ROOT / "docs" / "data" / "crossover.json").read_text())
+    assert [r["spheres"] for r in rows] == list(bench.CROSSOVER_COUNTS)
+    assert all(r["faster"] == ("arrays" if r["spheres"] <= BVH_MIN_SPHERES else "bvh") for r in rows), rows
+
+
+def test_scene_and_suite_together_are_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as e:
+        bench.main(["--scene", "scenes/default.toml", "--suite", "profile"])
+    assert e.value.code == 2 and "--suite profile" in capsys.readouterr().err
 
 
 def test_unknown_suite_is_a_usage_error(capsys):

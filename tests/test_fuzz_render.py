@@ -15,7 +15,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from raytracer.scene_loader import MAX_MAGNITUDE, MAX_SPHERES, MIN_POSITIVE, parse_scene
-from raytracer.shader_source import ShaderConfig, ray_tracer_source
+from raytracer.shader_source import BVH_MIN_SPHERES, ShaderConfig, ray_tracer_source
 from tests.fuzz_support import COLOUR, examples, log_uniform, scene_dicts, signed, sphere, vec3
 
 SMALL = {"width": 16, "height": 12}
@@ -39,8 +39,9 @@ def test_fuzzed_scenes_render_finite_with_the_specialised_shader(render_gpu, doc
 @examples(6)
 @given(
     doc=st.tuples(
-        scene_dicts(max_spheres=0, max_planes=1, max_lights=2), st.lists(sphere(), min_size=33, max_size=48)
-    ).map(lambda t: {**t[0], "sphere": t[1]})  # more than BVH_MIN_SPHERES
+        scene_dicts(max_spheres=0, max_planes=1, max_lights=2),
+        st.lists(sphere(), min_size=BVH_MIN_SPHERES + 1, max_size=48),
+    ).map(lambda t: {**t[0], "sphere": t[1]})  # the BVH path
 )
 def test_fuzzed_scenes_render_finite_through_the_bvh(render_gpu, doc):
     assert np.isfinite(render_gpu(parse_scene(small(doc, 3), "fuzz.toml"))).all()

@@ -181,6 +181,16 @@ def test_no_acne_under_a_grazing_light(render_gpu):
     assert np.abs(image[plane] / ref[plane] - 1).max() < 1e-3
 
 
+def test_inside_an_opaque_sphere_its_own_shadow_rays_are_blocked(render_gpu):
+    """The same-primitive rule for shadow rays that go into their own opaque sphere (camera and a light
+    inside it): blocked, as in the float64 reference, so the inner wall shows only the ambient term."""
+    wall = {"position": [0, 0, 0], "radius": 5, "color": [0.8, 0.6, 0.4]}
+    scene = make({"position": [0, 0, 0], "pitch": 0}, spheres=[wall], lights=[{"position": [1, 1, 1]}], ambient=0.1)
+    image, ref = render_gpu(scene), reference.render_reference(scene)
+    assert np.abs(image - ref).max() < 1e-5
+    assert np.allclose(ref, 0.1 * np.array([0.8, 0.6, 0.4]), atol=1e-6)  # ambient only: the light is walled in
+
+
 def test_render_sizes_1x1_and_4096(render_gpu):
     base = make({"position": [0, 1, 4], "pitch": -5}, spheres=[{"position": [0, 1, 0], "radius": 1,
                 "reflectivity": 0.3}], planes=[{"position": [0, 0, 0]}])  # fmt: skip
