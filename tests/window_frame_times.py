@@ -1,9 +1,9 @@
 """Frame times of `python main.py` in a window, as a person flies: still, then W held, then still.
 
-    python -m tests.window_frame_times [--scene S] [--hold-seconds 4] [--still-seconds 4]
+    python -m tests.window_frame_times [--scene S] [--hold-seconds 4] [--still-seconds 4] [--json PATH]
 
 Runs the program under a private Xvfb with --log-state, holds W through xdotool, quits with Esc Esc,
-and prints the median and p90 of the logged frame times (`dt`) while the key was held (reduced
+and prints the median, p90 and max of the logged frame times (`dt`) while the key was held (reduced
 resolution, docs/performance.md "Targets") and while the camera stood still (full size, the lights
 orbiting). Not part of the pytest run: it measures, it does not assert.
 """
@@ -65,10 +65,20 @@ def fly(scene: str | None, hold: float, still: float) -> list[dict]:
         return [json.loads(line) for line in log if line.strip()]
 
 
-def summary(label: str, ms: list[float]) -> str:
+def stats(ms: list[float]) -> dict:
     if not ms:
+        return {"frames": 0}
+    return {"frames": len(ms), "median_ms": round(float(np.median(ms)), 2),
+            "p90_ms": round(float(np.percentile(ms, 90)), 2), "max_ms": round(max(ms), 2)}  # fmt: skip
+
+
+def summary(label: str, s: dict) -> str:
+    if not s["frames"]:
         return f"{label}: no frames"
-    return f"{label}: {len(ms)} frames, median {np.median(ms):.1f} ms, p90 {np.percentile(ms, 90):.1f} ms"
+    return (
+        f"{label}: {s['frames']} frames, median {s['median_ms']:.1f} ms, p90 {s['p90_ms']:.1f} ms, "
+        f"max {s['max_ms']:.1f} ms"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -76,14 +86,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scene", help="scene file (default: the built-in default scene)")
     parser.add_argument("--hold-seconds", type=float, default=4.0)
     parser.add_argument("--still-seconds", type=float, default=4.0)
+    parser.add_argument("--json", metavar="PATH", help="also write the figures as JSON")
     args = parser.parse_args(argv)
     states = fly(args.scene, args.hold_seconds, args.still_seconds)[5:]  # the first frames compile and warm up
-    moving = [1e3 * s["dt"] for s in states if "forward" in s["held"]]
-    still = [1e3 * s["dt"] for s in states if not s["held"]]
+    # The first frame logged with W held is timed over the full-size frame that was being drawn when
+    # the key went down, so the moving figures start at the second.
+    held = [i for i, s in enumerate(states) if "forward" in s["held"]]
+    moving = stats([1e3 * states[i]["dt"] for i in held if i - 1 in held])
+    still = stats([1e3 * s["dt"] for s in states if not s["held"]])
     size = states[-1]["size"] if states else None
     print(f"window {size}, {len(states)} frames logged")
     print(summary("W held (reduced resolution)", moving))
     print(summary("camera still (full size)", still))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"window": size, "scene": args.scene or "default", "w_held": moving, "still": still}, f, indent=1)
     return 0
 
 
