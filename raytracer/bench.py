@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import bench_scenes as bs
-from .errors import GLEnvironmentError, UserError
+from .errors import GLEnvironmentError, UserError, report
+from .image_io import write_atomic
 from .scene import Scene
 
 
@@ -171,11 +172,9 @@ def main(argv: list[str] | None = None) -> int:
             print_table(rows)
             print(f"total {time.perf_counter() - t0:.0f} s", file=sys.stderr)
         if args.json:
-            with open(args.json, "w") as f:
-                json.dump(rows, f, indent=1)
+            write_atomic(args.json, (json.dumps(rows, indent=1) + "\n").encode(), "--json")
     except (UserError, GLEnvironmentError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return e.exit_code
+        return report(e)
     return 0
 
 

@@ -20,7 +20,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import GLEnvironmentError, UserError, one_line
+from .errors import GLEnvironmentError, UserError, one_line, report
 from .input_map import help_text
 from .scene_loader import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS
 from .shader_source import VIEWS
@@ -390,8 +390,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             run_window(args, scene)
     except (UserError, GLEnvironmentError) as e:
-        print(f"error: {one_line(str(e))}", file=sys.stderr)
-        return e.exit_code
+        return report(e)
     except KeyboardInterrupt:
         return 130
     except MemoryError:

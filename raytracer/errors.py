@@ -15,6 +15,14 @@ class GLEnvironmentError(Exception):
     exit_code = 1
 
 
+def report(e: UserError | GLEnvironmentError) -> int:
+    """Print `e` as the one-line `error: ...` on stderr; returns its exit code."""
+    import sys
+
+    print(f"error: {one_line(str(e))}", file=sys.stderr)
+    return e.exit_code
+
+
 def one_line(text: str, limit: int = 2000) -> str:
     """`text` as a single printable line: control characters escaped, overlong text cut in the middle.
 

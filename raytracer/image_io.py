@@ -105,7 +105,14 @@ def _fsync_folder(folder: Path) -> None:
 def write_image(path: str | os.PathLike[str], image: np.ndarray) -> None:
     """Encode `image` (H, W, 3 linear radiance, row 0 = top) by suffix and write it atomically."""
     p = check_output_path(path)
-    data = _ENCODERS[p.suffix.lower()](image)
+    write_atomic(p, _ENCODERS[p.suffix.lower()](image), "--output")
+
+
+def write_atomic(path: str | os.PathLike[str], data: bytes, what: str) -> None:
+    """Write `data` to a temporary file beside `path`, fsync it and rename it over `path`: readers see
+    the old file or the whole new one, never a part. Failures are one-line UserErrors naming `what`
+    (the flag or feature that asked for the file); the temporary file never stays behind."""
+    p = Path(path)
     folder = p.parent if str(p.parent) else Path(".")
     tmp = None
     try:
@@ -120,7 +127,7 @@ def write_image(path: str | os.PathLike[str], image: np.ndarray) -> None:
         tmp = None
         _fsync_folder(folder)
     except OSError as e:
-        raise UserError(f"{one_line(str(p))}: --output: cannot write: {e.strerror or e}") from None
+        raise UserError(f"{one_line(str(p))}: {what}: cannot write: {e.strerror or e}") from None
     finally:  # on any failure, Ctrl-C included, the temporary file goes
         if tmp is not None:
             try:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import math
 import sys
 import time
@@ -22,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from .compare import image_metrics
-from .errors import GLEnvironmentError, UserError
+from .errors import GLEnvironmentError, UserError, report
+from .image_io import write_atomic
 from .scene import Scene
 
 COLUMNS = ("knob", "renderer", "precision", "max_bounces", "spp", "gpu_ms", "wall_ms", "rmse", "p99_abs", "flip")
@@ -108,11 +110,12 @@ def measure(scene: Scene, settings: list[Setting], reference: np.ndarray, frames
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, fieldnames=COLUMNS)
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
+    write_atomic(path, text.getvalue().encode(), "--out")
 
 
 def write_markdown(path: Path, rows: list[dict], title: str, converged: str) -> None:
@@ -123,7 +126,7 @@ def write_markdown(path: Path, rows: list[dict], title: str, converged: str) -> 
     lines += ["", "gpu_ms: median GL_TIME_ELAPSED of one whole image; wall_ms: median wall time of drawing it",
               "with glFinish (on Mesa's llvmpipe the query misses the rasteriser threads, so wall_ms is the cost).",
               "rmse and p99_abs in linear radiance; flip: mean LDR-FLIP of the sRGB images.", ""]  # fmt: skip
-    path.write_text("\n".join(lines))
+    write_atomic(path, "\n".join(lines).encode(), "--out")
 
 
 def plot(path: Path, rows: list[dict], title: str) -> None:
@@ -150,8 +153,10 @@ def plot(path: Path, rows: list[dict], title: str) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    png = io.BytesIO()
+    fig.savefig(png, format="png")
     plt.close(fig)
+    write_atomic(path, png.getvalue(), "--out")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -196,8 +201,7 @@ def main(argv: list[str] | None = None) -> int:
         plot(out / "error_vs_time.png", rows, title)
         print(f"wrote {out / 'report.csv'}, {out / 'report.md'}, {out / 'error_vs_time.png'}")
     except (UserError, GLEnvironmentError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return e.exit_code
+        return report(e)
     return 0
 
 

@@ -15,14 +15,13 @@ from __future__ import annotations
 import json
 import os
 import re
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .errors import UserError, one_line
-from .image_io import write_image
+from .image_io import write_atomic, write_image
 
 _NAME = re.compile(r"screenshot-(\d+)(?:-headless)?\.(?:png|json)")
 
@@ -53,29 +52,11 @@ def headless_argv(flags: tuple[str, ...] | list[str], state: dict[str, Any], out
     ]  # fmt: skip
 
 
-def _write_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes 0600; give the file the usual permissions
-        os.replace(tmp, path)
-        tmp = None
-    finally:
-        if tmp is not None:
-            os.unlink(tmp)
-
-
 def save(folder: Path, image: np.ndarray, state: dict[str, Any], flags: tuple[str, ...] = ()) -> Path:
     """Write the next screenshot-NNNN.png of `image` (linear, H x W x 3) and its .json; returns the PNG."""
     path = next_path(folder)
     headless = (folder.resolve() / f"{path.stem}-headless.png").as_posix()
     sidecar = {"image": path.name, **state, "headless": headless_argv(flags, state, headless)}
-    try:
-        _write_text(path.with_suffix(".json"), json.dumps(sidecar, indent=1) + "\n")
-    except OSError as e:
-        raise UserError(f"{one_line(str(path))}: screenshot: cannot write: {e.strerror or e}") from None
+    write_atomic(path.with_suffix(".json"), (json.dumps(sidecar, indent=1) + "\n").encode(), "screenshot")
     write_image(path, image)
     return path

@@ -107,6 +107,19 @@ def test_interrupt_during_the_write_leaves_no_temporary_file(folder, monkeypatch
     assert_untouched(folder)
 
 
+@pytest.mark.parametrize("what", ["--json", "--out", "screenshot"])
+def test_every_text_output_shares_the_atomic_write(folder, monkeypatch, what):
+    """bench --json, the report's files and screenshot sidecars go through image_io.write_atomic: a
+    full disk names the file and the flag in one line and leaves the earlier file whole."""
+    real_fdopen = os.fdopen
+    monkeypatch.setattr(image_io.os, "fdopen", lambda fd, mode: _FillsUp(real_fdopen(fd, mode), 4))
+    with pytest.raises(UserError) as e:
+        image_io.write_atomic(folder / "img.npy", b'{"rows": []}\n', what)
+    message = str(e.value)
+    assert "\n" not in message and f"img.npy: {what}: cannot write: No space left on device" in message
+    assert_untouched(folder)
+
+
 def test_a_good_write_replaces_the_file_whole(folder):
     before = (folder / "img.npy").stat().st_ino
     image_io.write_image(folder / "img.npy", IMAGE)

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from raytracer.image_io import write_atomic
 from tests.xvfb import start_xvfb, xdotool
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -99,8 +100,8 @@ def main(argv: list[str] | None = None) -> int:
     print(summary("W held (reduced resolution)", moving))
     print(summary("camera still (full size)", still))
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump({"window": size, "scene": args.scene or "default", "w_held": moving, "still": still}, f, indent=1)
+        figures = {"window": size, "scene": args.scene or "default", "w_held": moving, "still": still}
+        write_atomic(args.json, (json.dumps(figures, indent=1) + "\n").encode(), "--json")
     return 0
 
 
