@@ -1,21 +1,45 @@
-"""The two kinds of failure a user can see, each with its exit code, and one-line message text."""
+"""The exception family, each kind with its exit code, and the one-line message text.
+
+    RaytracerError                 everything this package raises on purpose
+    +-- UserError                  bad input: a flag, an output path, an argument   (exit 2)
+    |   +-- SceneError             a scene value or file breaks a rule              (exit 2)
+    +-- GLEnvironmentError         no usable OpenGL: driver, display, EGL, OSMesa   (exit 1)
+
+The Python API raises these; the command lines turn them into `error: ...` and the exit code.
+"""
 
 from __future__ import annotations
 
 
-class UserError(Exception):
-    """Bad input: a scene file, a flag or an output path.  Exit code 2."""
+class RaytracerError(Exception):
+    """The base of every error the raytracer raises on purpose; its text is one line."""
+
+    exit_code = 1
+
+
+class UserError(RaytracerError, ValueError):
+    """Bad input: a scene file, a flag, an output path or an API argument.  Exit code 2."""
 
     exit_code = 2
 
 
-class GLEnvironmentError(Exception):
+class SceneError(UserError):
+    """A scene breaks a rule.  `key` names the field (`radius`, `position[1]`) or the file's key
+    (`sphere[0].radius`), `problem` says what is wrong; both are None for file-level problems
+    (missing file, malformed TOML)."""
+
+    def __init__(self, message: str, *, key: str | None = None, problem: str | None = None) -> None:
+        super().__init__(message)
+        self.key, self.problem = key, problem
+
+
+class GLEnvironmentError(RaytracerError, RuntimeError):
     """No usable OpenGL: a missing driver, display or EGL.  Exit code 1."""
 
     exit_code = 1
 
 
-def report(e: UserError | GLEnvironmentError) -> int:
+def report(e: RaytracerError) -> int:
     """Print `e` as the one-line `error: ...` on stderr; returns its exit code."""
     import sys
 

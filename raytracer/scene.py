@@ -1,14 +1,32 @@
 """The scene: one frozen description that the loader fills, the GPU uploads and the CPU reference reads.
 
-Units are arbitrary scene units; colours are linear RGB; angles are degrees.
+Units are arbitrary scene units; colours are linear RGB; angles are degrees.  Every dataclass checks
+its fields on construction (the rules of raytracer/scene_rules.py, shared with the loader), so an
+object built in Python or changed with `dataclasses.replace` is as valid as one read from a file:
+`replace(sphere, radius=-1)` raises `SceneError("Sphere.radius: must be > 0, got -1.0")`.
+Numbers are normalised on the way in (ints to float, lists to tuples), so equal scenes compare equal.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Any
+
+from . import scene_rules as rules
+from .errors import SceneError
 
 Vec3 = tuple[float, float, float]
+
+
+def _validate(obj: Any, field_rules: dict[str, rules.Rule]) -> None:
+    """Run each field's rule and store the normalised value; the first broken rule is a SceneError."""
+    for name, rule in field_rules.items():
+        try:
+            value = rule(name, getattr(obj, name))
+        except rules.Invalid as e:
+            raise SceneError(f"{type(obj).__name__}.{e.key}: {e.problem}", key=e.key, problem=e.problem) from None
+        object.__setattr__(obj, name, value)  # frozen: the normalised value replaces the given one
 
 
 @dataclass(frozen=True)
@@ -17,6 +35,9 @@ class Camera:
     yaw: float = -90.0  # degrees; -90 looks down -Z
     pitch: float = 0.0  # degrees, clamped to [-89, 89] by the camera
     fov: float = 60.0  # vertical field of view in degrees, 0 < fov < 180
+
+    def __post_init__(self) -> None:
+        _validate(self, _CAMERA_RULES)
 
 
 @dataclass(frozen=True)
@@ -27,11 +48,17 @@ class Render:
     ambient: Vec3 = (0.1, 0.1, 0.1)
     indirect: bool = False  # one-bounce diffuse indirect light (Monte Carlo, docs/model.md)
 
+    def __post_init__(self) -> None:
+        _validate(self, _RENDER_RULES)
+
 
 @dataclass(frozen=True)
 class Sky:
     zenith: Vec3 = (0.25, 0.45, 0.85)
     horizon: Vec3 = (0.85, 0.9, 1.0)
+
+    def __post_init__(self) -> None:
+        _validate(self, _SKY_RULES)
 
 
 @dataclass(frozen=True)
@@ -44,6 +71,9 @@ class Sphere:
     absorption: Vec3 = (0.0, 0.0, 0.0)  # sigma_a per unit length (Beer-Lambert)
     ior: float = 1.5  # eta
 
+    def __post_init__(self) -> None:
+        _validate(self, _SPHERE_RULES)
+
 
 @dataclass(frozen=True)
 class Plane:
@@ -53,6 +83,9 @@ class Plane:
     reflectivity: float = 0.0
     checker_color: Vec3 | None = None  # second colour of a checkerboard, or plain
     checker_size: float = 1.0  # edge length of one checker square
+
+    def __post_init__(self) -> None:
+        _validate(self, _PLANE_RULES)
 
     @property
     def unit_normal(self) -> Vec3:
@@ -79,6 +112,9 @@ class Light:
     orbit_center: Vec3 = (0.0, 0.0, 0.0)
     radius: float = 0.0  # > 0: a spherical light sampled stochastically (soft shadows)
 
+    def __post_init__(self) -> None:
+        _validate(self, _LIGHT_RULES)
+
     def position_at(self, time: float) -> Vec3:
         """Position after `time` seconds of orbiting (counter-clockwise seen from +Y)."""
         if self.orbit_speed == 0.0:
@@ -98,7 +134,10 @@ class Scene:
     spheres: tuple[Sphere, ...] = ()
     planes: tuple[Plane, ...] = ()
     lights: tuple[Light, ...] = ()
-    source: str = "<scene>"  # the file it came from, for messages
+    source: str = field(default="<scene>", compare=False)  # the file it came from, for messages
+
+    def __post_init__(self) -> None:
+        _validate(self, _SCENE_RULES)
 
     def with_overrides(
         self, width: int | None = None, height: int | None = None, max_bounces: int | None = None
@@ -111,3 +150,21 @@ class Scene:
 
     def lights_at(self, time: float) -> tuple[Vec3, ...]:
         return tuple(light.position_at(time) for light in self.lights)
+
+
+# Each field's rule (raytracer/scene_rules.py); the loader's TOML keys are these field names.
+_CAMERA_RULES: dict[str, rules.Rule] = {"position": rules.vec3, "yaw": rules.number, "pitch": rules.number, "fov": rules.fov}
+_RENDER_RULES: dict[str, rules.Rule] = {"width": rules.pixels, "height": rules.pixels, "max_bounces": rules.bounces,
+             "ambient": rules.scalar_or_colour, "indirect": rules.boolean}
+_SKY_RULES: dict[str, rules.Rule] = {"zenith": rules.colour, "horizon": rules.colour}
+_SPHERE_RULES: dict[str, rules.Rule] = {"position": rules.vec3, "radius": rules.positive, "color": rules.colour, "reflectivity": rules.unit,
+             "transparency": rules.unit, "absorption": rules.scalar_or_colour, "ior": rules.positive}
+_PLANE_RULES: dict[str, rules.Rule] = {"position": rules.vec3, "normal": rules.nonzero_vec3, "color": rules.colour, "reflectivity": rules.unit,
+             "checker_color": rules.optional(rules.colour), "checker_size": rules.positive}
+_LIGHT_RULES: dict[str, rules.Rule] = {"position": rules.vec3, "color": rules.colour, "orbit_speed": rules.number, "orbit_center": rules.vec3,
+             "radius": rules.nonnegative}
+_SCENE_RULES: dict[str, rules.Rule] = {
+    "camera": rules.instance(Camera), "render": rules.instance(Render), "sky": rules.instance(Sky),
+    "spheres": rules.objects(Sphere, rules.MAX_SPHERES), "planes": rules.objects(Plane, rules.MAX_PLANES),
+    "lights": rules.objects(Light, rules.MAX_LIGHTS), "source": rules.text,
+}  # fmt: skip
