@@ -128,6 +128,7 @@ class Application:
         self._last_scale = 1  # the scale the previous frame was drawn at
         self._motion_target: RenderTarget | None = None
         self._drawn: RenderTarget | None = None  # what this frame drew into (the motion target or the full one)
+        self.render_size = (0, 0)  # the size this frame was traced at (reduced while moving; 0 x 0: not drawn)
 
     # ---- input -------------------------------------------------------------------------------
 
@@ -357,7 +358,7 @@ class Application:
         line = {
             "time": self.clock, "position": [float(c) for c in cam.position], "yaw": cam.yaw, "pitch": cam.pitch,
             "fps": round(1.0 / frame.dt, 1) if frame.dt > 0 else None, "frame": self.frame_index, "dt": frame.dt,
-            "size": list(frame.size), "samples": self.samples, "view": self.view, "light_time": self.light_time,
+            "size": list(frame.size), "render_size": list(self.render_size), "samples": self.samples, "view": self.view, "light_time": self.light_time,
             "paused": self.paused, "speed": self.move_speed, "captured": self.window.mouse_captured,
             "held": sorted(self.input.held), "nonfinite": self.nonfinite, "nan_checks": self.nan_checks,
         }  # fmt: skip
@@ -375,8 +376,10 @@ class Application:
             self.reloader.poll(self, self.clock)
         width, height = frame.size
         drew = bool(width and height)
+        self.render_size = (0, 0)
         if drew:
             self.draw_frame(width, height, self.light_time, frame.present_size)
+            self.render_size = (self._drawn.width, self._drawn.height)
             self._after_draw()
             if self.samples >= self.options.max_samples and self.options.present:
                 self.window.wait(1.0 / 60.0)  # converged: idle until input instead of spinning
@@ -397,6 +400,8 @@ class Application:
             parts.append("lights paused")
         if self.speed_level:
             parts.append(f"speed x{SPEED_STEP**self.speed_level:g}")
+        if self._last_scale > 1 and self._drawn is not None:
+            parts.append(f"moving: drawn at {self._drawn.width}x{self._drawn.height}")
         return " - ".join(parts)
 
     def run(self, max_frames: int | None = None) -> None:

@@ -87,6 +87,10 @@ class Window:
         glfw.set_input_mode(self.handle, glfw.CURSOR, glfw.CURSOR_DISABLED if captured else glfw.CURSOR_NORMAL)
         if captured and glfw.raw_mouse_motion_supported():
             glfw.set_input_mode(self.handle, glfw.RAW_MOUSE_MOTION, True)
+        if captured:
+            # GLFW starts the disabled cursor's virtual position where the cursor was (glfwSetInputMode),
+            # so the first motion is a delta from there: without this origin it was lost (issue 14).
+            self.input.last_cursor = glfw.get_cursor_pos(self.handle)
 
     def toggle_fullscreen(self) -> None:
         """Fullscreen on the primary monitor at its current mode, or back to the window it was.

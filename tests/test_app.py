@@ -597,3 +597,19 @@ def test_moving_views_render_at_reduced_resolution_and_still_ones_in_full(app):
     a._last_scale = 3
     a._adapt_motion_scale(0.01)  # a cheap 1/3-size frame: 90 ms at full size -> 1/2
     assert a.motion_scale == 2
+
+
+def test_log_state_and_title_name_the_reduced_render_size_while_moving(make_app):
+    from raytracer.app import MOTION_FRAME_MS
+
+    out = io.StringIO()
+    a = make_app(log_state=out, motion_frame_ms=MOTION_FRAME_MS)
+    a.step(Frame(0.0, (640, 400), (640, 400)))  # the first frame, full size
+    a.camera.move(0.5, 0.0, 0.0)
+    a.step(Frame(0.2, (640, 400), (640, 400)))  # it took 200 ms: a moving frame is drawn at 1/3 of the size
+    a.step(Frame(0.02, (0, 0), (0, 0)))  # minimised: nothing traced
+    full, moving, minimised = (json.loads(line) for line in out.getvalue().splitlines())
+    assert full["size"] == full["render_size"] == [640, 400]
+    assert moving["size"] == [640, 400] and moving["render_size"] == [213, 133]
+    assert minimised["render_size"] == [0, 0]
+    assert "moving: drawn at 213x133" in a._decorate("Raytracer")

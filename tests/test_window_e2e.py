@@ -396,3 +396,22 @@ def test_scene_and_shader_edits_reload_and_a_broken_edit_keeps_the_last_good_fra
     finally:
         s.close()
     assert "Traceback" not in s.stderr()
+
+
+def test_the_first_mouse_motion_after_the_start_turns_the_camera(display, tmp_path):
+    """Issue 14: with the cursor inside the window from the start, the first two 60-pixel motions
+    turn the camera 12 degrees (before the fix the first one was lost: 6)."""
+    (tmp_path / "scene.toml").write_text(SCENE)
+    subprocess.run(["xdotool", "mousemove", "100", "100"], env={**os.environ, "DISPLAY": display}, check=True)
+    s = Session(display, tmp_path, ["--scene", "scene.toml", "--width", "320", "--height", "200", "--no-reload",
+                                    "--max-samples", "1"])  # fmt: skip
+    try:
+        start = s.wait_state(lambda st: st["captured"], "the mouse to be captured")
+        for turned in (6.0, 12.0):  # 60 pixels at 0.1 degrees per pixel
+            s.xdotool("mousemove_relative", "--", "60", "0")
+            s.wait_state(lambda st, t=turned: abs(st["yaw"] - start["yaw"] - t) < 1e-9, f"a turn to {turned}",
+                         start["frame"], timeout=10)  # fmt: skip
+        time.sleep(0.5)
+        assert s.last()["yaw"] == pytest.approx(start["yaw"] + 12.0, abs=1e-9), "no motion beyond the two"
+    finally:
+        s.close()
