@@ -14,7 +14,7 @@ import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -65,6 +65,7 @@ class AppOptions:
     log_state: TextIO | None = None  # one JSON line per frame goes here
     present: bool = True  # False: headless, nothing is shown
     output_dir: Path | None = None  # write frame-NNNNNN.png of every `every`-th frame here
+    video: Any = None  # video.VideoWriter: every `every`-th frame goes into it too (--video)
     every: int = 1
     nan_check_interval: float = NAN_CHECK_INTERVAL
     motion_frame_ms: float | None = None  # live window: reduced resolution while moving (None: never)
@@ -344,12 +345,15 @@ class Application:
             else:
                 self.screenshots.append(path)
                 print(f"saved {path}", file=sys.stderr, flush=True)
-        out = self.options.output_dir
-        if out is not None and self.frame_index % self.options.every == 0:
+        out, video = self.options.output_dir, self.options.video
+        if (out is not None or video is not None) and self.frame_index % self.options.every == 0:
             if image is None:
                 image = target.read()
                 self._check(image)
-            write_image(out / f"frame-{self.frame_index:06d}.png", image)
+            if out is not None:
+                write_image(out / f"frame-{self.frame_index:06d}.png", image)
+            if video is not None:
+                video.write(image)
         elif image is None and self.clock >= self._next_nan_check:
             self._check(target.read())
 

@@ -24,6 +24,7 @@ from .errors import GLEnvironmentError, UserError, one_line, report
 from .input_map import help_text
 from .scene_loader import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS
 from .shader_source import VIEWS
+from .video import parse_fps
 
 DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "scenes" / "default.toml"
 
@@ -117,7 +118,12 @@ def build_parser() -> argparse.ArgumentParser:
                      help="replay a --record FILE in the window (Esc stops), or headless (--output-dir)")  # fmt: skip
     rec.add_argument("--output-dir", metavar="DIR",
                      help="with --replay: render headless to DIR/frame-NNNNNN.png (N: the recorded frame)")  # fmt: skip
-    rec.add_argument("--every", type=_int_in(1, 10**9), help="with --output-dir: write every N-th frame (default 1)")
+    rec.add_argument("--every", type=_int_in(1, 10**9),
+                     help="with --output-dir or --video: write every N-th frame (default 1)")  # fmt: skip
+    rec.add_argument("--video", metavar="FILE.mp4",
+                     help="with --replay: render headless into an H.264 MP4 (the frames --output-dir writes)")
+    rec.add_argument("--fps", type=parse_fps,
+                     help="with --video: frames per second (default: the recorded flight's duration)")  # fmt: skip
     return p
 
 
@@ -250,27 +256,50 @@ def _settings(args: argparse.Namespace, record) -> tuple[float, str, int, int | 
 
 
 def replay_headless(args: argparse.Namespace, scene) -> None:
-    """--replay FILE --output-dir DIR: the recorded frames through the same Application, no window."""
+    """--replay FILE --output-dir DIR / --video FILE.mp4: the recorded frames through the same Application,
+    no window."""
     from .gl_context import HeadlessContext, load_gl
     from .recording import NullWindow, ReplayFrames, read_record
 
     record = read_record(args.replay)
     start, view, seed, max_samples = _settings(args, record)
     folders = _folders(args)
+    size = (scene.render.width, scene.render.height) if args.width or args.height else None
+    video = _video_plan(args, record, size)  # checked before any GL work
     load_gl()
     from .app import Application
 
     options = _app_options(args, folders, view, seed, max_samples, headless=True)
     options.motion_frame_ms = _motion_frame_ms(args, record)
-    size = (scene.render.width, scene.render.height) if args.width or args.height else None
     frames = ReplayFrames(record, size=size)
     with HeadlessContext():
         app = Application(scene, NullWindow(frames.input), _make_renderer(args, scene, view), start_time=start,
                           options=options, frames=frames)  # fmt: skip
         try:
+            if video is not None:
+                from .video import VideoWriter
+
+                options.video = VideoWriter(*video)
             app.run(max_frames=args.frames)
+            if options.video is not None:
+                options.video.finish()
         finally:
+            if options.video is not None:
+                options.video.abort()  # after finish() a no-op; otherwise no partial file stays
             app.close()
+
+
+def _video_plan(args: argparse.Namespace, record, size: tuple[int, int] | None):
+    """--video: (path, size, fps, frame count) of the MP4 this replay will write, checked: a writable
+    .mp4 path, at least one frame, one size."""
+    if not args.video:
+        return None
+    from .video import check_video_path, default_fps, one_size, planned_sizes
+
+    path = check_video_path(args.video)
+    sizes = planned_sizes(record, args.every or 1, size, args.frames)
+    fps = args.fps or default_fps(len(sizes), record.duration)
+    return path, one_size(sizes, args.replay), fps, len(sizes)
 
 
 def run_window(args: argparse.Namespace, scene) -> None:
@@ -326,7 +355,8 @@ def run_window(args: argparse.Namespace, scene) -> None:
 
 
 # Flags that mean nothing for a single headless render (--frames is ignored there, as it always was).
-_WINDOW_ONLY = ("max_samples", "motion_frame_ms", "screenshot_dir", "no_reload", "log_state", "record")
+_WINDOW_ONLY = ("max_samples", "motion_frame_ms", "screenshot_dir", "no_reload", "log_state", "record", "video",
+                "fps")
 _FLAG = lambda name: "--" + name.replace("_", "-")  # noqa: E731
 
 
@@ -340,13 +370,17 @@ def _check_combinations(args: argparse.Namespace) -> None:
                                 + ("; replay into --output-dir DIR instead" if name == "replay" else ""))  # fmt: skip
     if args.output_dir and not args.replay:
         raise UserError("--output-dir: needs --replay FILE (a single frame is --output FILE)")
-    if args.every is not None and not args.output_dir:
-        raise UserError("--every: needs --replay FILE --output-dir DIR")
+    if args.every is not None and not (args.output_dir or args.video):
+        raise UserError("--every: needs --replay FILE --output-dir DIR (or --video FILE.mp4)")
+    if args.video and not args.replay:
+        raise UserError("--video: needs --replay FILE (a video of a recorded flight)")
+    if args.fps is not None and not args.video:
+        raise UserError("--fps: needs --video FILE.mp4")
     if args.progressive and not args.output:
         raise UserError("--progressive: only for a headless render (--output FILE)")
     if args.record and args.replay:
         raise UserError("--record and --replay: choose one")
-    if args.output_dir and args.record:
+    if (args.output_dir or args.video) and args.record:
         raise UserError("--record: only in the window")
     if not args.output and args.renderer != "gpu":
         raise UserError("--renderer reference: only for headless renders (add --output FILE)")
@@ -385,7 +419,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.output:
             args.view, args.seed, args.time = args.view or "shaded", args.seed or 0, args.time or 0.0
             render_headless(args, scene)
-        elif args.output_dir:
+        elif args.output_dir or args.video:
             replay_headless(args, scene)
         else:
             run_window(args, scene)

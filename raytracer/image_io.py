@@ -54,15 +54,17 @@ def _pfm_bytes(image: np.ndarray) -> bytes:
 _ENCODERS = {".png": _png_bytes, ".npy": _npy_bytes, ".pfm": _pfm_bytes}
 
 
-def check_output_path(path: str | os.PathLike[str]) -> Path:
+def check_output_path(
+    path: str | os.PathLike[str], flag: str = "--output", suffixes: tuple[str, ...] = SUFFIXES, kind: str = "image"
+) -> Path:
     """Reject an output path before rendering: unknown suffix, missing or unwritable folder, a directory,
-    a name too long for the file system."""
+    a name too long for the file system.  `flag` names the option in the one-line message."""
     p = Path(path)
     shown = one_line(str(p))
     if "\0" in str(p):
-        raise UserError(f"{shown}: --output: not a valid file name")
-    if p.suffix.lower() not in SUFFIXES:
-        raise UserError(f"{shown}: --output: unknown image type '{p.suffix}' (use {', '.join(SUFFIXES)})")
+        raise UserError(f"{shown}: {flag}: not a valid file name")
+    if p.suffix.lower() not in suffixes:
+        raise UserError(f"{shown}: {flag}: unknown {kind} type '{p.suffix}' (use {', '.join(suffixes)})")
     folder = p.parent if str(p.parent) else Path(".")
     try:
         try:
@@ -70,15 +72,15 @@ def check_output_path(path: str | os.PathLike[str]) -> Path:
         except (OSError, ValueError):
             name_max = 255
         if len(os.fsencode(p.name)) > name_max:  # checked first: stat() of such a name fails
-            raise UserError(f"{shown}: --output: file name longer than {name_max} bytes")
+            raise UserError(f"{shown}: {flag}: file name longer than {name_max} bytes")
         if p.is_dir():
-            raise UserError(f"{shown}: --output: is a directory")
+            raise UserError(f"{shown}: {flag}: is a directory")
         if not folder.is_dir():
-            raise UserError(f"{shown}: --output: folder '{one_line(str(folder))}' does not exist")
+            raise UserError(f"{shown}: {flag}: folder '{one_line(str(folder))}' does not exist")
         if not os.access(folder, os.W_OK | os.X_OK):
-            raise UserError(f"{shown}: --output: folder '{one_line(str(folder))}' is not writable")
+            raise UserError(f"{shown}: {flag}: folder '{one_line(str(folder))}' is not writable")
     except OSError as e:  # stat() refused: a folder we may not search, a path component too long
-        raise UserError(f"{shown}: --output: cannot use this path: {e.strerror or e}") from None
+        raise UserError(f"{shown}: {flag}: cannot use this path: {e.strerror or e}") from None
     return p
 
 
