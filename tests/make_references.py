@@ -4,7 +4,7 @@
     python -m tests.make_references tir bounces_0 --frames 9
 
 For each case of CASES it renders the scene with the float64 CPU reference
-(raytracer/reference.py) and writes tests/reference/<case>.npy (float32 linear radiance) and
+(raytracer/reference/) and writes tests/reference/<case>.npy (float32 linear radiance) and
 <case>.png (8-bit sRGB, for people); then renders it with the GPU path, times it, and compares
 the two as tests/test_reference_images.py does.  The printed markdown table is the one in
 docs/accuracy.md.  Run it after any change to the model (docs/model.md) or to a scene file, and

@@ -1,6 +1,6 @@
 """The float64 CPU reference against closed forms and textbook values (no OpenGL).
 
-Every expected value is computed here independently of raytracer/reference.py: the Fresnel
+Every expected value is computed here independently of raytracer/reference/: the Fresnel
 equations in their s/p form with Snell's law, exact ray-sphere roots in rational / 60-digit
 decimal arithmetic, and per-pixel geometry solved in this file.  docs/model.md is the contract.
 """
@@ -581,11 +581,11 @@ def test_partly_transparent_reflective_glass_series() -> None:
 
 
 def test_chunking_does_not_change_the_image(monkeypatch: pytest.MonkeyPatch) -> None:
-    import raytracer.reference as reference
+    from raytracer.reference import integrator
 
     scene = uniform_sky_scene({"transparency": 0.7, "reflectivity": 0.1, "absorption": 0.3}, max_bounces=4, size=24)
     whole = render_reference(scene)
-    monkeypatch.setattr(reference, "CHUNK", 37)
+    monkeypatch.setattr(integrator, "CHUNK", 37)
     np.testing.assert_array_equal(render_reference(scene), whole)
 
 

@@ -17,8 +17,7 @@ import math
 import numpy as np
 import pytest
 
-import raytracer.reference as reference
-from raytracer.reference import primary_rays, render_reference, trace_rays
+from raytracer.reference import integrator, primary_rays, render_reference, trace_rays
 from raytracer.scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
 from tests.make_references import CASES
 
@@ -142,7 +141,7 @@ def test_one_stochastic_sample_is_trace_rays_of_the_centres() -> None:
 def test_chunking_is_reproducible_and_leaves_deterministic_images_alone(monkeypatch: pytest.MonkeyPatch) -> None:
     stochastic, point = soft_scene(True), soft_scene(False, radius=0.0)
     whole = render_reference(point)
-    monkeypatch.setattr(reference, "CHUNK", 50)
+    monkeypatch.setattr(integrator, "CHUNK", 50)
     np.testing.assert_array_equal(render_reference(point), whole)
     a = render_reference(stochastic, seed=2)
     np.testing.assert_array_equal(render_reference(stochastic, seed=2), a)

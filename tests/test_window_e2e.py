@@ -380,11 +380,11 @@ def test_scene_and_shader_edits_reload_and_a_broken_edit_keeps_the_last_good_fra
         assert np.array_equal(screenshot(3), blue), "a broken scene keeps the last good frame"
         edit(scene, still, "scene reloaded")
         s.wait(lambda: "fps" in s.title(), "the title back to normal")
-        glsl = app / "shaders" / "lib" / "shading.glsl"
+        glsl = app / "shaders" / "lib" / "integrator.glsl"
         good = glsl.read_text()
         edit(glsl, good + "\nthis is not GLSL;\n", "keeping the last good shaders")
-        assert "shaders/lib/shading.glsl:" in s.stderr(), "the driver log maps to the edited file"
-        s.wait(lambda: "error" in s.title() and "shading.glsl" in s.title(), "the shader error in the title")
+        assert "shaders/lib/integrator.glsl:" in s.stderr(), "the driver log maps to the edited file"
+        s.wait(lambda: "error" in s.title() and "integrator.glsl" in s.title(), "the shader error in the title")
         assert np.array_equal(screenshot(4), first), "a broken shader keeps the last good program"
         edit(glsl, good, "shaders reloaded")
         s.wait(lambda: "fps" in s.title(), "the title back to normal")

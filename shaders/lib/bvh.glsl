@@ -36,8 +36,8 @@ bool nodeHit(int node, vec3 roB, vec3 invD, float tMax) {
 // false at the first opaque sphere). `shadow` is a literal at each call, so each copy compiles lean.
 // Both children's boxes are tested at their parent and only those hit are pushed, so a pop is
 // always a node to open (measured against testing each node after its pop in docs/performance.md).
-bool bvhTraverse(bool shadow, rvec3 ro, rvec3 rd, real dist, int from, bool into, bool primary,
-                 inout Hit h, inout rvec3 T) {
+bool bvhTraverse(bool shadow, rvec3 ro, rvec3 rd, real dist, Spawn spawn, bool primary, inout Hit h,
+                 inout rvec3 T) {
     vec3 roB = vec3(ro) + uFrameToBvh;
     vec3 invD = safeInverse(vec3(rd));
     int stack[BVH_STACK];
@@ -50,8 +50,8 @@ bool bvhTraverse(bool shadow, rvec3 ro, rvec3 rd, real dist, int from, bool into
         if (count > 0) {
             for (int k = 0; k < count; ++k) {
                 if (!shadow) {
-                    closestSphere(first + k, ro, rd, from, into, primary, h);
-                } else if (!shadowSphere(first + k, ro, rd, dist, from, into, T)) {
+                    closestSphere(first + k, ro, rd, spawn, primary, h);
+                } else if (!shadowSphere(first + k, ro, rd, dist, spawn, T)) {
                     return false;
                 }
             }
@@ -66,12 +66,12 @@ bool bvhTraverse(bool shadow, rvec3 ro, rvec3 rd, real dist, int from, bool into
     return true;
 }
 
-void bvhClosest(rvec3 ro, rvec3 rd, int from, bool into, bool primary, inout Hit h) {
+void bvhClosest(rvec3 ro, rvec3 rd, Spawn spawn, bool primary, inout Hit h) {
     rvec3 unused = rvec3(1.0);
-    bvhTraverse(false, ro, rd, h.t, from, into, primary, h, unused);
+    bvhTraverse(false, ro, rd, h.t, spawn, primary, h, unused);
 }
 
-bool bvhShadow(rvec3 p, rvec3 wl, real dist, int from, bool into, inout rvec3 T) {
+bool bvhShadow(rvec3 p, rvec3 wl, real dist, Spawn spawn, inout rvec3 T) {
     Hit unused = Hit(dist, NO_PRIM);
-    return bvhTraverse(true, p, wl, dist, from, into, false, unused, T);
+    return bvhTraverse(true, p, wl, dist, spawn, false, unused, T);
 }

@@ -9,6 +9,17 @@ struct Hit {
     int id;  // NO_PRIM on a miss
 };
 
+// Where a ray starts, for the same-primitive rule: the primitive it leaves and whether it goes into it.
+struct Spawn {
+    int from;   // NO_PRIM: the camera
+    bool into;  // whether it goes into the sphere `from`
+};
+
+const Spawn FROM_CAMERA = Spawn(NO_PRIM, false);
+
+// Rays traced by this fragment (closest-hit and shadow queries), written to alpha for the benchmark.
+real gRayCount = 0.0;
+
 // Constant term of the sphere quadratic; primary rays use the host's float64 value.
 real sphereC(int i, rvec3 ro, bool primary) {
 #if NAIVE_INTERSECT
@@ -19,11 +30,11 @@ real sphereC(int i, rvec3 ro, bool primary) {
 }
 
 // Sphere i against the closest hit so far, under the same-primitive rule (selects, no branch).
-void closestSphere(int i, rvec3 ro, rvec3 rd, int from, bool into, bool primary, inout Hit h) {
-    bool own = (i == from);
+void closestSphere(int i, rvec3 ro, rvec3 rd, Spawn spawn, bool primary, inout Hit h) {
+    bool own = (i == spawn.from);
     rvec2 t = sphIntersect(ro, rd, sphereGeom(i), sphereC(i, ro, primary));
     real ti = (own || t.x <= 0.0) ? t.y : t.x;
-    bool closer = !(own && !into) && ti > 0.0 && ti < h.t;
+    bool closer = !(own && !spawn.into) && ti > 0.0 && ti < h.t;
     h.t = closer ? ti : h.t;
     h.id = closer ? i : h.id;
 }
@@ -42,10 +53,10 @@ bool sphereOpaque(int i) {
 
 // Multiplies T by sphere i's transmittance tau exp(-sigma chord) along p + t wl, 0 < t < dist;
 // false once nothing can pass (an opaque sphere on the segment).
-bool shadowSphere(int i, rvec3 p, rvec3 wl, real dist, int from, bool into, inout rvec3 T) {
-    bool own = (i == from);
+bool shadowSphere(int i, rvec3 p, rvec3 wl, real dist, Spawn spawn, inout rvec3 T) {
+    bool own = (i == spawn.from);
     rvec4 sph = sphereGeom(i);
-    if (sphereOpaque(i)) return own ? !into : !sphOccludes(p, wl, dist, sph);
+    if (sphereOpaque(i)) return own ? !spawn.into : !sphOccludes(p, wl, dist, sph);
 #if HAS_TRANSPARENT
     rvec3 f = p - sph.xyz;
     real c = dot(f, f) - sph.w * sph.w;
@@ -53,7 +64,7 @@ bool shadowSphere(int i, rvec3 p, rvec3 wl, real dist, int from, bool into, inou
     real t0 = own ? real(0.0) : max(t.x, real(0.0));
     real chord = min(t.y, dist) - t0;
     bool receding = !own && c > 0.0 && dot(f, wl) > 0.0;  // outside and receding: cannot cross
-    bool crosses = !(own && !into) && !receding && chord > 0.0 && t.y >= 0.0;
+    bool crosses = !(own && !spawn.into) && !receding && chord > 0.0 && t.y >= 0.0;
 #if HAS_ABSORPTION
     rvec3 Ti = sphereTau(i) * rexp(-sphereMedium(i).xyz * chord);
 #else
@@ -70,17 +81,17 @@ bool shadowSphere(int i, rvec3 p, rvec3 wl, real dist, int from, bool into, inou
 #include "bvh.glsl"
 #endif
 
-Hit closestHit(rvec3 ro, rvec3 rd, int from, bool into, bool primary) {
+Hit closestHit(rvec3 ro, rvec3 rd, Spawn spawn, bool primary) {
     Hit h = Hit(real(1e30), NO_PRIM);
 #if USE_BVH
-    bvhClosest(ro, rd, from, into, primary, h);
+    bvhClosest(ro, rd, spawn, primary, h);
 #else
-    for (int i = 0; i < SPHERE_COUNT; ++i) closestSphere(i, ro, rd, from, into, primary, h);
+    for (int i = 0; i < SPHERE_COUNT; ++i) closestSphere(i, ro, rd, spawn, primary, h);
 #endif
 #if HAS_PLANES
     for (int j = 0; j < PLANE_COUNT; ++j) {
         real t = plaIntersect(ro, rd, uPlaneGeom[j]);
-        bool closer = planeId(j) != from && t > 0.0 && t < h.t;
+        bool closer = planeId(j) != spawn.from && t > 0.0 && t < h.t;
         h.t = closer ? t : h.t;
         h.id = closer ? planeId(j) : h.id;
     }
@@ -92,20 +103,20 @@ Hit closestHit(rvec3 ro, rvec3 rd, int from, bool into, bool primary) {
 // the product of tau * exp(-sigma * chord) over the spheres crossed; 0 past any plane
 // or opaque sphere. A blocking plane skips the sphere tests (often true of a whole SIMD group);
 // the unrolled sphere tests run without early exits (cheaper on llvmpipe than one branch each).
-rvec3 shadowTransmittance(rvec3 p, rvec3 wl, real dist, int from, bool into) {
+rvec3 shadowTransmittance(rvec3 p, rvec3 wl, real dist, Spawn spawn) {
 #if HAS_PLANES
     for (int j = 0; j < PLANE_COUNT; ++j) {
         real t = plaIntersect(p, wl, uPlaneGeom[j]);
-        if (planeId(j) != from && t > 0.0 && t < dist) return rvec3(0.0);
+        if (planeId(j) != spawn.from && t > 0.0 && t < dist) return rvec3(0.0);
     }
 #endif
     rvec3 T = rvec3(1.0);
 #if USE_BVH
-    if (!bvhShadow(p, wl, dist, from, into, T)) return rvec3(0.0);
+    if (!bvhShadow(p, wl, dist, spawn, T)) return rvec3(0.0);
 #else
     bool open = true;
     for (int i = 0; i < SPHERE_COUNT; ++i) {
-        bool passes = shadowSphere(i, p, wl, dist, from, into, T);
+        bool passes = shadowSphere(i, p, wl, dist, spawn, T);
         open = open && passes;
     }
     if (!open) return rvec3(0.0);

@@ -52,8 +52,6 @@ uniform rvec3 uLightPos[LIGHT_CAP];        // light - camera
 uniform rvec3 uLightColor[LIGHT_CAP];
 
 uniform rvec3 uAmbient;
-uniform rvec3 uSkyZenith;
-uniform rvec3 uSkyHorizon;
 
 // Primitive ids: spheres 0..SPHERE_COUNT-1, then planes; NO_PRIM for none.
 const int NO_PRIM = -1;

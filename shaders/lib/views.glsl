@@ -25,7 +25,7 @@ rvec4 debugView(rvec3 ro, rvec3 rd) {
     radiance(ro, rd);
     return rvec4(heat(real(gMaxDepth + 1) / real(MAX_BOUNCES + 1)), real(gMaxDepth));
 #else
-    Hit h = closestHit(ro, rd, NO_PRIM, false, true);
+    Hit h = closestHit(ro, rd, FROM_CAMERA, true);
     if (h.id == NO_PRIM) return rvec4(0.0, 0.0, 0.0, VIEW == VIEW_FRESNEL ? 0.0 : -1.0);
     Surface s = surfaceAt(h, ro, rd);
 #if VIEW == VIEW_NORMALS

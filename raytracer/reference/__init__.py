@@ -1,0 +1,48 @@
+"""Float64 CPU reference renderer: docs/model.md evaluated directly, vectorised over rays.
+
+Independent of the GPU path: it reads only the `Scene`.  Its modules mirror shaders/lib/ one to
+one: `physics` is fresnel.glsl + intersect.glsl,
+`query`, `sky`, `surface`, `lights` and `integrator` the files of the same names, and `camera`,
+`sampling` the pixel rays and random numbers.
+"""
+
+from .camera import camera_basis, jittered_rays, primary_rays
+from .integrator import CHUNK, branch_weights, primary_hits, render_reference, trace_rays
+from .lights import local_term
+from .physics import (
+    beer_lambert,
+    fr_dielectric,
+    fr_schlick,
+    plane_intersect,
+    reflect,
+    refract,
+    sph_intersect,
+)
+from .sampling import STREAM_JITTER, STREAM_TRACE
+from .sky import sky
+from .surface import surface_at
+from .world import NO_PRIMITIVE
+
+__all__ = [
+    "CHUNK",
+    "NO_PRIMITIVE",
+    "STREAM_JITTER",
+    "STREAM_TRACE",
+    "beer_lambert",
+    "branch_weights",
+    "camera_basis",
+    "fr_dielectric",
+    "fr_schlick",
+    "jittered_rays",
+    "local_term",
+    "plane_intersect",
+    "primary_hits",
+    "primary_rays",
+    "reflect",
+    "refract",
+    "render_reference",
+    "sky",
+    "sph_intersect",
+    "surface_at",
+    "trace_rays",
+]

@@ -1,0 +1,78 @@
+"""Lights: local = rho (ambient + sum_l T_l color_l max(0, n_f . w_l) [+ one-bounce indirect]), no
+distance fall-off; the twin of shaders/lib/lights.glsl (docs/model.md, "Local term", "Sampling")."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .physics import beer_lambert
+from .query import Batch, closest_hit, shadow_transmittance
+from .sampling import basis, sample_cosine
+from .sky import sky
+from .surface import Surface, surface_at
+from .vectors import dot, normalize
+from .world import NO_PRIMITIVE, World
+
+
+def light_point(center: np.ndarray, radius: float, p: np.ndarray, generator: np.random.Generator) -> np.ndarray:
+    """Per row of p, a point uniform on the disc (centre, radius) perpendicular to centre - p."""
+    with np.errstate(invalid="ignore", divide="ignore"):  # p at the centre: NaN, i.e. unlit
+        axis = normalize(center - p)
+        b1, b2 = basis(axis)
+    xi = generator.random((len(p), 2))
+    r = radius * np.sqrt(xi[:, 0])
+    phi = 2.0 * math.pi * xi[:, 1]
+    return center + (r * np.cos(phi))[:, None] * b1 + (r * np.sin(phi))[:, None] * b2
+
+
+def local_term(
+    world: World, h: Surface, generator: np.random.Generator | None = None, indirect: bool = False
+) -> np.ndarray:
+    """local = rho ⊙ (ambient + Σ_l T_l color_l max(0, n_f.ω_l) [+ L_1]).
+
+    A light of radius R > 0 is evaluated toward a point q uniform on its disc (one per row); with
+    `indirect` the irradiance gains L_1 along one cosine-distributed direction about n_f.
+    """
+    n_f = np.where((h.d_dot_n < 0.0)[:, None], h.normal, -h.normal)
+    light = np.broadcast_to(world.ambient, h.point.shape).copy()
+    for pos, color, radius in zip(world.light_pos, world.light_color, world.light_radius, strict=True):
+        if radius > 0.0:
+            pos = light_point(pos, float(radius), h.point, generator)  # type: ignore[arg-type]
+        to_light = pos - h.point
+        dist = np.sqrt(dot(to_light, to_light))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            omega = to_light / dist[:, None]
+        cos = dot(n_f, omega)
+        lit = cos > 0.0  # no shadow ray for lights behind the facing normal
+        inward = dot(h.normal[lit], omega[lit]) < 0.0
+        trans = shadow_transmittance(world, h.point[lit], omega[lit], dist[lit], h.prim[lit], inward)
+        light[lit] += trans * color * cos[lit][:, None]
+    if indirect:
+        light += indirect_light(world, h, n_f, generator)  # type: ignore[arg-type]
+    return h.color * light
+
+
+def indirect_light(world: World, h: Surface, n_f: np.ndarray, generator: np.random.Generator) -> np.ndarray:
+    """L_1(P, ω), ω cosine-distributed about n_f: sky(ω) on a miss, else the local term (no indirect)
+    of the surface hit, times exp(-σ t) if that is a sphere seen from inside.
+
+    ω is on the n_f side, so the ray goes into P's own sphere exactly when P was hit from inside
+    (same-primitive rule, as for the reflected ray).
+    """
+    n = len(h.t)
+    omega = sample_cosine(n_f, generator)
+    into = h.is_sphere & (h.d_dot_n > 0.0)
+    b = Batch(h.point, omega, np.ones((n, 3)), np.arange(n), 0, h.prim, into)
+    prim, t = closest_hit(world, b)
+    miss = prim == NO_PRIMITIVE
+    out = np.empty((n, 3))
+    out[miss] = sky(omega[miss], world.sky)
+    hit = ~miss
+    if hit.any():
+        hh = surface_at(world, b.take(hit), prim[hit], t[hit])
+        from_inside = hh.is_sphere & (hh.d_dot_n > 0.0)
+        atten = np.where(from_inside[:, None], beer_lambert(hh.sigma, hh.t[:, None]), 1.0)
+        out[hit] = atten * local_term(world, hh, generator, indirect=False)
+    return out

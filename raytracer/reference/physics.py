@@ -1,0 +1,109 @@
+"""The paper's equations, float64 twins of shaders/lib/fresnel.glsl and intersect.glsl (pbrt names).
+
+`plane_intersect` and `refract` are GLSL's `plaIntersect` and `refractDir`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .vectors import ArrayLike, dot
+
+
+def reflect(d: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Mirror direction d - 2(d.n)n of the model's recursion (GLSL's built-in reflect)."""
+    d, n = np.asarray(d, float), np.asarray(n, float)
+    return d - 2.0 * dot(d, n)[..., None] * n
+
+
+def _sin2_theta_t(cos_theta_i: ArrayLike, eta: ArrayLike) -> ArrayLike:
+    """Snell's law squared, sin^2 t = sin^2 i / eta^2; >= 1 is total internal reflection (11).
+
+    Shared by fr_dielectric and refract, so the two agree on TIR."""
+    return np.maximum(0.0, 1.0 - cos_theta_i * cos_theta_i) / (eta * eta)
+
+
+def fr_dielectric(cos_theta_i: ArrayLike, eta: ArrayLike) -> ArrayLike:
+    """Exact unpolarised dielectric Fresnel reflectance, eqs (8)-(11); pbrt-v4 FrDielectric.
+
+    cos_theta_i = cos of the angle between the direction towards the viewer and the outward
+    normal; cos < 0 means the ray arrives from inside and flips eta (= eta_t / eta_i outside -> in).
+    Returns 1 on total internal reflection and exactly 0 when eta == 1 (no interface).
+    """
+    cos_i = np.clip(np.asarray(cos_theta_i, float), -1.0, 1.0)
+    eta_in = np.asarray(eta, float)
+    eta_rel = np.where(cos_i < 0.0, 1.0 / eta_in, eta_in)
+    cos_i = np.abs(cos_i)
+    sin2_t = _sin2_theta_t(cos_i, eta_rel)
+    cos_t = np.sqrt(np.maximum(0.0, 1.0 - sin2_t))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r_parl = (eta_rel * cos_i - cos_t) / (eta_rel * cos_i + cos_t)
+        r_perp = (cos_i - eta_rel * cos_t) / (cos_i + eta_rel * cos_t)
+    r = 0.5 * (r_parl * r_parl + r_perp * r_perp)  # (10)
+    r = np.where(sin2_t >= 1.0, 1.0, r)  # (11)
+    return np.where(eta_in == 1.0, 0.0, r)[()]
+
+
+def fr_schlick(f0: ArrayLike, cos_theta: ArrayLike) -> ArrayLike:
+    """Schlick's approximation k = F0 + (1 - F0)(1 - cos)^5."""
+    f0, c = np.asarray(f0, float), np.asarray(cos_theta, float)
+    x = 1.0 - c
+    return (f0 + (1.0 - f0) * (x * x) * (x * x) * x)[()]
+
+
+def refract(wi: np.ndarray, n: np.ndarray, eta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Snell refraction, pbrt-v4 Refract: wi points away from the surface, n is the outward normal.
+
+    If wi is on the inside (n.wi < 0) eta is inverted and n flipped.  Returns (ok, wt) with
+    wt = -wi/eta + (cos_i/eta - cos_t) n; ok is False on total internal reflection, where wt = 0.
+    """
+    wi, n = np.asarray(wi, float), np.asarray(n, float)
+    cos_i = dot(n, wi)
+    inside = cos_i < 0.0
+    eta_rel = np.where(inside, 1.0 / np.asarray(eta, float), eta)
+    n_side = np.where(inside[..., None], -n, n)
+    cos_i = np.abs(cos_i)
+    sin2_t = _sin2_theta_t(cos_i, eta_rel)
+    ok = sin2_t < 1.0
+    cos_t = np.sqrt(np.maximum(0.0, 1.0 - sin2_t))
+    wt = -wi / eta_rel[..., None] + (cos_i / eta_rel - cos_t)[..., None] * n_side
+    return ok, np.where(ok[..., None], wt, 0.0)
+
+
+def beer_lambert(sigma_a: ArrayLike, distance: ArrayLike) -> ArrayLike:
+    """Transmittance exp(-sigma d), eq (12); 0 * inf is taken as 0 so the result is never NaN."""
+    sigma, dist = np.asarray(sigma_a, float), np.asarray(distance, float)
+    with np.errstate(invalid="ignore"):
+        x = np.where((sigma == 0.0) | (dist == 0.0), 0.0, sigma * dist)
+    return np.exp(-x)[()]
+
+
+def sph_intersect(ro: np.ndarray, rd: np.ndarray, center: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Roots (t_near, t_far) of |ro + t rd - C|^2 = R^2, eqs (2)-(4), rd unit; NaN where none.
+
+    Ray Tracing Gems ch. 7 stable form: b' = f.d, disc = R^2 - |f - b'd|^2,
+    q = -b' - sign(b') sqrt(disc) with sign(0) = +1, roots c/q and q, returned sorted.
+    """
+    ro, rd, center = np.asarray(ro, float), np.asarray(rd, float), np.asarray(center, float)
+    f = ro - center
+    b = dot(f, rd)
+    fd = f - b[..., None] * rd
+    disc = radius * radius - dot(fd, fd)
+    c = dot(f, f) - radius * radius
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = -b - np.where(b >= 0.0, 1.0, -1.0) * np.sqrt(disc)
+        t_c = np.where(q == 0.0, 0.0, c / q)  # q = 0 only for b' = disc = c = 0: double root 0
+    hit = disc >= 0.0
+    near = np.where(hit, np.minimum(t_c, q), np.nan)
+    far = np.where(hit, np.maximum(t_c, q), np.nan)
+    return near, far
+
+
+def plane_intersect(ro: np.ndarray, rd: np.ndarray, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """t = N.(P0 - O) / (N.D), eq (7); NaN where N.D = 0 (no hit).  May be negative."""
+    ro, rd = np.asarray(ro, float), np.asarray(rd, float)
+    point, normal = np.asarray(point, float), np.asarray(normal, float)
+    denom = dot(np.broadcast_to(normal, rd.shape), rd)
+    num = dot(np.broadcast_to(normal, ro.shape), point - ro)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(denom == 0.0, np.nan, num / denom)

@@ -1,0 +1,104 @@
+// ============================================================================
+// The integrator: L = (1-tau)(1-k) local + [(1-tau)k + tau F] L_r + tau (1-F) L_t
+// evaluated with an explicit stack (docs/model.md, "Radiance along a ray").
+// ============================================================================
+
+// The deepest depth at which a surface was hit (-1: the primary ray saw the sky), for the bounces view.
+int gMaxDepth = -1;
+
+struct Ray {
+    rvec3 ro;
+    rvec3 rd;
+    rvec3 weight;  // product of the branch weights along the path
+    int depth;     // depth of the hit this ray will make
+    Spawn spawn;   // the surface it leaves (same-primitive rule)
+};
+
+// Branches whose weight stays below uPruneWeight are not traced: their radiance is at most
+// weight * Lmax (L is a weighted mean of local terms and sky, see docs/performance.md).
+uniform real uPruneWeight;
+
+bool worthTracing(rvec3 weight) {
+    return max(weight.r, max(weight.g, weight.b)) >= uPruneWeight;
+}
+
+// The three branch weights of the ray tree at surface s, hit with dn = d . n: local (1-tau)(1-k),
+// reflected (1-tau)k + tau F, refracted tau(1-F); Schlick k at cos = |dn|, Fresnel F, eqs. (8)-(11).
+void branchWeights(Surface s, real dn, out real wLocal, out real wR, out real wT) {
+#if HAS_REFLECTIVE
+    real k = s.kr > 0.0 ? frSchlick(s.kr, abs(dn)) : 0.0;
+#else
+    real k = 0.0;
+#endif
+#if HAS_TRANSPARENT
+    real F = s.tau > 0.0 ? frDielectric(-dn, s.eta) : 0.0;
+#else
+    real F = 0.0;
+#endif
+    wLocal = (1.0 - s.tau) * (1.0 - k);
+    wR = (1.0 - s.tau) * k + s.tau * F;
+    wT = s.tau * (1.0 - F);
+}
+
+// The tree is walked depth first: the reflected child continues in registers, a refracted
+// sibling waits on a small stack (at most one per depth), so opaque scenes need no stack.
+// Both children are formed with selects; only pushing a second one branches.
+rvec3 radiance(rvec3 ro, rvec3 rd) {
+    rvec3 L = rvec3(0.0);
+#if HAS_TRANSPARENT && MAX_BOUNCES_CAP > 0
+    Ray stack[MAX_BOUNCES_CAP];
+    int sp = 0;
+#endif
+    Ray ray = Ray(ro, rd, rvec3(1.0), 0, FROM_CAMERA);
+    Hit h = closestHit(ro, rd, FROM_CAMERA, true);  // primary ray outside the loop: `primary` is a literal
+    for (;;) {
+        if (ray.depth > 0) h = closestHit(ray.ro, ray.rd, ray.spawn, false);
+        gRayCount += 1.0;
+        bool haveNext = false;
+        Ray next;
+        if (h.id == NO_PRIM) {
+            L += ray.weight * sky(ray.rd);
+        } else {
+            gMaxDepth = max(gMaxDepth, ray.depth);
+            Surface s = surfaceAt(h, ray.ro, ray.rd);
+            real dn = dot(ray.rd, s.n);
+            bool sphereHit = isSphere(h.id);
+            bool inside = dn > 0.0 && sphereHit;  // planes are two-sided: no inside
+            rvec3 nf = dn > 0.0 ? -s.n : s.n;
+            rvec3 w = ray.weight;
+#if HAS_ABSORPTION
+            if (inside) w *= beerLambert(s.sigma_a, h.t);  // eq. (12)
+#endif
+            real wLocal, wR, wT;
+            branchWeights(s, dn, wLocal, wR, wT);
+            if (wLocal > 0.0) L += w * wLocal * localTerm(s, nf, Spawn(h.id, inside));
+#if MAX_BOUNCES_CAP > 0
+            bool deeper = ray.depth < MAX_BOUNCES;
+            rvec3 weightR = w * wR;
+            bool reflects = deeper && worthTracing(weightR);
+            next = Ray(s.p, reflect(ray.rd, s.n), weightR, ray.depth + 1, Spawn(h.id, inside));
+            haveNext = reflects;
+#if HAS_TRANSPARENT
+            rvec3 weightT = w * wT;
+            rvec3 dt;
+            bool bends = refractDir(-ray.rd, s.n, s.eta, dt);
+            bool refracts = deeper && worthTracing(weightT) && bends;
+            Ray refracted = Ray(s.p, dt, weightT, ray.depth + 1, Spawn(h.id, sphereHit && !inside));
+            if (reflects && refracts) stack[sp++] = refracted;
+            next = reflects ? next : refracted;
+            haveNext = reflects || refracts;
+#endif
+#endif
+        }
+        if (!haveNext) {
+#if HAS_TRANSPARENT && MAX_BOUNCES_CAP > 0
+            if (sp == 0) break;
+            next = stack[--sp];
+#else
+            break;
+#endif
+        }
+        ray = next;
+    }
+    return L;
+}

@@ -1,0 +1,69 @@
+// ============================================================================
+// Lights: local = rho (ambient + sum_l T_l color_l max(0, n_f . w_l) [+ one-bounce indirect])
+// (docs/model.md, "Local term" and "Sampling").
+// ============================================================================
+
+#if HAS_AREA_LIGHTS
+uniform real uLightRadius[LIGHT_CAP];  // 0: a point light
+#endif
+#if HAS_INDIRECT
+uniform bool uIndirect;
+#endif
+
+// Where light l is sampled from p: its centre, or a point uniform on the disc of radius R facing p.
+rvec3 lightPoint(int l, rvec3 p) {
+    rvec3 c = uLightPos[l];
+#if HAS_AREA_LIGHTS
+    real R = uLightRadius[l];
+    if (R > 0.0) {
+        rvec3 t, b;
+        basis(normalize(c - p), t, b);
+        rvec2 d = R * sampleDisk();
+        c += d.x * t + d.y * b;
+    }
+#endif
+    return c;
+}
+
+// ambient + sum_l T_l color_l max(0, n_f . w_l); lights behind the surface trace no shadow ray.
+// `spawn` is the surface at p: a shadow ray leaving through the inside of its sphere goes into it.
+rvec3 irradiance(rvec3 p, rvec3 nf, Spawn spawn) {
+    rvec3 E = uAmbient;
+#if HAS_LIGHTS
+    for (int l = 0; l < LIGHT_COUNT; ++l) {
+        rvec3 toLight = lightPoint(l, p) - p;
+        real dist = length(toLight);
+        rvec3 wl = toLight / dist;
+        real cosL = dot(nf, wl);
+        if (!(cosL > 0.0)) continue;  // also skips a light at p itself (0/0 = NaN), as the reference does
+        gRayCount += 1.0;
+        E += shadowTransmittance(p, wl, dist, spawn) * uLightColor[l] * cosL;
+    }
+#endif
+    return E;
+}
+
+// One diffuse bounce: sky, or the local term (without indirect) of what a cosine-sampled ray hits.
+rvec3 indirectLight(rvec3 p, rvec3 nf, Spawn spawn) {
+    rvec3 w = sampleCosine(nf);
+    gRayCount += 1.0;
+    Hit h = closestHit(p, w, spawn, false);
+    if (h.id == NO_PRIM) return sky(w);
+    Surface s = surfaceAt(h, p, w);
+    real dn = dot(w, s.n);
+    bool hitInside = dn > 0.0 && isSphere(h.id);
+    rvec3 L = s.rho * irradiance(s.p, dn > 0.0 ? -s.n : s.n, Spawn(h.id, hitInside));
+#if HAS_ABSORPTION
+    if (hitInside) L *= beerLambert(s.sigma_a, h.t);
+#endif
+    return L;
+}
+
+// local = rho (ambient + direct light [+ one-bounce indirect]).
+rvec3 localTerm(Surface s, rvec3 nf, Spawn spawn) {
+    rvec3 E = irradiance(s.p, nf, spawn);
+#if HAS_INDIRECT
+    if (uIndirect) E += indirectLight(s.p, nf, spawn);
+#endif
+    return s.rho * E;
+}
