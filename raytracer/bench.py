@@ -23,6 +23,7 @@ import numpy as np
 
 from . import bench_scenes as bs
 from .errors import GLEnvironmentError, UserError, report
+from .gl_backends import GL_FIELDS, add_gl_flags
 from .image_io import write_atomic
 from .scene import Scene
 
@@ -124,7 +125,7 @@ def crossover_rows(frames: int) -> list[dict]:
 
 
 def print_table(rows: list[dict], out=sys.stdout) -> None:
-    cols = [k for k in rows[0] if k != "image"]
+    cols = [k for k in rows[0] if k != "image" and k not in GL_FIELDS]  # the context's fields: one line above
     print("| " + " | ".join(cols) + " |", file=out)
     print("|" + "---|" * len(cols), file=out)
     for r in rows:
@@ -141,13 +142,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--frames", type=int, default=20, help="timed frames per row (>= 20 recommended)")
     p.add_argument("--suite", choices=("default", "specialisation", "crossover", "profile"), default="default")
     p.add_argument("--json", metavar="PATH", help="write the rows as a JSON list")
+    add_gl_flags(p)
     args = p.parse_args(argv)
     if args.scene and args.suite != "default":
         p.error(f"--scene benchmarks one scene; it cannot be combined with --suite {args.suite}")
     try:
         from .gl_context import HeadlessContext
 
-        with HeadlessContext():
+        with HeadlessContext(args.gl_backend, args.gpu) as ctx:
+            gl = ctx.info()  # every row records the context it was measured on (docs/gpu.md)
+            print(f"OpenGL: {gl['backend']}, {gl['gl_renderer']}, {gl['gl_version']}", file=sys.stderr)
             t0 = time.perf_counter()
             if args.suite == "specialisation":
                 rows = specialisation_rows(args.frames)
@@ -169,6 +173,7 @@ def main(argv: list[str] | None = None) -> int:
                     row.pop("image")
                     rows.append(row)
                     print(f"  {case.label} {row['width']}x{row['height']}: {row['median_ms']:.1f} ms", file=sys.stderr)
+            rows = [{**row, **gl} for row in rows]
             print_table(rows)
             print(f"total {time.perf_counter() - t0:.0f} s", file=sys.stderr)
         if args.json:

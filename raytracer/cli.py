@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 from .errors import GLEnvironmentError, UserError, one_line, report
+from .gl_backends import CHOICES as GL_BACKENDS
 from .input_map import help_text
 from .scene_loader import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS
 from .shader_source import VIEWS
@@ -95,6 +96,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--progressive", action="store_true",
                    help="headless: sample as the window does (sample 0 through pixel centres, the rest jittered), "
                         "so --spp N equals a window screenshot after N samples")  # fmt: skip
+    gl = p.add_argument_group("OpenGL context (docs/gpu.md)")
+    gl.add_argument("--gl-backend", choices=GL_BACKENDS,
+                    help="headless context: auto (default; egl-device, surfaceless, osmesa, glfw in that order on "
+                         "Linux, glfw elsewhere), or one of them alone; env RAYTRACER_GL_BACKEND")  # fmt: skip
+    gl.add_argument("--gpu", type=_int_in(0, 1023), metavar="N",
+                    help="render on EGL device N (the numbering --info prints; implies egl-device); "
+                         "env RAYTRACER_EGL_DEVICE")  # fmt: skip
+    gl.add_argument("--info", action="store_true",
+                    help="print one JSON object (backend, GL_VENDOR, GL_RENDERER, GL_VERSION, GLSL version, "
+                         "software rasteriser or not) and exit")  # fmt: skip
     cam = p.add_argument_group("camera (overrides the scene's [camera]; the window starts there, R returns there)")
     cam.add_argument("--camera-position", type=_vec3, metavar="X,Y,Z",
                      help="position; write --camera-position=-1,2,3 when X is negative")  # fmt: skip
@@ -145,10 +156,11 @@ def render_headless(args: argparse.Namespace, scene) -> None:
         from .camera import FlyCamera
         from .gl_context import HeadlessContext, load_gl
 
-        load_gl()
+        load_gl(args.gl_backend, args.gpu)
         from .renderer import RenderTarget, Sampling
 
-        with HeadlessContext():
+        with HeadlessContext(args.gl_backend, args.gpu) as ctx:
+            _warn_software(ctx.software_warning())
             renderer = _make_renderer(args, scene, args.view)
             camera = FlyCamera.from_scene(scene.camera)
             lights, w, h = scene.lights_at(args.time), scene.render.width, scene.render.height
@@ -162,6 +174,24 @@ def render_headless(args: argparse.Namespace, scene) -> None:
                 image = renderer.render(camera, lights, w, h, spp=args.spp, seed=args.seed)
             renderer.delete()
     write_image(args.output, np.asarray(image, dtype=np.float32))
+
+
+def _warn_software(line: str | None) -> None:
+    """The one stderr line saying a GPU was listed but the render runs on a software rasteriser."""
+    if line:
+        print(one_line(line), file=sys.stderr)
+
+
+def print_info(args: argparse.Namespace) -> None:
+    """--info: one JSON object on stdout describing the context the chosen backend gives."""
+    import json
+
+    from .gl_context import HeadlessContext
+
+    with HeadlessContext(args.gl_backend, args.gpu) as ctx:
+        info = {**ctx.info(), "notes": list(ctx.notes), "hardware_listed": list(ctx.hardware_listed)}
+        _warn_software(ctx.software_warning())
+    print(json.dumps(info))
 
 
 def _make_renderer(args: argparse.Namespace, scene, view: str):
@@ -266,13 +296,14 @@ def replay_headless(args: argparse.Namespace, scene) -> None:
     folders = _folders(args)
     size = (scene.render.width, scene.render.height) if args.width or args.height else None
     video = _video_plan(args, record, size)  # checked before any GL work
-    load_gl()
+    load_gl(args.gl_backend, args.gpu)
     from .app import Application
 
     options = _app_options(args, folders, view, seed, max_samples, headless=True)
     options.motion_frame_ms = _motion_frame_ms(args, record)
     frames = ReplayFrames(record, size=size)
-    with HeadlessContext():
+    with HeadlessContext(args.gl_backend, args.gpu) as ctx:
+        _warn_software(ctx.software_warning())
         app = Application(scene, NullWindow(frames.input), _make_renderer(args, scene, view), start_time=start,
                           options=options, frames=frames)  # fmt: skip
         try:
@@ -312,7 +343,7 @@ def run_window(args: argparse.Namespace, scene) -> None:
     try:
         from .gl_context import load_gl
 
-        load_gl()
+        load_gl("glfw")  # the window's context is GLFW's (--gl-backend chooses headless contexts)
         try:
             import glfw  # noqa: F401
         except Exception as e:  # the wheel bundles libglfw; a broken install raises ImportError
@@ -328,6 +359,9 @@ def run_window(args: argparse.Namespace, scene) -> None:
         if record is not None and not (args.width or args.height):
             width, height = record.header.get("width", width), record.header.get("height", height)
         window = Window(width, height, TITLE)
+        from .gl_backends import window_software_warning
+
+        _warn_software(window_software_warning())
         frames = input_state = None
         if record is not None:
             window.grab_cursor = False  # the replay moves the camera; the cursor stays the user's
@@ -361,6 +395,17 @@ _FLAG = lambda name: "--" + name.replace("_", "-")  # noqa: E731
 
 
 def _check_combinations(args: argparse.Namespace) -> None:
+    from .gl_backends import resolve
+
+    choice = resolve(args.gl_backend, args.gpu)  # a bad RAYTRACER_GL_BACKEND / _EGL_DEVICE is a usage error too
+    headless = bool(args.output or args.output_dir or args.video or args.info)
+    if not headless and args.gl_backend not in (None, "auto", "glfw"):
+        raise UserError(f"--gl-backend {args.gl_backend}: the window's context comes from GLFW; this backend is for "
+                        "headless renders (--output FILE, --replay FILE --output-dir DIR or --video, --info)")  # fmt: skip
+    if not headless and args.gpu is not None:
+        raise UserError("--gpu: chooses an EGL device for headless renders (--output FILE, --info)")
+    if headless:
+        args.gl_backend, args.gpu = choice.backend, choice.gpu
     if args.headless and not (args.output or args.output_dir):
         raise UserError("--headless: needs --output FILE (or --replay FILE --output-dir DIR)")
     if args.output:
@@ -415,6 +460,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         _check_combinations(args)
+        if args.info:
+            print_info(args)
+            return 0
         scene = _load(args)
         if args.output:
             args.view, args.seed, args.time = args.view or "shaded", args.seed or 0, args.time or 0.0

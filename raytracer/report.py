@@ -24,6 +24,7 @@ import numpy as np
 
 from .compare import image_metrics
 from .errors import GLEnvironmentError, UserError, report
+from .gl_backends import add_gl_flags
 from .image_io import write_atomic
 from .scene import Scene
 
@@ -118,8 +119,10 @@ def write_csv(path: Path, rows: list[dict]) -> None:
     write_atomic(path, text.getvalue().encode(), "--out")
 
 
-def write_markdown(path: Path, rows: list[dict], title: str, converged: str) -> None:
-    lines = [f"# Error against run time: {title}", "", f"Converged reference: {converged}.", "",
+def write_markdown(path: Path, rows: list[dict], title: str, converged: str, gl: dict | None = None) -> None:
+    """report.md: the table, what each column means, and the OpenGL context the GPU rows ran on."""
+    context = [f"OpenGL: {', '.join(f'{k} {v}' for k, v in gl.items())}.", ""] if gl else []
+    lines = [f"# Error against run time: {title}", "", f"Converged reference: {converged}.", "", *context,
              "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]  # fmt: skip
     for r in rows:
         lines.append("| " + " | ".join(f"{r[k]:.3g}" if isinstance(r[k], float) else str(r[k]) for k in COLUMNS) + " |")
@@ -171,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--reference-spp", type=int, default=256, help="samples of the converged reference")
     p.add_argument("--frames", type=int, default=5, help="timed repeats per GPU setting (median)")
     p.add_argument("--seed", type=int, default=0)
+    add_gl_flags(p)
     args = p.parse_args(argv)
     try:
         from tqdm import tqdm
@@ -193,11 +197,12 @@ def main(argv: list[str] | None = None) -> int:
             reference = converged_reference(scene, args.reference_spp, ref_bounces, args.seed)
             bar.update(1)
             bar.set_postfix_str("ladder")
-            with HeadlessContext():
+            with HeadlessContext(args.gl_backend, args.gpu) as ctx:
+                gl = ctx.info()
                 rows = measure(scene, settings, reference, args.frames, args.seed, progress=bar)
         title = f"{Path(args.scene).name}, {args.width}x{args.height}"
         write_csv(out / "report.csv", rows)
-        write_markdown(out / "report.md", rows, title, converged)
+        write_markdown(out / "report.md", rows, title, converged, gl)
         plot(out / "error_vs_time.png", rows, title)
         print(f"wrote {out / 'report.csv'}, {out / 'report.md'}, {out / 'error_vs_time.png'}")
     except (UserError, GLEnvironmentError) as e:

@@ -8,6 +8,7 @@ import glfw
 
 from . import platform
 from .errors import GLEnvironmentError
+from .gl_backends.hints import install_hint
 from .input_map import InputState, action_for_key
 
 __all__ = ["InputState", "Window"]
@@ -45,9 +46,9 @@ class Window:
         self.handle = glfw.create_window(width, height, title, None, None)
         if not self.handle:
             glfw.terminate()
+            through = " through EGL" if platform.USE_EGL else ""
             raise GLEnvironmentError(
-                "cannot create an OpenGL 3.3 core window context through EGL; install Mesa's EGL drivers "
-                "(Debian: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri)" + _why()
+                f"cannot create an OpenGL 3.3 core window context{through}; {install_hint('glfw')}" + _why()
             )
         glfw.make_context_current(self.handle)
         glfw.swap_interval(0)  # no vsync: the title shows what a frame really costs

@@ -8,6 +8,7 @@ to file:line instead (test_shader_source.py covers the mapping itself).
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -51,20 +52,35 @@ def broken_libegl(tmp_path_factory):
 
 
 def test_no_egl_driver_headless_exits_1(tmp_path):
-    r = run("--output", str(tmp_path / "x.png"), *SMALL, env=NO_VENDOR)
+    r = run("--output", str(tmp_path / "x.png"), *SMALL, "--gl-backend", "surfaceless", env=NO_VENDOR)
     if r.returncode == 0:
         pytest.skip("libEGL here is not libglvnd: __EGL_VENDOR_LIBRARY_FILENAMES changes nothing")
     one_line(r, 1, "EGL", "apt-get install")
     assert not (tmp_path / "x.png").exists()
+    one_line(run("--output", str(tmp_path / "x.png"), *SMALL, "--gl-backend", "egl-device", env=NO_VENDOR), 1,
+             "egl-device", "apt-get install")  # fmt: skip
+
+
+def test_auto_falls_back_to_osmesa_when_egl_gives_no_display(tmp_path):
+    """auto's probe sees EGL fail before PyOpenGL is imported, so it can still put PyOpenGL on OSMesa."""
+    r = run("--info", env=NO_VENDOR)
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)
+    assert info["backend"] == "osmesa" and any("egl-device, surfaceless" in n for n in info["notes"]), info
+    r = run("--output", str(tmp_path / "x.npy"), *SMALL, env=NO_VENDOR)
+    assert r.returncode == 0 and r.stderr == "", r.stderr
 
 
 def test_unloadable_libegl_exits_1_headless_and_in_the_window(tmp_path, broken_libegl):
-    r = run("--output", str(tmp_path / "x.png"), *SMALL, env=broken_libegl)
+    r = run("--output", str(tmp_path / "x.png"), *SMALL, "--gl-backend", "surfaceless", env=broken_libegl)
     if r.returncode == 0:
         pytest.skip("this PyOpenGL did not pick up LD_LIBRARY_PATH's libEGL")
     one_line(r, 1, "cannot load the EGL or OpenGL library", INSTALL_HINT)
     # The window loads the same libraries before it looks for a display.
     one_line(run("--frames", "1", env={**broken_libegl, "DISPLAY": ":9999"}), 1, "EGL")
+    # auto: libEGL does not load, so PyOpenGL goes on OSMesa
+    r = run("--info", env=broken_libegl)
+    assert r.returncode == 0 and json.loads(r.stdout)["backend"] == "osmesa", r.stderr
 
 
 def test_without_libegl_help_flags_and_scene_errors_still_work(tmp_path, broken_libegl):

@@ -1,0 +1,120 @@
+"""`egl-device`: an EGL display on one enumerated device (EGL_EXT_device_enumeration + EGL_EXT_platform_device).
+
+This is how MuJoCo (MUJOCO_GL=egl, MUJOCO_EGL_DEVICE_ID) and pyrender reach an NVIDIA GPU with no
+display: list the devices with eglQueryDevicesEXT, then eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT,
+device).  Hardware devices come first, in EGL's order; Mesa's software device (its extension string
+holds EGL_MESA_device_software) comes last.  `--gpu N` / RAYTRACER_EGL_DEVICE=N picks device N of
+EGL's own list (the numbering `--info` prints), with no fallback.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from dataclasses import dataclass
+
+from ..errors import GLEnvironmentError, UserError
+from .egl import EglContext, describe, egl_module
+from .hints import install_hint
+
+EGL_PLATFORM_DEVICE_EXT = 0x313F
+EGL_DRM_DEVICE_FILE_EXT = 0x3233
+EGL_DRM_RENDER_NODE_FILE_EXT = 0x3377
+MAX_DEVICES = 32
+
+
+@dataclass(frozen=True)
+class Device:
+    """One entry of eglQueryDevicesEXT's list."""
+
+    index: int  # its place in EGL's list: what --gpu N names
+    extensions: tuple[str, ...]
+    path: str | None = None  # the DRM node, where the driver says
+    handle: object = None  # the EGLDeviceEXT (None in tests' fake lists)
+
+    @property
+    def software(self) -> bool:
+        return "EGL_MESA_device_software" in self.extensions
+
+    def describe(self) -> str:
+        what = ["software" if self.software else "hardware"]
+        if "EGL_NV_device_cuda" in self.extensions:
+            what.append("NVIDIA")
+        if self.path:
+            what.append(self.path)
+        return f"EGL device {self.index} ({', '.join(what)})"
+
+
+def order(devices: list[Device], gpu: int | None = None) -> list[Device]:
+    """The devices to try, best first: `gpu` alone if given, else hardware in EGL's order, software last."""
+    if gpu is not None:
+        if not 0 <= gpu < len(devices):
+            listed = "; ".join(d.describe() for d in devices) or "none"
+            raise UserError(f"--gpu {gpu} (RAYTRACER_EGL_DEVICE): EGL lists {len(devices)} device(s): {listed}")
+        return [devices[gpu]]
+    return sorted(devices, key=lambda d: d.software)  # sorted() is stable: EGL's order within each kind
+
+
+def enumerate_devices() -> list[Device]:
+    """EGL's device list; an EGL without device enumeration is a GLEnvironmentError."""
+    EGL = egl_module()
+    try:
+        from OpenGL.EGL.EXT.device_enumeration import eglQueryDevicesEXT
+        from OpenGL.EGL.EXT.device_query import eglQueryDeviceStringEXT
+
+        count = EGL.EGLint()
+        handles = (EGL.EGLDeviceEXT * MAX_DEVICES)()
+        if not eglQueryDevicesEXT(MAX_DEVICES, handles, ctypes.pointer(count)):
+            raise GLEnvironmentError("egl-device: eglQueryDevicesEXT failed")
+    except GLEnvironmentError:
+        raise
+    except Exception as e:  # no EGL_EXT_device_enumeration: PyOpenGL raises NullFunctionError or EGLError
+        raise GLEnvironmentError(f"egl-device: EGL cannot list devices ({describe(e)}); {install_hint('egl')}") from None
+
+    def string(handle, name: int) -> str | None:
+        try:
+            value = eglQueryDeviceStringEXT(handle, name)
+        except Exception:  # EGL_BAD_PARAMETER: the device does not have that string
+            return None
+        return value.decode(errors="replace") if value else None
+
+    devices = []
+    for i in range(count.value):
+        h = handles[i]
+        ext = tuple((string(h, EGL.EGL_EXTENSIONS) or "").split())
+        path = None
+        if "EGL_EXT_device_drm_render_node" in ext:
+            path = string(h, EGL_DRM_RENDER_NODE_FILE_EXT)
+        if path is None and "EGL_EXT_device_drm" in ext:
+            path = string(h, EGL_DRM_DEVICE_FILE_EXT)
+        devices.append(Device(i, ext, path, h))
+    return devices
+
+
+class DeviceContext(EglContext):
+    backend = "egl-device"
+
+    def __init__(self, device: Device) -> None:
+        self._device = device
+        super().__init__()
+        self.device = device.describe()
+
+    def make_display(self):
+        return self._egl.eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, self._device.handle, None)
+
+
+def open_context(gpu: int | None = None) -> DeviceContext:
+    """A context on the best device that initialises (or on device `gpu`); the others tried are in `notes`."""
+    devices = enumerate_devices()
+    if not devices:
+        raise GLEnvironmentError(f"egl-device: EGL lists no devices; {install_hint('egl')}")
+    tried = []
+    for device in order(devices, gpu):
+        try:
+            ctx = DeviceContext(device)
+        except GLEnvironmentError as e:
+            tried.append(f"{device.describe()}: {e}")
+            continue
+        ctx.notes = tuple(tried)
+        ctx.hardware_listed = tuple(d.describe() for d in devices if not d.software)
+        return ctx
+    raise GLEnvironmentError("egl-device: no device gave a context: " + "; ".join(tried))
