@@ -20,6 +20,7 @@ out vec4 result;
 #define KERNEL_SPHERE 4
 #define KERNEL_PLANE 5
 #define KERNEL_SPHERE_OCCLUDES 6
+#define KERNEL_SIN2_THETA_T 7
 
 void main() {
     ivec2 texel = ivec2(gl_FragCoord.xy);
@@ -44,5 +45,7 @@ void main() {
     result = vec4(plaIntersect(a.xyz, b.xyz, c), 0.0, 0.0, 0.0);
 #elif KERNEL == KERNEL_SPHERE_OCCLUDES
     result = vec4(sphOccludes(a.xyz, b.xyz, a.w, c) ? 1.0 : 0.0, 0.0, 0.0, 0.0);  // ro, rd, tMax, sphere
+#elif KERNEL == KERNEL_SIN2_THETA_T
+    result = vec4(sin2ThetaT(a.x, a.y), 0.0, 0.0, 0.0);
 #endif
 }

@@ -9,8 +9,17 @@ from raytracer.gl_program import Uniforms, link_program
 from raytracer.renderer import FullscreenQuad, RenderTarget
 from raytracer.shader_source import assemble
 
-KERNELS = {"fr_dielectric": 0, "fr_schlick": 1, "refract": 2, "beer_lambert": 3, "sphere": 4, "plane": 5,
-           "sphere_occludes": 6}  # fmt: skip
+# The GLSL function each kernel evaluates (shaders/kernels.frag); its float64 twin is the snake_case name.
+KERNELS = {
+    "frDielectric": 0,
+    "frSchlick": 1,
+    "refractDir": 2,
+    "beerLambert": 3,
+    "sphIntersect": 4,
+    "plaIntersect": 5,
+    "sphOccludes": 6,
+    "sin2ThetaT": 7,
+}
 ROW = 1024  # texels per row of the input textures
 
 

@@ -16,14 +16,17 @@ import pytest
 
 from raytracer.reference import (
     beer_lambert,
+    branch_weights,
     fr_dielectric,
     fr_schlick,
-    plane_intersect,
+    pla_intersect,
     primary_rays,
     reflect,
-    refract,
+    refract_dir,
     render_reference,
+    sin2_theta_t,
     sph_intersect,
+    sph_occludes,
     trace_rays,
 )
 from raytracer.scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
@@ -198,7 +201,7 @@ def test_refract_obeys_snell() -> None:
     wi = rng.normal(size=(500, 3))
     wi /= np.linalg.norm(wi, axis=1, keepdims=True)
     for eta in (1.5, 1.0 / 1.5, 2.4):
-        ok, wt = refract(wi, n, eta)
+        ok, wt = refract_dir(wi, n, eta)
         cos_i = np.sum(wi * n, axis=1)
         eta_rel = np.where(cos_i < 0, 1.0 / eta, eta)
         sin_i = np.sqrt(1.0 - cos_i**2)
@@ -219,17 +222,17 @@ def test_refract_total_internal_reflection_flag() -> None:
     crit = math.asin(1.0 / ETA_GLASS)
     for theta, expect in ((crit - 1e-6, True), (crit + 1e-6, False), (math.radians(80.0), False)):
         wi = np.array([math.sin(theta), 0.0, -math.cos(theta)])  # on the inside of the glass
-        ok, _ = refract(wi, n, ETA_GLASS)
+        ok, _ = refract_dir(wi, n, ETA_GLASS)
         assert bool(ok) is expect
         assert bool(fr_dielectric(-math.cos(theta), ETA_GLASS) == 1.0) is (not expect)
 
 
 def test_refract_normal_incidence_and_index_match() -> None:
     n = np.array([0.0, 1.0, 0.0])
-    ok, wt = refract(np.array([0.0, 1.0, 0.0]), n, 1.5)
+    ok, wt = refract_dir(np.array([0.0, 1.0, 0.0]), n, 1.5)
     assert ok and np.allclose(wt, [0.0, -1.0, 0.0], atol=1e-15)
     wi = np.array([0.6, 0.8, 0.0])
-    ok, wt = refract(wi, n, 1.0)
+    ok, wt = refract_dir(wi, n, 1.0)
     assert ok and np.allclose(wt, -wi, atol=1e-15)
 
 
@@ -324,10 +327,56 @@ def test_sph_intersect_miss_and_zero_b() -> None:
     assert (near, far) == (-2.0, 2.0)
 
 
-def test_plane_intersect() -> None:
-    t = plane_intersect(np.array([[0.0, 3.0, 0.0], [0.0, 3.0, 0.0]]), np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]),
+def test_pla_intersect() -> None:
+    t = pla_intersect(np.array([[0.0, 3.0, 0.0], [0.0, 3.0, 0.0]]), np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]),
                         np.array([0.0, 1.0, 0.0]), np.array([0.0, 1.0, 0.0]))  # fmt: skip
     assert t[0] == 2.0 and np.isnan(t[1])
+
+
+def test_sph_occludes_agrees_with_the_roots() -> None:
+    """The closest-point test blocks exactly the segments that meet [near, far] of the exact roots."""
+    rng = np.random.default_rng(4)
+    centre, radius = np.array([0.5, -0.3, 0.2]), 1.2
+    ro = rng.uniform(-4, 4, (5000, 3))
+    rd = centre + rng.uniform(-1.6, 1.6, (5000, 3)) - ro
+    rd /= np.linalg.norm(rd, axis=1, keepdims=True)
+    t_max = rng.uniform(0.0, 8.0, 5000)
+    f = ro - centre
+    b = np.sum(f * rd, axis=1)
+    disc = radius**2 - (np.sum(f * f, axis=1) - b * b)
+    root = np.sqrt(np.maximum(disc, 0.0))
+    near, far = -b - root, -b + root
+    blocked = (disc > 0) & (far > 0) & (near < t_max)
+    clear = (np.abs(disc) > 1e-9) & (np.abs(near) > 1e-9) & (np.abs(far - t_max) > 1e-9) & (np.abs(near - t_max) > 1e-9)
+    got = sph_occludes(ro, rd, t_max, centre, radius)
+    assert 0.2 < blocked.mean() < 0.8
+    np.testing.assert_array_equal(got[clear], blocked[clear])
+
+
+def test_sin2_theta_t_is_snell_squared() -> None:
+    for deg, eta in ((0.0, 1.5), (30.0, 1.5), (60.0, 1.0 / 1.5), (89.0, 1.33)):
+        theta = math.radians(deg)
+        assert sin2_theta_t(math.cos(theta), eta) == pytest.approx((math.sin(theta) / eta) ** 2, rel=1e-14)
+    crit, inside = math.asin(1.0 / ETA_GLASS), 1.0 / ETA_GLASS  # seen from inside the glass: eta = 1 / 1.5
+    assert sin2_theta_t(math.cos(crit - 1e-6), inside) < 1.0 < sin2_theta_t(math.cos(crit + 1e-6), inside)
+
+
+def test_branch_weights_sum_to_one() -> None:
+    """local + reflected + refracted = (1-tau)(1-k) + (1-tau)k + tau F + tau(1-F) = 1 (energy of the tree)."""
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(9)
+    n = 2000
+    kr, tau, ior = rng.choice([0.0, 0.04, 0.5, 1.0], n), rng.choice([0.0, 0.3, 1.0], n), rng.choice([1.0, 1.5, 2.4], n)
+    s = SimpleNamespace(kr=kr, tau=tau, ior=ior)
+    dn = rng.uniform(-1.0, 1.0, n)
+    w_local, w_r, w_t = branch_weights(s, dn)
+    np.testing.assert_allclose(w_local + w_r + w_t, 1.0, rtol=0, atol=1e-15)
+    assert np.all(w_local >= 0) and np.all(w_r >= 0) and np.all(w_t >= 0)
+    opaque = s.tau == 0.0
+    np.testing.assert_array_equal(w_t[opaque], 0.0)
+    matte = opaque & (s.kr == 0.0)
+    np.testing.assert_array_equal(w_local[matte], 1.0)
 
 
 # --------------------------------------------------------------------------- camera

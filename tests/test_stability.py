@@ -51,7 +51,7 @@ def _sphere_kernel(ro, rd, centre, radius, naive=False, host_c=False):
     ro = np.broadcast_to(np.asarray(ro, float), (n, 3))
     f = np.linalg.norm(ro - centre, axis=-1)
     c = (f - radius) * (f + radius) if host_c else np.zeros(n)  # the host's float64 value, as for primary rays
-    out = run_kernel("sphere", np.column_stack([ro, c]), np.column_stack([rd, np.full(n, float(host_c))]),
+    out = run_kernel("sphIntersect", np.column_stack([ro, c]), np.column_stack([rd, np.full(n, float(host_c))]),
                      np.tile([*centre, radius], (n, 1)), naive=naive)  # fmt: skip
     return out[:, 0].astype(float)
 
@@ -108,12 +108,14 @@ def test_opaque_shadow_test_agrees_with_the_roots(gl, far_away):
         rd = _unit(centre + rng.uniform(-1.3, 1.3, (n, 3)) - ro)  # aimed near it
         t_max = rng.uniform(0.0, 8.0, n)
     ro, rd, t_max = (np.asarray(x, np.float32).astype(float) for x in (ro, rd, t_max))
-    out = run_kernel("sphere_occludes", np.column_stack([ro, t_max]), np.column_stack([rd, np.zeros(n)]),
+    out = run_kernel("sphOccludes", np.column_stack([ro, t_max]), np.column_stack([rd, np.zeros(n)]),
                      np.tile([*centre, radius], (n, 1)))[:, 0]  # fmt: skip
     blocked, clear = _occludes_truth(ro, rd, t_max, centre, radius)
     assert clear.mean() > 0.8  # most cases are decided well clear of rounding
     assert 0.2 < blocked[clear].mean() < 0.8
     assert np.array_equal(out[clear] == 1.0, blocked[clear])
+    twin = reference.sph_occludes(ro, rd, t_max, centre, radius)  # the same closest-point test in float64
+    assert np.array_equal(twin[clear], blocked[clear])
 
 
 ETAS = (0.25, 0.5, 1 / 1.5, 1.0, 1.33, 1.5, 2.0, 4.0)
@@ -134,7 +136,7 @@ def _fresnel_inputs():
 
 def test_fresnel_matches_reference_over_eta_and_angle(gl):
     inp = _fresnel_inputs()
-    gpu = run_kernel("fr_dielectric", np.column_stack([inp, np.zeros((len(inp), 2))]))[:, 0]
+    gpu = run_kernel("frDielectric", np.column_stack([inp, np.zeros((len(inp), 2))]))[:, 0]
     ref = reference.fr_dielectric(inp[:, 0].astype(float), inp[:, 1].astype(float))
     assert np.isfinite(gpu).all() and ((gpu >= 0) & (gpu <= 1)).all()
     assert np.all(gpu[inp[:, 1] == 1.0] == 0.0), "eta = 1 is no interface"
@@ -149,7 +151,7 @@ def test_refraction_obeys_snell_and_tir_agrees_with_fresnel(gl):
     sin_i = np.sqrt(1 - cos_i**2)
     wi = np.column_stack([sin_i, np.zeros(n), cos_i])  # normal +Z; cos < 0: arriving from inside
     eta = rng.choice(ETAS, n)
-    out = run_kernel("refract", np.column_stack([wi, eta]), np.tile([0.0, 0.0, 1.0, 0.0], (n, 1)))
+    out = run_kernel("refractDir", np.column_stack([wi, eta]), np.tile([0.0, 0.0, 1.0, 0.0], (n, 1)))
     ok = out[:, 3] == 1.0
     fresnel = reference.fr_dielectric(wi[:, 2].astype(np.float32).astype(float), eta)
     assert np.all(ok[fresnel < 1.0 - 1e-5]) and not np.any(ok & (fresnel == 1.0) & (eta != 1.0))
@@ -160,9 +162,46 @@ def test_refraction_obeys_snell_and_tir_agrees_with_fresnel(gl):
     assert np.all(np.sign(wt[:, 2]) == -np.sign(cos_i[ok]))  # it crosses the surface
 
 
+def test_sin2_theta_t_matches_reference_and_marks_tir_past_the_critical_angle(gl):
+    inp = _fresnel_inputs()
+    cos, eta = np.abs(inp[:, 0]).astype(float), inp[:, 1].astype(float)
+    gpu = run_kernel("sin2ThetaT", np.column_stack([cos, eta, np.zeros((len(inp), 2))]))[:, 0].astype(float)
+    ref = reference.sin2_theta_t(cos, eta)
+    assert np.abs(gpu - ref).max() <= 4 * np.finfo(np.float32).eps * np.maximum(ref, 1.0).max()
+    sin_i = np.sqrt(1.0 - cos * cos)
+    tir = sin_i >= eta  # Snell: sin t = sin i / eta has no solution (eq. 11)
+    clear = np.abs(sin_i - eta) > 1e-5  # not at the critical angle within float32 rounding
+    assert np.array_equal((gpu >= 1.0)[clear], tir[clear])
+
+
+def test_schlick_kernel_matches_reference(gl):
+    f0, cos = np.meshgrid(np.linspace(0.0, 1.0, 41), np.linspace(-0.2, 1.0, 121))
+    inp = np.column_stack([f0.ravel(), cos.ravel(), np.zeros((f0.size, 2))]).astype(np.float32)
+    gpu = run_kernel("frSchlick", inp)[:, 0].astype(float)
+    ref = reference.fr_schlick(inp[:, 0].astype(float), np.clip(inp[:, 1].astype(float), 0.0, 1.0))
+    assert np.abs(gpu - ref).max() < 1e-6
+
+
+def test_plane_kernel_matches_reference(gl):
+    rng = np.random.default_rng(13)
+    n = 3000
+    normal = _unit(rng.normal(size=(n, 3)))
+    w = rng.uniform(-50, 50, n)
+    ro, rd = rng.uniform(-20, 20, (n, 3)), _unit(rng.normal(size=(n, 3)))
+    ro, w = np.asarray(ro, np.float32).astype(float), np.asarray(w, np.float32).astype(float)
+    pla = np.column_stack([normal, w])  # N.x + w = 0
+    gpu = run_kernel("plaIntersect", np.column_stack([ro, np.zeros(n)]), np.column_stack([rd, np.zeros(n)]), pla)
+    gpu = gpu[:, 0].astype(float)
+    ref = np.array([reference.pla_intersect(o, d, -wi * m, m) for o, d, wi, m in zip(ro, rd, w, normal, strict=True)])
+    denom = np.abs(np.sum(normal * rd, axis=1))
+    ok = denom > 1e-2  # away from parallel, where t is ill-conditioned
+    scale = (np.abs(np.sum(normal * ro, axis=1)) + np.abs(w)) / denom  # the size of the terms that cancel
+    assert np.all(np.abs(gpu[ok] - ref[ok]) <= 1e-5 * scale[ok] + 1e-6)
+
+
 def test_beer_lambert_underflows_to_zero_never_nan(gl):
     sd = np.concatenate([[0.0], np.logspace(-8, 4, 400)])
-    out = run_kernel("beer_lambert", np.column_stack([sd, sd, sd, np.ones_like(sd)]))[:, 0]
+    out = run_kernel("beerLambert", np.column_stack([sd, sd, sd, np.ones_like(sd)]))[:, 0]
     assert np.isfinite(out).all()
     assert out[0] == 1.0 and out[-1] == 0.0
     big = sd > 200  # exp(-200) is far below float32's smallest normal

@@ -1,7 +1,7 @@
 """Float64 CPU reference renderer: docs/model.md evaluated directly, vectorised over rays.
 
 Independent of the GPU path: it reads only the `Scene`.  Its modules mirror shaders/lib/ one to
-one: `physics` is fresnel.glsl + intersect.glsl,
+one (docs/model.md, "Equations and their code"): `physics` is fresnel.glsl + intersect.glsl,
 `query`, `sky`, `surface`, `lights` and `integrator` the files of the same names, and `camera`,
 `sampling` the pixel rays and random numbers.
 """
@@ -13,10 +13,12 @@ from .physics import (
     beer_lambert,
     fr_dielectric,
     fr_schlick,
-    plane_intersect,
+    pla_intersect,
     reflect,
-    refract,
+    refract_dir,
+    sin2_theta_t,
     sph_intersect,
+    sph_occludes,
 )
 from .sampling import STREAM_JITTER, STREAM_TRACE
 from .sky import sky
@@ -35,14 +37,16 @@ __all__ = [
     "fr_schlick",
     "jittered_rays",
     "local_term",
-    "plane_intersect",
+    "pla_intersect",
     "primary_hits",
     "primary_rays",
     "reflect",
-    "refract",
+    "refract_dir",
     "render_reference",
+    "sin2_theta_t",
     "sky",
     "sph_intersect",
+    "sph_occludes",
     "surface_at",
     "trace_rays",
 ]

@@ -16,7 +16,7 @@ import numpy as np
 from ..scene import Scene
 from .camera import jittered_rays, primary_rays
 from .lights import local_term
-from .physics import beer_lambert, fr_dielectric, fr_schlick, reflect, refract
+from .physics import beer_lambert, fr_dielectric, fr_schlick, reflect, refract_dir
 from .query import Batch, closest_hit
 from .sampling import STREAM_JITTER, STREAM_TRACE, rng
 from .sky import sky
@@ -49,7 +49,7 @@ def _children(h: Surface, b: Batch, weight: np.ndarray, w_r: np.ndarray, w_t: np
     """Reflected and refracted batches; a ray goes into its sphere when reflected inside / refracted in."""
     into = h.is_sphere & (h.d_dot_n > 0.0)
     reflected = _spawn(h, b, weight * w_r[:, None], np.ones_like(into), reflect(b.direction, h.normal), into)
-    ok, wt = refract(-b.direction, h.normal, h.ior)
+    ok, wt = refract_dir(-b.direction, h.normal, h.ior)
     entering = h.is_sphere & (h.d_dot_n < 0.0)
     refracted = _spawn(h, b, weight * w_t[:, None], ok & (w_t > 0.0), wt, entering)
     return reflected + refracted

@@ -1,6 +1,8 @@
 """The paper's equations, float64 twins of shaders/lib/fresnel.glsl and intersect.glsl (pbrt names).
 
-`plane_intersect` and `refract` are GLSL's `plaIntersect` and `refractDir`.
+Each function has the GLSL function's name in snake_case and its arguments in the same order; the
+GLSL intersectors take the primitive packed as the host uploads it, these take it as the Scene
+holds it.  The table in docs/model.md ("Equations and their code") lists the pairs and their tests.
 """
 
 from __future__ import annotations
@@ -16,10 +18,10 @@ def reflect(d: np.ndarray, n: np.ndarray) -> np.ndarray:
     return d - 2.0 * dot(d, n)[..., None] * n
 
 
-def _sin2_theta_t(cos_theta_i: ArrayLike, eta: ArrayLike) -> ArrayLike:
+def sin2_theta_t(cos_theta_i: ArrayLike, eta: ArrayLike) -> ArrayLike:
     """Snell's law squared, sin^2 t = sin^2 i / eta^2; >= 1 is total internal reflection (11).
 
-    Shared by fr_dielectric and refract, so the two agree on TIR."""
+    Shared by fr_dielectric and refract_dir, so the two agree on TIR."""
     return np.maximum(0.0, 1.0 - cos_theta_i * cos_theta_i) / (eta * eta)
 
 
@@ -34,7 +36,7 @@ def fr_dielectric(cos_theta_i: ArrayLike, eta: ArrayLike) -> ArrayLike:
     eta_in = np.asarray(eta, float)
     eta_rel = np.where(cos_i < 0.0, 1.0 / eta_in, eta_in)
     cos_i = np.abs(cos_i)
-    sin2_t = _sin2_theta_t(cos_i, eta_rel)
+    sin2_t = sin2_theta_t(cos_i, eta_rel)
     cos_t = np.sqrt(np.maximum(0.0, 1.0 - sin2_t))
     with np.errstate(invalid="ignore", divide="ignore"):
         r_parl = (eta_rel * cos_i - cos_t) / (eta_rel * cos_i + cos_t)
@@ -51,7 +53,7 @@ def fr_schlick(f0: ArrayLike, cos_theta: ArrayLike) -> ArrayLike:
     return (f0 + (1.0 - f0) * (x * x) * (x * x) * x)[()]
 
 
-def refract(wi: np.ndarray, n: np.ndarray, eta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+def refract_dir(wi: np.ndarray, n: np.ndarray, eta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Snell refraction, pbrt-v4 Refract: wi points away from the surface, n is the outward normal.
 
     If wi is on the inside (n.wi < 0) eta is inverted and n flipped.  Returns (ok, wt) with
@@ -63,7 +65,7 @@ def refract(wi: np.ndarray, n: np.ndarray, eta: ArrayLike) -> tuple[np.ndarray, 
     eta_rel = np.where(inside, 1.0 / np.asarray(eta, float), eta)
     n_side = np.where(inside[..., None], -n, n)
     cos_i = np.abs(cos_i)
-    sin2_t = _sin2_theta_t(cos_i, eta_rel)
+    sin2_t = sin2_theta_t(cos_i, eta_rel)
     ok = sin2_t < 1.0
     cos_t = np.sqrt(np.maximum(0.0, 1.0 - sin2_t))
     wt = -wi / eta_rel[..., None] + (cos_i / eta_rel - cos_t)[..., None] * n_side
@@ -99,7 +101,18 @@ def sph_intersect(ro: np.ndarray, rd: np.ndarray, center: np.ndarray, radius: fl
     return near, far
 
 
-def plane_intersect(ro: np.ndarray, rd: np.ndarray, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+def sph_occludes(ro: np.ndarray, rd: np.ndarray, t_max: ArrayLike, center: np.ndarray, radius: float) -> np.ndarray:
+    """Whether the segment ro + t rd, 0 <= t <= t_max, passes closer to C than R (the opaque shadow test).
+
+    Its closest point decides, no root needed: |f + clamp(-f.d, 0, t_max) d|^2 < R^2, f = ro - C.
+    """
+    ro, rd, center = np.asarray(ro, float), np.asarray(rd, float), np.asarray(center, float)
+    f = ro - center
+    g = f + np.clip(-dot(f, rd), 0.0, t_max)[..., None] * rd
+    return dot(g, g) < radius * radius
+
+
+def pla_intersect(ro: np.ndarray, rd: np.ndarray, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """t = N.(P0 - O) / (N.D), eq (7); NaN where N.D = 0 (no hit).  May be negative."""
     ro, rd = np.asarray(ro, float), np.asarray(rd, float)
     point, normal = np.asarray(point, float), np.asarray(normal, float)

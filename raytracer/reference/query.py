@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .physics import beer_lambert, plane_intersect, sph_intersect
+from .physics import beer_lambert, pla_intersect, sph_intersect
 from .world import NO_PRIMITIVE, World
 
 
@@ -59,7 +59,7 @@ def closest_hit(world: World, b: Batch) -> tuple[np.ndarray, np.ndarray]:
         closer = (t > 0.0) & (t < best_t)
         best_t, best_id = np.where(closer, t, best_t), np.where(closer, s, best_id)
     for p in range(world.n_planes):
-        t = plane_intersect(b.origin, b.direction, world.p_point[p], world.p_normal[p])
+        t = pla_intersect(b.origin, b.direction, world.p_point[p], world.p_normal[p])
         closer = (b.source != world.n_spheres + p) & (t > 0.0) & (t < best_t)  # leaving a plane: ignore it
         best_t, best_id = np.where(closer, t, best_t), np.where(closer, world.n_spheres + p, best_id)
     return best_id, best_t
@@ -78,7 +78,7 @@ def shadow_transmittance(
         crossed = chord > 0.0
         trans[crossed] *= world.s_tau[s] * beer_lambert(world.s_sigma[s], chord[crossed][:, None])
     for q in range(world.n_planes):
-        t = plane_intersect(p, omega, world.p_point[q], world.p_normal[q])
+        t = pla_intersect(p, omega, world.p_point[q], world.p_normal[q])
         blocked = (source != world.n_spheres + q) & (t > 0.0) & (t < dist)
         trans[blocked] = 0.0
     return trans

@@ -9,6 +9,11 @@ real frSchlick(real F0, real cosTheta) {
     return F0 + (1.0 - F0) * x2 * x2 * x;
 }
 
+// Snell's law squared, sin^2 theta_t = sin^2 theta_i / eta^2; >= 1 is total internal reflection (eq. 11).
+real sin2ThetaT(real cosTheta_i, real eta) {
+    return max(0.0, 1.0 - cosTheta_i * cosTheta_i) / (eta * eta);
+}
+
 // Exact unpolarised dielectric reflectance, eqs. (8)-(10); eta = eta_t / eta_i.
 // cosTheta_i < 0 means the ray arrives from the inside: eta is inverted (pbrt's FrDielectric).
 // Total internal reflection (sin theta_t >= 1, eq. 11) gives 1; eta == 1 is no interface: 0.
@@ -17,8 +22,7 @@ real frDielectric(real cosTheta_i, real eta) {
     bool inside = cosTheta_i < 0.0;
     eta = inside ? 1.0 / eta : eta;
     cosTheta_i = abs(cosTheta_i);
-    real sin2Theta_i = max(0.0, 1.0 - cosTheta_i * cosTheta_i);
-    real sin2Theta_t = sin2Theta_i / (eta * eta);
+    real sin2Theta_t = sin2ThetaT(cosTheta_i, eta);
     real cosTheta_t = sqrt(max(0.0, 1.0 - sin2Theta_t));
     real r_parl = (eta * cosTheta_i - cosTheta_t) / (eta * cosTheta_i + cosTheta_t);
     real r_perp = (cosTheta_i - eta * cosTheta_t) / (cosTheta_i + eta * cosTheta_t);
@@ -34,8 +38,7 @@ bool refractDir(rvec3 wi, rvec3 n, real eta, out rvec3 wt) {
     eta = inside ? 1.0 / eta : eta;
     cosTheta_i = abs(cosTheta_i);
     n = inside ? -n : n;
-    real sin2Theta_i = max(0.0, 1.0 - cosTheta_i * cosTheta_i);
-    real sin2Theta_t = sin2Theta_i / (eta * eta);
+    real sin2Theta_t = sin2ThetaT(cosTheta_i, eta);
     real cosTheta_t = sqrt(max(0.0, 1.0 - sin2Theta_t));
     bool matched = eta == 1.0;  // index-matched: the ray goes straight on
     wt = matched ? -wi : normalize(-wi / eta + (cosTheta_i / eta - cosTheta_t) * n);

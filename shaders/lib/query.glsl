@@ -59,14 +59,14 @@ bool shadowSphere(int i, rvec3 p, rvec3 wl, real dist, Spawn spawn, inout rvec3 
     if (sphereOpaque(i)) return own ? !spawn.into : !sphOccludes(p, wl, dist, sph);
 #if HAS_TRANSPARENT
     rvec3 f = p - sph.xyz;
-    real c = dot(f, f) - sph.w * sph.w;
+    real c = sphC(p, sph);
     rvec2 t = sphIntersect(p, wl, sph, c);
     real t0 = own ? real(0.0) : max(t.x, real(0.0));
     real chord = min(t.y, dist) - t0;
     bool receding = !own && c > 0.0 && dot(f, wl) > 0.0;  // outside and receding: cannot cross
     bool crosses = !(own && !spawn.into) && !receding && chord > 0.0 && t.y >= 0.0;
 #if HAS_ABSORPTION
-    rvec3 Ti = sphereTau(i) * rexp(-sphereMedium(i).xyz * chord);
+    rvec3 Ti = sphereTau(i) * beerLambert(sphereMedium(i).xyz, chord);
 #else
     rvec3 Ti = rvec3(sphereTau(i));
 #endif
