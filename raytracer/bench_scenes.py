@@ -4,12 +4,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from pathlib import Path
-
+from .resources import DEFAULT_SCENE
 from .scene import Light, Render, Scene, Sphere
 from .scene_loader import load_scene
-
-DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "scenes" / "default.toml"
 
 
 def default_scene() -> Scene:

@@ -22,12 +22,12 @@ from pathlib import Path
 
 from .errors import GLEnvironmentError, UserError, one_line, report
 from .gl_backends import CHOICES as GL_BACKENDS
+from .resources import DEFAULT_SCENE
 from .input_map import help_text
 from .scene_loader import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS
 from .shader_source import VIEWS
 from .video import parse_fps
 
-DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "scenes" / "default.toml"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -119,7 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="while the view moves, render at reduced resolution so a frame takes about MS "
                           "(default 25; 0: always full resolution; a replay uses the recorded value)")  # fmt: skip
     win.add_argument("--screenshot-dir", metavar="DIR", help="where F12 saves screenshots (default: current folder)")
-    win.add_argument("--no-reload", action="store_true", help="do not reload the scene and shaders when they change")
+    win.add_argument("--no-reload", action="store_true",
+                     help="do not reload the scene and shaders when they change (an installed package has only "
+                          "the scene file to reload: its shaders are part of it)")  # fmt: skip
     win.add_argument("--log-state", action="store_true",
                      help="print one JSON line per frame to stdout: time, camera position, yaw, pitch, fps, ... "
                           "(also with --replay)")  # fmt: skip
@@ -174,6 +176,20 @@ def render_headless(args: argparse.Namespace, scene) -> None:
                 image = renderer.render(camera, lights, w, h, spp=args.spp, seed=args.seed)
             renderer.delete()
     write_image(args.output, np.asarray(image, dtype=np.float32))
+
+
+def _reload_targets(scene: str) -> tuple[Path | None, str | None]:
+    """The shader folder hot reload watches (None from an installed package) and the line that says what
+    an installed package does not reload.  From a checkout: shaders/ and the scene, and nothing to say."""
+    from .resources import INSTALLED, SHADER_DIR
+
+    if not INSTALLED:
+        return SHADER_DIR, None
+    if Path(scene).resolve() == DEFAULT_SCENE:
+        return None, ("note: hot reload: nothing to reload in an installed package (its shaders and default scene "
+                      "are part of it; edit them in a checkout of the source)")  # fmt: skip
+    return None, ("note: hot reload: watching the scene file only; the shaders are part of the installed package "
+                  "(edit them in a checkout of the source)")  # fmt: skip
 
 
 def _warn_software(line: str | None) -> None:
@@ -350,7 +366,6 @@ def run_window(args: argparse.Namespace, scene) -> None:
             raise GLEnvironmentError(f"cannot load GLFW ({one_line(str(e), 300)}); pip install glfw") from None
         from .app import TITLE, Application
         from .hot_reload import Reloader
-        from .shader_source import SHADER_DIR
         from .window import Window
 
         options = _app_options(args, folders, view, seed, max_samples, headless=False)
@@ -375,8 +390,12 @@ def run_window(args: argparse.Namespace, scene) -> None:
             record_file = None  # the recorder closes it
         reloader = None
         if record is None and not args.no_reload:
-            reloader = Reloader(args.scene, SHADER_DIR, lambda: _load(args),
-                                lambda s, v: _make_renderer(args, s, v))  # fmt: skip
+            shaders, note = _reload_targets(args.scene)
+            if note:
+                print(note, file=sys.stderr)
+            if shaders is not None or Path(args.scene).resolve() != DEFAULT_SCENE:
+                reloader = Reloader(args.scene, shaders, lambda: _load(args),
+                                    lambda s, v: _make_renderer(args, s, v))  # fmt: skip
         app = Application(scene, window, _make_renderer(args, scene, view), start_time=start, options=options,
                           frames=frames, input=input_state, reloader=reloader)  # fmt: skip
         try:

@@ -66,7 +66,7 @@ class Reloader:
     def __init__(self, scene_path, shader_dir, load_scene: Callable, make_renderer: Callable,
                  interval: float = INTERVAL) -> None:  # fmt: skip
         self.scene = Watcher(scene_path)
-        self.shaders = Watcher(shader_dir)
+        self.shaders = Watcher(shader_dir) if shader_dir is not None else None  # None: an installed package
         self.load_scene = load_scene
         self.make_renderer = make_renderer
         self.interval = interval
@@ -78,5 +78,5 @@ class Reloader:
         self._next = now + self.interval
         if self.scene.changed():
             app.reload_scene(self.load_scene)
-        if self.shaders.changed():
+        if self.shaders is not None and self.shaders.changed():
             app.reload_shaders(self.make_renderer)

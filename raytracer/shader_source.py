@@ -11,7 +11,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-SHADER_DIR = Path(__file__).resolve().parent.parent / "shaders"
+from .resources import SHADER_DIR  # inside the package when installed, beside it in a checkout
+
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
 _MESA_LOCATION = re.compile(r"^(\d+):(\d+)\((\d+)\)")  # source:line(column)
 _NVIDIA_LOCATION = re.compile(r"^(\d+)\((\d+)\)")  # source(line)
