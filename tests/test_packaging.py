@@ -96,10 +96,10 @@ def test_installed_wheel_renders_from_another_folder(wheel, tmp_path):
     from PIL import Image
 
     assert Image.open(elsewhere / "script.png").size == (40, 30)
-    # The installed package renders what the checkout renders.
-    from raytracer.cli import main
-
-    assert main(["--output", str(tmp_path / "checkout.npy"), *size]) == 0
+    # The installed package renders what the checkout renders (in a subprocess: this one's context stays).
+    r = subprocess.run([sys.executable, str(ROOT / "main.py"), "--output", str(tmp_path / "checkout.npy"), *size],
+                       env=env, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert r.returncode == 0, r.stderr
     assert np.array_equal(np.load(elsewhere / "module.npy"), np.load(tmp_path / "checkout.npy"))
     where = run(str(python), "-c", "import raytracer.resources as r, raytracer.cli as c; print(r.INSTALLED, "
                 "r.SHADER_DIR); print(c._reload_targets(str(r.DEFAULT_SCENE))[1])")  # fmt: skip
