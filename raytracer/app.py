@@ -21,11 +21,13 @@ import numpy as np
 from . import screenshot
 from .camera import FlyCamera
 from .errors import UserError, one_line
+from .gl_objects import RenderTarget
 from .gl_program import ShaderCompileError
 from .image_io import write_image
 from .input_map import MOUSE_SENSITIVITY, MOVE_SPEED, SPEED_LEVELS, SPEED_STEP, help_text, movement
 from .recording import Frame, LiveFrames
-from .renderer import Renderer, RenderTarget, Sampling
+from .renderer import GpuRenderer
+from .sampling import Sampling
 from .scene import Scene
 from .window import Window
 
@@ -90,7 +92,7 @@ class Application:
         self,
         scene: Scene,
         window: Window,
-        renderer: Renderer,
+        renderer: GpuRenderer,
         start_time: float = 0.0,
         *,
         options: AppOptions | None = None,

@@ -45,12 +45,13 @@ def default_cases() -> list[Case]:
 
 def measure(case: Case, frames: int = 20, warmup: int = 3, general: bool = False, prune: bool = True) -> dict:
     from .camera import FlyCamera
+    from .gl_objects import RenderTarget
     from .gpu_timer import time_frames
-    from .renderer import Renderer, RenderTarget
+    from .renderer import GpuRenderer
 
     scene = case.scene
     w, h = scene.render.width, scene.render.height
-    renderer = Renderer(scene, general=general, prune=prune)
+    renderer = GpuRenderer(scene, general=general, prune=prune)
     target = RenderTarget(w, h)
     camera = FlyCamera.from_scene(scene.camera)
     lights = scene.lights_at(0.0)
@@ -98,7 +99,7 @@ def crossover_rows(frames: int) -> list[dict]:
     from .camera import FlyCamera
     from .gl_objects import FullscreenQuad, RenderTarget
     from .gpu_timer import time_frames
-    from .renderer import RayTracer
+    from .renderer import TracerProgram
     from .shader_source import ShaderConfig
 
     rows, quad = [], FullscreenQuad()
@@ -108,7 +109,7 @@ def crossover_rows(frames: int) -> list[dict]:
             camera, lights = FlyCamera.from_scene(scene.camera), scene.lights_at(0.0)
             row: dict = {"spheres": n}
             for key, bvh in (("arrays_ms", False), ("bvh_ms", True)):
-                tracer = RayTracer(scene, replace(ShaderConfig.for_scene(scene), bvh=bvh), quad)
+                tracer = TracerProgram(scene, replace(ShaderConfig.for_scene(scene), bvh=bvh), quad)
                 target = RenderTarget(600, 400)
                 try:
                     timing = time_frames(partial(tracer.draw, camera, lights, target), frames=frames)

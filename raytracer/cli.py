@@ -159,7 +159,8 @@ def render_headless(args: argparse.Namespace, scene) -> None:
         from .gl_context import HeadlessContext, load_gl
 
         load_gl(args.gl_backend, args.gpu)
-        from .renderer import RenderTarget, Sampling
+        from .gl_objects import RenderTarget
+        from .sampling import Sampling
 
         with HeadlessContext(args.gl_backend, args.gpu) as ctx:
             _warn_software(ctx.software_warning())
@@ -211,9 +212,9 @@ def print_info(args: argparse.Namespace) -> None:
 
 
 def _make_renderer(args: argparse.Namespace, scene, view: str):
-    from .renderer import Renderer
+    from .renderer import GpuRenderer
 
-    return Renderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect, view=view,
+    return GpuRenderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect, view=view,
                     double=args.double)  # fmt: skip
 
 

@@ -1,36 +1,24 @@
 """The GPU path: upload the scene, draw the ray-tracing quad into a float target, read it back.
 
-The same `RayTracer.draw` serves the window and headless renders; only the target differs.
+`GpuRenderer` owns one context's GL objects (compiled programs, the quad, the presenter, targets);
+its `draw` serves the window and headless renders alike, only the target differs.  Each
+`TracerProgram` is one compiled raytrace.frag for one ShaderConfig and the uniforms it is fed.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 from OpenGL import GL
 
 from .camera import FlyCamera
 from .errors import UserError
-from .gl_objects import BufferTexture, FullscreenQuad, RenderTarget
+from .gl_objects import FullscreenQuad, RenderTarget
 from .gl_program import Uniforms, link_program
 from .pruning import prune_weight
+from .sampling import Sampling
 from .scene import Scene, Vec3
 from .scene_upload import SceneArrays, SphereBuffers
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
-
-__all__ = ["BufferTexture", "FullscreenQuad", "RayTracer", "Renderer", "RenderTarget", "Sampling", "Presenter"]
-
-
-@dataclass(frozen=True)
-class Sampling:
-    """Which Monte Carlo sample a pass draws: its index (for the RNG and the running mean), the seed,
-    and whether primary rays are jittered inside the pixel."""
-
-    index: int = 0
-    seed: int = 0
-    jitter: bool = False
-
 
 ALL_UNIFORMS = [
     "uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution", "uRayOrigin", "uSkyZenith", "uSkyHorizon",
@@ -74,8 +62,8 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
     return names
 
 
-class RayTracer:
-    """The ray-tracing program for one ShaderConfig, fed from one Scene."""
+class TracerProgram:
+    """The ray-tracing program compiled for one ShaderConfig, and its uniforms fed from one Scene."""
 
     def __init__(
         self, scene: Scene, config: ShaderConfig, quad: FullscreenQuad, prune: bool = True, rebase: bool = True
@@ -235,8 +223,9 @@ class Presenter:
         GL.glDeleteProgram(self.program)
 
 
-class Renderer:
-    """Owns the GL objects of one context: the quad, compiled ray tracers (cached per config), targets."""
+class GpuRenderer:
+    """Owns the GL objects of one context: the quad, the tracer programs (cached per config), the
+    presenter and the targets it makes; `active` is the program drawing now."""
 
     def __init__(
         self,
@@ -255,10 +244,10 @@ class Renderer:
         self.view = VIEWS.index(view)
         self.naive_intersect = naive_intersect
         self.quad = FullscreenQuad()
-        self._programs: dict[ShaderConfig, RayTracer] = {}
+        self._programs: dict[ShaderConfig, TracerProgram] = {}
         self._presenter: Presenter | None = None
         try:
-            self.tracer = self._tracer_for(scene, self.view)
+            self.active = self._program_for(scene, self.view)
         except Exception:  # a failed compile must not leak the quad
             self.quad.delete()
             raise
@@ -273,31 +262,35 @@ class Renderer:
             return ShaderConfig.general(self.naive_intersect, view, self.double)
         return ShaderConfig.for_scene(scene, self.naive_intersect, view, self.double)
 
-    def _tracer_for(self, scene: Scene, view: int) -> RayTracer:
+    def _program_for(self, scene: Scene, view: int) -> TracerProgram:
         config = self.config_for(scene, view)
-        tracer = self._programs.get(config)
-        if tracer is None:
-            tracer = self._programs[config] = RayTracer(scene, config, self.quad, self.prune, self.rebase)
-        elif tracer.scene is not scene:
-            tracer.set_scene(scene)
-        return tracer
+        program = self._programs.get(config)
+        if program is None:
+            program = self._programs[config] = TracerProgram(scene, config, self.quad, self.prune, self.rebase)
+        elif program.scene is not scene:
+            program.set_scene(scene)
+        return program
 
     def set_scene(self, scene: Scene) -> None:
         """Switch scenes; a new feature set compiles once, a known one reuses its program.
         If the compile fails the renderer keeps its previous scene."""
-        self.tracer = self._tracer_for(scene, self.view)
+        self.active = self._program_for(scene, self.view)
         self.scene = scene
 
     def set_view(self, view: str) -> None:
         """Switch the debug view (compiled once per view, then cached); a failure keeps the old view."""
         index = VIEWS.index(view)
-        self.tracer = self._tracer_for(self.scene, index)
+        self.active = self._program_for(self.scene, index)
         self.view = index
 
     def draw(
         self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget, sampling: Sampling | None = None
     ) -> None:
-        self.tracer.draw(camera, lights, target, sampling)
+        self.active.draw(camera, lights, target, sampling)
+
+    def new_target(self, width: int, height: int) -> RenderTarget:
+        """A float render target of this context (the caller deletes it)."""
+        return RenderTarget(width, height)
 
     def present(self, target: RenderTarget, width: int, height: int) -> None:
         if self._presenter is None:
@@ -326,8 +319,8 @@ class Renderer:
             target.delete()
 
     def delete(self) -> None:
-        for tracer in self._programs.values():
-            tracer.delete()
+        for program in self._programs.values():
+            program.delete()
         self._programs.clear()
         if self._presenter:
             self._presenter.delete()

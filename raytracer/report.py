@@ -64,11 +64,13 @@ def converged_reference(scene: Scene, spp: int, max_bounces: int, seed: int) -> 
 def _gpu(scene: Scene, setting: Setting, frames: int, seed: int) -> tuple[np.ndarray, float, float]:
     """Image, median GPU-query ms and median wall ms of rendering one whole image at `setting`."""
     from .camera import FlyCamera
+    from .gl_objects import RenderTarget
     from .gpu_timer import time_frames
-    from .renderer import Renderer, RenderTarget, Sampling
+    from .renderer import GpuRenderer
+    from .sampling import Sampling
 
     s = _with(scene, setting.max_bounces)
-    renderer = Renderer(s, double=setting.precision == "float64")
+    renderer = GpuRenderer(s, double=setting.precision == "float64")
     target = RenderTarget(s.render.width, s.render.height)
     camera, lights = FlyCamera.from_scene(s.camera), s.lights_at(0.0)
 

@@ -38,12 +38,12 @@ def gl(gl_context):
 def render_gpu(gl):
     """render_gpu(scene, time, general, naive, prune, spp, seed) -> float32 (H, W, 3) from the shader."""
     from raytracer.camera import FlyCamera
-    from raytracer.renderer import Renderer
+    from raytracer.renderer import GpuRenderer
 
     renderers = []
 
     def render(scene, time=0.0, general=False, naive=False, prune=True, spp=1, seed=0, jitter=None):
-        r = Renderer(scene, general=general, naive_intersect=naive, prune=prune)
+        r = GpuRenderer(scene, general=general, naive_intersect=naive, prune=prune)
         renderers.append(r)
         cam = FlyCamera.from_scene(scene.camera)
         image = r.render(cam, scene.lights_at(time), scene.render.width, scene.render.height, spp=spp, seed=seed,

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from OpenGL import GL
 
+from raytracer.gl_objects import FullscreenQuad, RenderTarget
 from raytracer.gl_program import Uniforms, link_program
-from raytracer.renderer import FullscreenQuad, RenderTarget
 from raytracer.shader_source import assemble
 
 # The GLSL function each kernel evaluates (shaders/kernels.frag); its float64 twin is the snake_case name.

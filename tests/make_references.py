@@ -111,10 +111,11 @@ def time_gpu(case: Case, frames: int = 5) -> tuple[np.ndarray, float]:
     from OpenGL import GL
 
     from raytracer.camera import FlyCamera
-    from raytracer.renderer import Renderer, RenderTarget
+    from raytracer.gl_objects import RenderTarget
+    from raytracer.renderer import GpuRenderer
 
     scene = case.load()
-    renderer = Renderer(scene)
+    renderer = GpuRenderer(scene)
     target = RenderTarget(scene.render.width, scene.render.height)
     try:
         camera = FlyCamera.from_scene(scene.camera)

@@ -1,15 +1,15 @@
 """Long runs: memory (RSS and live GL objects) stays flat and frames do not slow down.
 
-    python -m tests.soak --frames 10000              # headless, one Renderer and RenderTarget reused
+    python -m tests.soak --frames 10000              # headless, one GpuRenderer and RenderTarget reused
     python -m tests.soak --window-seconds 120        # `python main.py` under a private Xvfb
 
 Not part of the default pytest run (tests/test_soak_short.py runs a 300-frame version).
 
-Headless: frames are drawn the way the window draws them (`Renderer.draw` into one reused
+Headless: frames are drawn the way the window draws them (`GpuRenderer.draw` into one reused
 `RenderTarget`; the camera sways and the lights orbit with a period of 100 frames, so every tenth
 of the run sees the same), each finished with glFinish so its time is real; every
 `--resize-every` frames the target is recreated at another size and back, as a window resize
-does, and one `Renderer.render` makes and deletes a target of its own. Sampled at intervals: RSS
+does, and one `GpuRenderer.render` makes and deletes a target of its own. Sampled at intervals: RSS
 (VmRSS of /proc/self/status), live GL objects counted two ways (glGen*/glCreate* minus
 glDelete* calls, and the driver's own glIs* answers over the ids handed out), and whether the
 image is finite; between blocks of frames, how much CPU other processes took (/proc/stat).
@@ -101,7 +101,7 @@ class GLCounter:
     """Counts GL objects made and deleted by wrapping OpenGL.GL's glGen*/glCreate*/glDelete* in place.
 
     The raytracer calls these through the module (`GL.glGenTextures`), so wrapping the module
-    attributes sees every call; install() before the first Renderer is made.
+    attributes sees every call; install() before the first GpuRenderer is made.
     """
 
     def __init__(self) -> None:
@@ -254,7 +254,7 @@ def _tenths(values: list[float], q: float) -> list[float]:
 def soak_headless(frames: int, width: int = 64, height: int = 48, scene_path: str | Path | None = None,
                   samples: int = 20, resize_every: int = 1000, warmup: int = 100,
                   period: int = 100) -> HeadlessReport:  # fmt: skip
-    """Draw `frames` frames with one Renderer; needs a current GL context (see main()).
+    """Draw `frames` frames with one GpuRenderer; needs a current GL context (see main()).
 
     The camera sways and the lights orbit with a period of `period` frames, so that every tenth
     of the run (a whole number of periods) costs the same if nothing degrades: what a frame
@@ -264,14 +264,15 @@ def soak_headless(frames: int, width: int = 64, height: int = 48, scene_path: st
     from OpenGL import GL
 
     from raytracer.camera import FlyCamera
-    from raytracer.renderer import Renderer, RenderTarget
+    from raytracer.gl_objects import RenderTarget
+    from raytracer.renderer import GpuRenderer
     from raytracer.scene_loader import load_scene
 
     scene = load_scene(scene_path or ROOT / "scenes" / "default.toml")
     counter = GLCounter().install()
     renderer = target = None
     try:
-        renderer = Renderer(scene)
+        renderer = GpuRenderer(scene)
         camera = FlyCamera.from_scene(scene.camera)
         yaw0, pitch0 = camera.yaw, camera.pitch
         period = max(1, min(period, frames // 10))
@@ -301,7 +302,7 @@ def soak_headless(frames: int, width: int = 64, height: int = 48, scene_path: st
             if resize_every and i and i % resize_every == 0:
                 # A resize there and back, as Application._target_for does it (the timed frames all
                 # stay at the first size: a frame's cost depends on its pixel count), and one
-                # Renderer.render, the headless path, with a target of its own.
+                # GpuRenderer.render, the headless path, with a target of its own.
                 for size in (sizes[1], sizes[0]):
                     target.delete()
                     target = RenderTarget(*size)

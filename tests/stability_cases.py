@@ -157,9 +157,10 @@ def guard_band(ids: np.ndarray) -> np.ndarray:
 def gpu_render(scene: Scene, view: str = "shaded", naive: bool = False, rebase: bool = True) -> np.ndarray:
     """(H, W, 4) float32 from the shader in the current GL context: RGB and the view's alpha."""
     from raytracer.camera import FlyCamera
-    from raytracer.renderer import Renderer, RenderTarget
+    from raytracer.gl_objects import RenderTarget
+    from raytracer.renderer import GpuRenderer
 
-    r = Renderer(scene, naive_intersect=naive, rebase=rebase, view=view)
+    r = GpuRenderer(scene, naive_intersect=naive, rebase=rebase, view=view)
     target = RenderTarget(scene.render.width, scene.render.height)
     try:
         r.draw(FlyCamera.from_scene(scene.camera), scene.lights_at(0.0), target)

@@ -39,7 +39,8 @@ def test_every_sphere_is_in_exactly_one_leaf_whose_box_contains_it(n):
 @pytest.mark.gl
 def test_bvh_path_equals_the_array_path(gl):
     from raytracer.camera import FlyCamera
-    from raytracer.renderer import FullscreenQuad, RayTracer, RenderTarget
+    from raytracer.gl_objects import FullscreenQuad, RenderTarget
+    from raytracer.renderer import TracerProgram
     from raytracer.shader_source import ShaderConfig
 
     scene = bs.with_size(bs.sphere_grid(48), 160, 100)
@@ -47,7 +48,7 @@ def test_bvh_path_equals_the_array_path(gl):
     assert config.bvh
     quad, images = FullscreenQuad(), []
     for cfg in (config, replace(config, bvh=False)):
-        tracer, target = RayTracer(scene, cfg, quad), RenderTarget(160, 100)
+        tracer, target = TracerProgram(scene, cfg, quad), RenderTarget(160, 100)
         tracer.draw(FlyCamera.from_scene(scene.camera), scene.lights_at(0.0), target)
         images.append(target.read())
         target.delete()

@@ -73,7 +73,9 @@ def test_camera_flags_override_the_scene_camera_exactly(tmp_path, scene):
 @pytest.mark.gl
 def test_progressive_samples_as_the_window_does(gl, tmp_path, scene):
     from raytracer.camera import FlyCamera
-    from raytracer.renderer import Renderer, RenderTarget, Sampling
+    from raytracer.gl_objects import RenderTarget
+    from raytracer.renderer import GpuRenderer
+    from raytracer.sampling import Sampling
     from raytracer.scene_loader import load_scene
 
     out, one, plain = tmp_path / "p.npy", tmp_path / "one.npy", tmp_path / "plain.npy"
@@ -83,7 +85,7 @@ def test_progressive_samples_as_the_window_does(gl, tmp_path, scene):
     assert run("--scene", str(scene), "--output", str(plain)).returncode == 0
     assert np.array_equal(np.load(one), np.load(plain)), "sample 0 alone is the unjittered image"
     s = load_scene(scene)
-    renderer, target = Renderer(s), RenderTarget(48, 32)
+    renderer, target = GpuRenderer(s), RenderTarget(48, 32)
     try:
         for i in range(4):  # Application.draw_frame's scheme
             renderer.draw(FlyCamera.from_scene(s.camera), s.lights_at(0.0), target, Sampling(i, 7, jitter=i > 0))

@@ -49,9 +49,9 @@ def test_fuzzed_scenes_render_finite_through_the_bvh(render_gpu, doc):
 
 @pytest.fixture
 def general_renderer(gl):
-    from raytracer.renderer import Renderer
+    from raytracer.renderer import GpuRenderer
 
-    r = Renderer(parse_scene({}), general=True)
+    r = GpuRenderer(parse_scene({}), general=True)
     yield r
     r.delete()
 

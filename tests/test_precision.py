@@ -22,12 +22,12 @@ pytestmark = pytest.mark.gl
 )  # fmt: skip
 def test_double_shader_matches_the_float64_reference(gl, name, scene):
     from raytracer.camera import FlyCamera
-    from raytracer.renderer import Renderer
+    from raytracer.renderer import GpuRenderer
 
     ref = reference.render_reference(scene)
     images = {}
     for double in (False, True):
-        r = Renderer(scene, double=double, prune=False)
+        r = GpuRenderer(scene, double=double, prune=False)
         try:
             images[double] = r.render(FlyCamera.from_scene(scene.camera), scene.lights_at(0.0),
                                       scene.render.width, scene.render.height)  # fmt: skip
@@ -40,12 +40,12 @@ def test_double_shader_matches_the_float64_reference(gl, name, scene):
 
 @pytest.mark.parametrize("general", [False, True], ids=["specialised", "general"])
 def test_double_variant_compiles_for_every_view(gl, general):
-    from raytracer.renderer import Renderer
+    from raytracer.renderer import GpuRenderer
 
-    r = Renderer(bs.full_featured(), double=True, general=general)
+    r = GpuRenderer(bs.full_featured(), double=True, general=general)
     try:
         for view in VIEWS:
             r.set_view(view)
-            assert r.tracer.config.double
+            assert r.active.config.double
     finally:
         r.delete()

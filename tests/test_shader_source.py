@@ -53,11 +53,11 @@ def test_compile_error_names_the_glsl_file_line(gl, tmp_path):
 @pytest.mark.gl
 @pytest.mark.parametrize("general", [False, True], ids=["specialised", "general"])
 def test_default_scene_finds_every_uniform(gl, general, capsys):
-    from raytracer.renderer import Renderer
+    from raytracer.renderer import GpuRenderer
 
-    r = Renderer(load_scene(ROOT / "scenes" / "default.toml"), general=general)
+    r = GpuRenderer(load_scene(ROOT / "scenes" / "default.toml"), general=general)
     try:
-        assert r.tracer.uniforms.missing == []
+        assert r.active.uniforms.missing == []
     finally:
         r.delete()
     assert "not active" not in capsys.readouterr().err

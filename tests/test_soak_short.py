@@ -51,4 +51,4 @@ def test_the_soak_cleans_up_after_itself(gl):
         soak_headless(20, 16, 12, samples=2, resize_every=5, warmup=2)
     finally:
         counter.uninstall()
-    assert counter.live() == dict.fromkeys(KINDS, 0), "Renderer.delete and RenderTarget.delete free everything"
+    assert counter.live() == dict.fromkeys(KINDS, 0), "GpuRenderer.delete and RenderTarget.delete free everything"

@@ -34,18 +34,18 @@ def test_specialised_equals_general(render_gpu, kind):
 def test_unused_features_are_compiled_out(gl, kind, absent, general_has):
     from OpenGL import GL
 
-    from raytracer.renderer import Renderer
+    from raytracer.renderer import GpuRenderer
 
-    r = Renderer(bs.reduced(kind))
+    r = GpuRenderer(bs.reduced(kind))
     try:
         for name in absent:
-            assert GL.glGetUniformLocation(r.tracer.program, name) == -1, f"{name} still in the {kind} shader"
+            assert GL.glGetUniformLocation(r.active.program, name) == -1, f"{name} still in the {kind} shader"
     finally:
         r.delete()
-    general = Renderer(bs.reduced(kind), general=True)  # spheres in the BVH's buffers: uSphereMaterial
+    general = GpuRenderer(bs.reduced(kind), general=True)  # spheres in the BVH's buffers: uSphereMaterial
     try:
         for name in general_has:
-            assert GL.glGetUniformLocation(general.tracer.program, name) >= 0, f"{name} missing in the general shader"
+            assert GL.glGetUniformLocation(general.active.program, name) >= 0, f"{name} missing in the general shader"
     finally:
         general.delete()
 
@@ -76,7 +76,8 @@ def test_thirty_one_glass_spheres_use_the_whole_mask(render_gpu):
     spheres the BVH path is the default, so the array path is compiled explicitly (as the float64
     variant does)."""
     from raytracer.camera import FlyCamera
-    from raytracer.renderer import FullscreenQuad, RayTracer, RenderTarget
+    from raytracer.gl_objects import FullscreenQuad, RenderTarget
+    from raytracer.renderer import TracerProgram
 
     grid = bs.sphere_grid(32)
     glass = replace(grid, spheres=tuple(replace(o, transparency=0.9) for o in grid.spheres))
@@ -85,7 +86,7 @@ def test_thirty_one_glass_spheres_use_the_whole_mask(render_gpu):
     config = replace(ShaderConfig.for_scene(scene), bvh=False)
     assert config.defines()["KNOWN_GLASS"] == 1 and config.defines()["GLASS_MASK"] == 2**31 - 1
     quad, target = FullscreenQuad(), RenderTarget(96, 64)
-    tracer = RayTracer(scene, config, quad)
+    tracer = TracerProgram(scene, config, quad)
     try:
         tracer.draw(FlyCamera.from_scene(scene.camera), scene.lights_at(0.0), target)
         arrays = target.read()
@@ -104,7 +105,7 @@ def test_programs_compile_once_per_feature_set(gl, monkeypatch):
     real_link = renderer_module.link_program
     monkeypatch.setattr(renderer_module, "link_program", lambda *a: links.append(1) or real_link(*a))
     full, no_glass = bs.with_size(bs.reduced("full"), 32, 24), bs.with_size(bs.reduced("no glass"), 32, 24)
-    r = renderer_module.Renderer(full)
+    r = renderer_module.GpuRenderer(full)
     try:
         cam = FlyCamera.from_scene(full.camera)
         for _ in range(3):
