@@ -270,7 +270,7 @@ def _folders(args: argparse.Namespace) -> tuple[Path, Path | None]:
 
 
 def _app_options(args: argparse.Namespace, folders, view: str, seed: int, max_samples: int | None, headless: bool):
-    from .app import MAX_SAMPLES, AppOptions  # imports OpenGL: only after load_gl()
+    from .app import MAX_SAMPLES, AppOptions
 
     return AppOptions(
         max_samples=max_samples or MAX_SAMPLES, seed=seed, view=view, screenshot_dir=folders[0],
@@ -327,13 +327,13 @@ def replay_headless(args: argparse.Namespace, scene) -> None:
             if video is not None:
                 from .video import VideoWriter
 
-                options.video = VideoWriter(*video)
+                app.output.video = VideoWriter(*video)
             app.run(max_frames=args.frames)
-            if options.video is not None:
-                options.video.finish()
+            if app.output.video is not None:
+                app.output.video.finish()
         finally:
-            if options.video is not None:
-                options.video.abort()  # after finish() a no-op; otherwise no partial file stays
+            if app.output.video is not None:
+                app.output.video.abort()  # after finish() a no-op; otherwise no partial file stays
             app.close()
 
 

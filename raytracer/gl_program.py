@@ -6,11 +6,7 @@ import sys
 
 from OpenGL import GL
 
-from .shader_source import Source
-
-
-class ShaderCompileError(Exception):
-    """A shader failed to compile or link; the message carries the mapped driver log."""
+from .shader_source import ShaderCompileError, Source
 
 
 def _compile(kind: int, source: Source) -> int:

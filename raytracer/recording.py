@@ -43,6 +43,38 @@ class Frame:
     present_size: tuple[int, int] | None  # None: nowhere (headless)
 
 
+class StateLog:
+    """--log-state: one JSON line per frame (time, camera, fps, sizes, samples, view, ...) to `file`."""
+
+    def __init__(self, file: TextIO) -> None:
+        self.file = file
+
+    def write(self, app: Any, frame: Frame) -> None:
+        cam, progressive = app.camera, app.progressive
+        line = {
+            "time": app.clock,
+            "position": [float(c) for c in cam.position],
+            "yaw": cam.yaw,
+            "pitch": cam.pitch,
+            "fps": round(1.0 / frame.dt, 1) if frame.dt > 0 else None,
+            "frame": app.frame_index,
+            "dt": frame.dt,
+            "size": list(frame.size),
+            "render_size": list(app.render_size),
+            "samples": progressive.samples,
+            "view": app.view,
+            "light_time": app.light_time,
+            "paused": app.paused,
+            "speed": app.move_speed,
+            "captured": app.window.mouse_captured,
+            "held": sorted(app.input.held),
+            "nonfinite": app.nan.total,
+            "nan_checks": app.nan.checks,
+        }
+        self.file.write(json.dumps(line) + "\n")
+        self.file.flush()
+
+
 class LiveFrames:
     """Frames as the window delivers them: events polled, dt from the window clock, framebuffer size."""
 
@@ -173,8 +205,12 @@ def read_record(path: str | Path) -> Record:
         fail(1, "'time' must be a finite number")
     if "view" in header and header["view"] not in VIEWS:
         fail(1, f"'view' must be one of {', '.join(VIEWS)}")
-    for key, lo, hi in (("seed", 0, 2**32 - 1), ("max_samples", 1, 1 << 16), ("width", 1, MAX_SIZE),
-                        ("height", 1, MAX_SIZE)):  # fmt: skip
+    for key, lo, hi in (
+        ("seed", 0, 2**32 - 1),
+        ("max_samples", 1, 1 << 16),
+        ("width", 1, MAX_SIZE),
+        ("height", 1, MAX_SIZE),
+    ):
         v = header.get(key, lo)
         if not (isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi):
             fail(1, f"'{key}' must be an integer in [{lo}, {hi}]")

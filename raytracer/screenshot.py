@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -45,11 +46,24 @@ def headless_argv(flags: tuple[str, ...] | list[str], state: dict[str, Any], out
     x, y, z = (repr(float(c)) for c in state["position"])
     return [
         *flags,
-        f"--camera-position={x},{y},{z}", f"--yaw={float(state['yaw'])!r}", f"--pitch={float(state['pitch'])!r}",
-        f"--time={float(state['light_time'])!r}", "--width", str(state["width"]), "--height", str(state["height"]),
-        "--view", state["view"], "--spp", str(state["samples"]), "--seed", str(state["seed"]), "--progressive",
-        "--output", output,
-    ]  # fmt: skip
+        f"--camera-position={x},{y},{z}",
+        f"--yaw={float(state['yaw'])!r}",
+        f"--pitch={float(state['pitch'])!r}",
+        f"--time={float(state['light_time'])!r}",
+        "--width",
+        str(state["width"]),
+        "--height",
+        str(state["height"]),
+        "--view",
+        state["view"],
+        "--spp",
+        str(state["samples"]),
+        "--seed",
+        str(state["seed"]),
+        "--progressive",
+        "--output",
+        output,
+    ]
 
 
 def save(folder: Path, image: np.ndarray, state: dict[str, Any], flags: tuple[str, ...] = ()) -> Path:
@@ -60,3 +74,48 @@ def save(folder: Path, image: np.ndarray, state: dict[str, Any], flags: tuple[st
     write_atomic(path.with_suffix(".json"), (json.dumps(sidecar, indent=1) + "\n").encode(), "screenshot")
     write_image(path, image)
     return path
+
+
+class FrameOutput:
+    """What leaves the application as images: F12 screenshots into `screenshot_dir`, and every
+    `every`-th frame as output_dir/frame-NNNNNN.png and into `video` (a video.VideoWriter)."""
+
+    def __init__(
+        self,
+        screenshot_dir: Path = Path("."),
+        headless_flags: tuple[str, ...] = (),
+        output_dir: Path | None = None,
+        video: Any = None,
+        every: int = 1,
+    ) -> None:
+        self.screenshot_dir = screenshot_dir
+        self.headless_flags = headless_flags
+        self.output_dir = output_dir
+        self.video = video
+        self.every = every
+        self.screenshot_wanted = False  # F12 was pressed: taken once this frame is drawn
+        self.screenshots: list[Path] = []
+
+    def request_screenshot(self) -> None:
+        self.screenshot_wanted = True
+
+    def take_screenshot(self, image: np.ndarray, state: dict[str, Any]) -> None:
+        """Save the requested screenshot; a failure is reported on stderr and the window goes on."""
+        self.screenshot_wanted = False
+        try:
+            path = save(self.screenshot_dir, image, state, self.headless_flags)
+        except UserError as e:
+            print(f"error: {one_line(str(e))}", file=sys.stderr, flush=True)
+        else:
+            self.screenshots.append(path)
+            print(f"saved {path}", file=sys.stderr, flush=True)
+
+    def writes(self, frame_index: int) -> bool:
+        """Whether frame `frame_index` goes to the output folder or the video."""
+        return (self.output_dir is not None or self.video is not None) and frame_index % self.every == 0
+
+    def write(self, image: np.ndarray, frame_index: int) -> None:
+        if self.output_dir is not None:
+            write_image(self.output_dir / f"frame-{frame_index:06d}.png", image)
+        if self.video is not None:
+            self.video.write(image)

@@ -13,6 +13,11 @@ from pathlib import Path
 
 from .resources import SHADER_DIR  # inside the package when installed, beside it in a checkout
 
+
+class ShaderCompileError(Exception):
+    """A shader failed to compile or link; the message carries the mapped driver log."""
+
+
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
 _MESA_LOCATION = re.compile(r"^(\d+):(\d+)\((\d+)\)")  # source:line(column)
 _NVIDIA_LOCATION = re.compile(r"^(\d+)\((\d+)\)")  # source(line)

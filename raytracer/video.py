@@ -4,7 +4,7 @@ The frames are exactly those `--output-dir` would write (every `--every`-th draw
 to 8-bit sRGB by image_io.to_srgb8), piped to the ffmpeg binary that the imageio-ffmpeg wheel
 ships.  Even sizes are encoded as yuv420p, which every player plays; an odd width or height
 cannot be 4:2:0 subsampled, so it is encoded as yuv444p (H.264 High 4:4:4) at its exact size.
-A frame that was traced at reduced resolution while the camera moved (app.py, the motion frame
+A frame that was traced at reduced resolution while the camera moved (progressive.py, the motion frame
 budget) is scaled up to the frame size as the window shows it: bilinear, as GL_LINEAR samples the
 target in present.frag.  The video is written to a temporary file beside the target and renamed at the end: a failed or
 interrupted replay leaves no partial file (and never damages an earlier video of that name).

@@ -9,13 +9,13 @@ import json
 import numpy as np
 import pytest
 
-from raytracer.app import Application, AppOptions, FrameClock
+from raytracer.app import Application, AppOptions
 from raytracer.errors import UserError
-from raytracer.gl_program import ShaderCompileError
-from raytracer.input_map import MOUSE_SENSITIVITY, MOVE_SPEED
-from raytracer.recording import Frame, NullWindow, Recorder, ReplayFrames, read_record
+from raytracer.input_map import MOUSE_SENSITIVITY, MOVE_SPEED, InputState
+from raytracer.recording import Frame, LiveFrames, NullWindow, Recorder, ReplayFrames, read_record
 from raytracer.scene_loader import parse_scene
-from raytracer.window import InputState
+from raytracer.shader_source import ShaderCompileError
+from raytracer.title_status import FrameClock
 
 
 class FakeWindow:
@@ -61,6 +61,9 @@ class FakeWindow:
     def toggle_fullscreen(self):
         self.fullscreen_toggles += 1
 
+    def close(self):
+        pass
+
 
 class FakeRenderer:
     def __init__(self, scene=None, view="shaded", broken_views=()):
@@ -78,6 +81,9 @@ class FakeRenderer:
 
     def present(self, target, width, height):
         self.presents += 1
+
+    def new_target(self, width, height):
+        return FakeTarget(width, height)
 
     def set_view(self, view):
         self.view = view
@@ -108,10 +114,7 @@ class FakeTarget:
 
 
 @pytest.fixture
-def app(monkeypatch):
-    import raytracer.app as app_module
-
-    monkeypatch.setattr(app_module, "RenderTarget", FakeTarget)
+def app():
     scene = parse_scene({"camera": {"position": [0, 1, 5]}, "light": [{"position": [1, 2, 3], "orbit_speed": 90}]})
 
     def make(sizes=((64, 32),) * 3):
@@ -185,7 +188,7 @@ def test_progressive_refinement_accumulates_while_still_and_restarts_on_change(a
     a.draw_frame(64, 32, 0.0)
     a.draw_frame(80, 32, 0.0)  # a resize restarts too
     assert [s.index for s in a.renderer.samplings[3:]] == [0, 1, 0]
-    assert a.samples == 1
+    assert a.progressive.samples == 1
 
 
 def test_orbiting_lights_restart_the_mean_every_frame(app):
@@ -199,16 +202,18 @@ def test_orbiting_lights_restart_the_mean_every_frame(app):
 
 
 def still_scene(**extra):
-    return parse_scene({"camera": {"position": [0, 1, 5]}, "sphere": [{"position": [0, 1, 0], "radius": 1.0}],
-                        "light": [{"position": [1, 2, 3], "orbit_speed": 90}], **extra})  # fmt: skip
+    return parse_scene(
+        {
+            "camera": {"position": [0, 1, 5]},
+            "sphere": [{"position": [0, 1, 0], "radius": 1.0}],
+            "light": [{"position": [1, 2, 3], "orbit_speed": 90}],
+            **extra,
+        }
+    )
 
 
 @pytest.fixture
-def make_app(monkeypatch, tmp_path):
-    import raytracer.app as app_module
-
-    monkeypatch.setattr(app_module, "RenderTarget", FakeTarget)
-
+def make_app(tmp_path):
     def make(scene=None, **options):
         scene = scene or still_scene()
         opts = AppOptions(screenshot_dir=tmp_path, **options)
@@ -298,7 +303,9 @@ def test_fullscreen_and_help_keys(make_app, capsys):
 def test_title_shows_view_pause_and_speed(make_app):
     a = make_app()
     a.view, a.paused, a.speed_level = "id", True, -1
-    assert a._decorate("Raytracer - 1.0 ms/frame (1000 fps) - 1 sample") == (
+    a.title.line = "Raytracer - 1.0 ms/frame (1000 fps) - 1 sample"
+    a._show_title()
+    assert a.window.titles[-1] == (
         "Raytracer - 1.0 ms/frame (1000 fps) - 1 sample - view id - lights paused - speed x0.5"
     )
 
@@ -319,7 +326,7 @@ def test_f12_writes_numbered_screenshots_with_a_sidecar_and_never_overwrites(mak
     press(a, "screenshot", "screenshot")  # twice in one frame: one image
     a.step(Frame(0.25, (8, 4), (8, 4)))
     assert (tmp_path / "screenshot-0001.png").read_bytes() == b"someone else's"
-    assert a.screenshots == [tmp_path / "screenshot-0002.png"]
+    assert a.output.screenshots == [tmp_path / "screenshot-0002.png"]
     png = np.asarray(Image.open(tmp_path / "screenshot-0002.png"))
     assert png.shape == (4, 8, 3) and (png == 255).all(), "the fake target holds 2.0 after sample 2"
     side = json.loads((tmp_path / "screenshot-0002.json").read_text())
@@ -331,7 +338,7 @@ def test_f12_writes_numbered_screenshots_with_a_sidecar_and_never_overwrites(mak
     assert args.scene == "/s.toml" and args.output.endswith("screenshot-0002-headless.png")
     press(a, "screenshot")
     a.step(Frame(0.25, (8, 4), (8, 4)))
-    assert a.screenshots[-1].name == "screenshot-0003.png"
+    assert a.output.screenshots[-1].name == "screenshot-0003.png"
     assert not list(tmp_path.glob(".*tmp")), "no temporary file is left"
 
 
@@ -342,12 +349,12 @@ def test_nonfinite_pixels_are_counted_once_a_second_and_reported(make_app, capsy
     a = make_app()
     for _ in range(25):
         a.step(Frame(0.1, (8, 4), (8, 4)))
-    assert a.nan_checks == 3 and a.nonfinite == 0, "frames 0, 10 and 20: once per second"
-    assert a.target.reads == 3
-    a.target.value = None  # the shader starts producing NaN
+    assert a.nan.checks == 3 and a.nan.total == 0, "frames 0, 10 and 20: once per second"
+    assert a.progressive.target.reads == 3
+    a.progressive.target.value = None  # the shader starts producing NaN
     for _ in range(10):
         a.step(Frame(0.1, (8, 4), (8, 4)))
-    assert a.nonfinite == 32 and "32 pixels are NaN or Inf" in capsys.readouterr().err
+    assert a.nan.total == 32 and "32 pixels are NaN or Inf" in capsys.readouterr().err
 
 
 # ---- hot reload -------------------------------------------------------------------------------
@@ -394,7 +401,7 @@ def test_scene_reload_keeps_the_last_good_scene_on_a_broken_edit(make_app, tmp_p
     assert a.scene is last_good and a.renderer.scene is last_good, "the renderer is back on the good scene"
     edit(good.replace("[0, 1, 5]", "[0, 2, 9]"))
     assert a.scene.camera.position == (0.0, 2.0, 9.0) and a.camera.position.tolist() == [0.0, 2.0, 9.0]
-    assert not a.errors and "error" not in a.window.titles[-1]
+    assert not a.title.errors and "error" not in a.window.titles[-1]
 
 
 def test_shader_reload_swaps_in_a_new_renderer_or_keeps_the_old_one(make_app, tmp_path, capsys):
@@ -434,7 +441,7 @@ def test_shader_reload_swaps_in_a_new_renderer_or_keeps_the_old_one(make_app, tm
     a.step(Frame(0.3, (8, 4), (8, 4)))
     assert a.renderer is made[0] and first.deleted and made[0].view == "normals"
     assert made[0].presents >= 1, "present.frag is compiled at reload, not mid-frame"
-    assert not a.errors and a.samples == 1, "a new program restarts the mean"
+    assert not a.title.errors and a.progressive.samples == 1, "a new program restarts the mean"
 
 
 # ---- record and replay, --log-state -----------------------------------------------------------
@@ -473,8 +480,20 @@ class ScriptedFrames:
 
 def flight_script(n=300, seed=1):
     rng = np.random.default_rng(seed)
-    actions = ["forward", "back", "left", "right", "up", "down", "faster", "slower", "pause", "view:normals",
-               "view:shaded", "reset"]  # fmt: skip
+    actions = [
+        "forward",
+        "back",
+        "left",
+        "right",
+        "up",
+        "down",
+        "faster",
+        "slower",
+        "pause",
+        "view:normals",
+        "view:shaded",
+        "reset",
+    ]
     script = []
     for i in range(n):
         events = []
@@ -495,10 +514,7 @@ def flight_script(n=300, seed=1):
     return script
 
 
-def test_replay_reproduces_every_camera_state_bit_for_bit(monkeypatch, tmp_path):
-    import raytracer.app as app_module
-
-    monkeypatch.setattr(app_module, "RenderTarget", FakeTarget)
+def test_replay_reproduces_every_camera_state_bit_for_bit(tmp_path):
     scene = still_scene()
     live_log, record_file = io.StringIO(), io.StringIO()
     window = FakeWindow([])
@@ -506,8 +522,14 @@ def test_replay_reproduces_every_camera_state_bit_for_bit(monkeypatch, tmp_path)
     window.should_close = lambda: window.closed
     header = {"scene": "s.toml", "time": 0.5, "view": "shaded", "seed": 0, "max_samples": 8, "width": 16, "height": 8}
     frames = Recorder(ScriptedFrames(window, flight_script()), window.input, record_file, header)
-    live = Application(scene, window, FakeRenderer(scene), start_time=0.5, frames=frames,
-                       options=AppOptions(max_samples=8, log_state=live_log, screenshot_dir=tmp_path))  # fmt: skip
+    live = Application(
+        scene,
+        window,
+        FakeRenderer(scene),
+        start_time=0.5,
+        frames=frames,
+        options=AppOptions(max_samples=8, log_state=live_log, screenshot_dir=tmp_path),
+    )
     live.run()
     path = tmp_path / "flight.jsonl"
     path.write_text(record_file.getvalue())
@@ -516,9 +538,14 @@ def test_replay_reproduces_every_camera_state_bit_for_bit(monkeypatch, tmp_path)
     assert len(record.frames) == live.frame_index
     replay_log = io.StringIO()
     replay_frames = ReplayFrames(record)
-    replay = Application(scene, NullWindow(replay_frames.input), FakeRenderer(scene), start_time=0.5,
-                         frames=replay_frames, options=AppOptions(max_samples=8, log_state=replay_log,
-                                                                  present=False, screenshot_dir=tmp_path))  # fmt: skip
+    replay = Application(
+        scene,
+        NullWindow(replay_frames.input),
+        FakeRenderer(scene),
+        start_time=0.5,
+        frames=replay_frames,
+        options=AppOptions(max_samples=8, log_state=replay_log, present=False, screenshot_dir=tmp_path),
+    )
     replay.run()
     a, b = live_log.getvalue().splitlines(), replay_log.getvalue().splitlines()
     assert len(a) == len(b) == 302, "both end at the recorded Esc Esc"
@@ -548,13 +575,17 @@ def test_log_state_line(make_app):
     [
         (['{"format": "other"}'], ":1: --replay: not a recording"),
         (['{"format": "raytracer-record", "version": 1}', '{"dt": -1}'], ":2: --replay: 'dt'"),
-        (['{"format": "raytracer-record", "version": 1}', '{"dt": 0}', '{"dt": 0.1, "events": [["press", "fly"]]}'],
-         ":3: --replay: 'press' needs one known action name"),
-        (['{"format": "raytracer-record", "version": 1}', '{"dt": 0.1, "events": [["resize", 1, -1]]}'],
-         ":2: --replay: 'resize'"),
+        (
+            ['{"format": "raytracer-record", "version": 1}', '{"dt": 0}', '{"dt": 0.1, "events": [["press", "fly"]]}'],
+            ":3: --replay: 'press' needs one known action name",
+        ),
+        (
+            ['{"format": "raytracer-record", "version": 1}', '{"dt": 0.1, "events": [["resize", 1, -1]]}'],
+            ":2: --replay: 'resize'",
+        ),
         (['{"format": "raytracer-record", "version": 1}', "[1"], ":2: --replay: not a JSON line"),
     ],
-)  # fmt: skip
+)
 def test_bad_records_are_one_line_errors_naming_the_line(tmp_path, lines, needle):
     path = tmp_path / "r.jsonl"
     path.write_text("\n".join(lines) + "\n")
@@ -584,19 +615,19 @@ def test_moving_views_render_at_reduced_resolution_and_still_ones_in_full(app):
 
     a = app()
     a.scene = a.scene.__class__(**{**a.scene.__dict__, "lights": ()})
-    a.options.motion_frame_ms = MOTION_FRAME_MS
+    a.progressive.motion_frame_ms = MOTION_FRAME_MS
     a.window.sizes = [(640, 400)] * 6
     a.run(max_frames=1)  # the first frame is full size and tells what a full frame costs
-    a._adapt_motion_scale(0.2)  # 200 ms at full size: a moving frame needs 1/3 of the size for 25 ms
-    assert a.motion_scale == 3
+    a.progressive.adapt(0.2)  # 200 ms at full size: a moving frame needs 1/3 of the size for 25 ms
+    assert a.progressive.scale == 3
     a.camera.move(0.5, 0.0, 0.0)
     a.draw_frame(640, 400, 0.0)
     assert a.renderer.draws[-1][:2] == (213, 133)
     a.draw_frame(640, 400, 0.0)  # still again: full size, accumulation restarts at sample 0
     assert a.renderer.draws[-1][:2] == (640, 400) and a.renderer.samplings[-1].index == 0
-    a._last_scale = 3
-    a._adapt_motion_scale(0.01)  # a cheap 1/3-size frame: 90 ms at full size -> 1/2
-    assert a.motion_scale == 2
+    a.progressive.last_scale = 3
+    a.progressive.adapt(0.01)  # a cheap 1/3-size frame: 90 ms at full size -> 1/2
+    assert a.progressive.scale == 2
 
 
 def test_log_state_and_title_name_the_reduced_render_size_while_moving(make_app):
@@ -612,4 +643,40 @@ def test_log_state_and_title_name_the_reduced_render_size_while_moving(make_app)
     assert full["size"] == full["render_size"] == [640, 400]
     assert moving["size"] == [640, 400] and moving["render_size"] == [213, 133]
     assert minimised["render_size"] == [0, 0]
-    assert "moving: drawn at 213x133" in a._decorate("Raytracer")
+    a._show_title()
+    assert "moving: drawn at 213x133" in a.window.titles[-1]
+
+
+# ---- interfaces -------------------------------------------------------------------------------
+
+
+def _methods(protocol) -> list[str]:
+    return [name for name, value in vars(protocol).items() if callable(value) and not name.startswith("_")]
+
+
+def test_the_window_the_headless_window_and_the_fake_share_one_interface():
+    from raytracer.protocols import WindowLike
+    from raytracer.window import Window
+
+    assert isinstance(NullWindow(), WindowLike) and isinstance(FakeWindow([]), WindowLike)
+    assert all(callable(getattr(Window, name, None)) for name in _methods(WindowLike))
+
+
+def test_the_three_frame_sources_share_one_interface(tmp_path):
+    from raytracer.protocols import FrameSource
+
+    path = tmp_path / "r.jsonl"
+    path.write_text('{"format": "raytracer-record", "version": 1}\n{"dt": 0.1}\n')
+    window = FakeWindow([(8, 4)])
+    live = LiveFrames(window)
+    sources = [live, Recorder(live, window.input, io.StringIO(), {}), ReplayFrames(read_record(path))]
+    assert all(isinstance(s, FrameSource) for s in sources)
+
+
+def test_the_application_imports_no_opengl_and_no_glfw():
+    import subprocess
+    import sys
+
+    code = "import sys, raytracer.app; print(sorted({m.split('.')[0] for m in sys.modules} & {'OpenGL', 'glfw'}))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
