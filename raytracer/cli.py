@@ -18,16 +18,16 @@ import dataclasses
 import math
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import GLEnvironmentError, UserError, one_line, report
+from .errors import GLEnvironmentError, UserError, gl_failure, one_line, report
 from .gl_backends import CHOICES as GL_BACKENDS
-from .resources import DEFAULT_SCENE
 from .input_map import help_text
+from .resources import DEFAULT_SCENE
 from .scene_loader import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS
 from .shader_source import VIEWS
 from .video import parse_fps
-
 
 
 class _Parser(argparse.ArgumentParser):
@@ -67,6 +67,45 @@ def _vec3(text: str) -> tuple[float, float, float]:
     return tuple(_finite(p.strip()) for p in parts)  # type: ignore[return-value]
 
 
+@dataclass(frozen=True)
+class RunOptions:
+    """The parsed command line, converted once (build_parser's flags, None where not given)."""
+
+    scene: str
+    output: str | None
+    headless: bool
+    width: int | None
+    height: int | None
+    max_bounces: int | None
+    time: float | None
+    renderer: str
+    general_shader: bool
+    view: str | None
+    double: bool
+    naive_intersect: bool
+    spp: int
+    seed: int | None
+    progressive: bool
+    gl_backend: str | None
+    gpu: int | None
+    info: bool
+    camera_position: tuple[float, float, float] | None
+    yaw: float | None
+    pitch: float | None
+    frames: int | None
+    max_samples: int | None
+    motion_frame_ms: float | None
+    screenshot_dir: str | None
+    no_reload: bool
+    log_state: bool
+    record: str | None
+    replay: str | None
+    output_dir: str | None
+    every: int | None
+    video: str | None
+    fps: float | None
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="main.py",
@@ -81,102 +120,151 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--height", type=_int_in(1, MAX_PIXELS), help="image height, overrides [render] height")
     p.add_argument("--max-bounces", type=_int_in(0, MAX_BOUNCES), help="overrides [render] max_bounces")
     p.add_argument("--time", type=_finite, help="animation time in seconds for orbiting lights (default 0)")
-    p.add_argument("--renderer", choices=("gpu", "reference"), default="gpu",
-                   help="gpu: the GLSL shader (default); reference: the float64 CPU renderer")  # fmt: skip
+    p.add_argument(
+        "--renderer",
+        choices=("gpu", "reference"),
+        default="gpu",
+        help="gpu: the GLSL shader (default); reference: the float64 CPU renderer",
+    )
     p.add_argument("--general-shader", action="store_true", help="use the shader with every feature on")
-    p.add_argument("--view", choices=VIEWS,
-                   help="debug view: shaded (default), normals, id, distance, bounces, fresnel")  # fmt: skip
-    p.add_argument("--double", action="store_true",
-                   help="float64 arithmetic in the shader (GLSL 4.00 doubles; up to 256 spheres)")  # fmt: skip
-    p.add_argument("--naive-intersect", action="store_true",
-                   help="debug: the textbook ray/sphere quadratic, not the stable one (docs/stability.md)")  # fmt: skip
-    p.add_argument("--spp", type=_int_in(1, 1 << 16), default=1,
-                   help="headless: samples per pixel (jittered when > 1; docs/model.md, 'Sampling')")  # fmt: skip
+    p.add_argument(
+        "--view", choices=VIEWS, help="debug view: shaded (default), normals, id, distance, bounces, fresnel"
+    )
+    p.add_argument(
+        "--double", action="store_true", help="float64 arithmetic in the shader (GLSL 4.00 doubles; up to 256 spheres)"
+    )
+    p.add_argument(
+        "--naive-intersect",
+        action="store_true",
+        help="debug: the textbook ray/sphere quadratic, not the stable one (docs/stability.md)",
+    )
+    p.add_argument(
+        "--spp",
+        type=_int_in(1, 1 << 16),
+        default=1,
+        help="headless: samples per pixel (jittered when > 1; docs/model.md, 'Sampling')",
+    )
     p.add_argument("--seed", type=_int_in(0, 2**32 - 1), help="seed of the Monte Carlo samples (default 0)")
-    p.add_argument("--progressive", action="store_true",
-                   help="headless: sample as the window does (sample 0 through pixel centres, the rest jittered), "
-                        "so --spp N equals a window screenshot after N samples")  # fmt: skip
+    p.add_argument(
+        "--progressive",
+        action="store_true",
+        help="headless: sample as the window does (sample 0 through pixel centres, the rest jittered), "
+        "so --spp N equals a window screenshot after N samples",
+    )
     gl = p.add_argument_group("OpenGL context (docs/gpu.md)")
-    gl.add_argument("--gl-backend", choices=GL_BACKENDS,
-                    help="headless context: auto (default; egl-device, surfaceless, osmesa, glfw in that order on "
-                         "Linux, glfw elsewhere), or one of them alone; env RAYTRACER_GL_BACKEND")  # fmt: skip
-    gl.add_argument("--gpu", type=_int_in(0, 1023), metavar="N",
-                    help="render on EGL device N (the numbering --info prints; implies egl-device); "
-                         "env RAYTRACER_EGL_DEVICE")  # fmt: skip
-    gl.add_argument("--info", action="store_true",
-                    help="print one JSON object (backend, GL_VENDOR, GL_RENDERER, GL_VERSION, GLSL version, "
-                         "software rasteriser or not) and exit")  # fmt: skip
+    gl.add_argument(
+        "--gl-backend",
+        choices=GL_BACKENDS,
+        help="headless context: auto (default; egl-device, surfaceless, osmesa, glfw in that order on "
+        "Linux, glfw elsewhere), or one of them alone; env RAYTRACER_GL_BACKEND",
+    )
+    gl.add_argument(
+        "--gpu",
+        type=_int_in(0, 1023),
+        metavar="N",
+        help="render on EGL device N (the numbering --info prints; implies egl-device); env RAYTRACER_EGL_DEVICE",
+    )
+    gl.add_argument(
+        "--info",
+        action="store_true",
+        help="print one JSON object (backend, GL_VENDOR, GL_RENDERER, GL_VERSION, GLSL version, "
+        "software rasteriser or not) and exit",
+    )
     cam = p.add_argument_group("camera (overrides the scene's [camera]; the window starts there, R returns there)")
-    cam.add_argument("--camera-position", type=_vec3, metavar="X,Y,Z",
-                     help="position; write --camera-position=-1,2,3 when X is negative")  # fmt: skip
+    cam.add_argument(
+        "--camera-position",
+        type=_vec3,
+        metavar="X,Y,Z",
+        help="position; write --camera-position=-1,2,3 when X is negative",
+    )
     cam.add_argument("--yaw", type=_finite, metavar="DEG", help="yaw in degrees (-90 looks down -Z)")
     cam.add_argument("--pitch", type=_finite, metavar="DEG", help="pitch in degrees (clamped to +-89)")
     win = p.add_argument_group("window")
     win.add_argument("--frames", type=_int_in(1, 10**9), help="quit after this many frames")
-    win.add_argument("--max-samples", type=_int_in(1, 1 << 16),
-                     help="stop progressive refinement after N samples (default 4096; 1: no accumulation)")  # fmt: skip
-    win.add_argument("--motion-frame-ms", type=_finite, metavar="MS",
-                     help="while the view moves, render at reduced resolution so a frame takes about MS "
-                          "(default 25; 0: always full resolution; a replay uses the recorded value)")  # fmt: skip
+    win.add_argument(
+        "--max-samples",
+        type=_int_in(1, 1 << 16),
+        help="stop progressive refinement after N samples (default 4096; 1: no accumulation)",
+    )
+    win.add_argument(
+        "--motion-frame-ms",
+        type=_finite,
+        metavar="MS",
+        help="while the view moves, render at reduced resolution so a frame takes about MS "
+        "(default 25; 0: always full resolution; a replay uses the recorded value)",
+    )
     win.add_argument("--screenshot-dir", metavar="DIR", help="where F12 saves screenshots (default: current folder)")
-    win.add_argument("--no-reload", action="store_true",
-                     help="do not reload the scene and shaders when they change (an installed package has only "
-                          "the scene file to reload: its shaders are part of it)")  # fmt: skip
-    win.add_argument("--log-state", action="store_true",
-                     help="print one JSON line per frame to stdout: time, camera position, yaw, pitch, fps, ... "
-                          "(also with --replay)")  # fmt: skip
+    win.add_argument(
+        "--no-reload",
+        action="store_true",
+        help="do not reload the scene and shaders when they change (an installed package has only "
+        "the scene file to reload: its shaders are part of it)",
+    )
+    win.add_argument(
+        "--log-state",
+        action="store_true",
+        help="print one JSON line per frame to stdout: time, camera position, yaw, pitch, fps, ... "
+        "(also with --replay)",
+    )
     rec = p.add_argument_group("record and replay")
     rec.add_argument("--record", metavar="FILE", help="write each frame's time and input events to FILE (JSON lines)")
-    rec.add_argument("--replay", metavar="FILE",
-                     help="replay a --record FILE in the window (Esc stops), or headless (--output-dir)")  # fmt: skip
-    rec.add_argument("--output-dir", metavar="DIR",
-                     help="with --replay: render headless to DIR/frame-NNNNNN.png (N: the recorded frame)")  # fmt: skip
-    rec.add_argument("--every", type=_int_in(1, 10**9),
-                     help="with --output-dir or --video: write every N-th frame (default 1)")  # fmt: skip
-    rec.add_argument("--video", metavar="FILE.mp4",
-                     help="with --replay: render headless into an H.264 MP4 (the frames --output-dir writes)")
-    rec.add_argument("--fps", type=parse_fps,
-                     help="with --video: frames per second (default: the recorded flight's duration)")  # fmt: skip
+    rec.add_argument(
+        "--replay", metavar="FILE", help="replay a --record FILE in the window (Esc stops), or headless (--output-dir)"
+    )
+    rec.add_argument(
+        "--output-dir",
+        metavar="DIR",
+        help="with --replay: render headless to DIR/frame-NNNNNN.png (N: the recorded frame)",
+    )
+    rec.add_argument(
+        "--every", type=_int_in(1, 10**9), help="with --output-dir or --video: write every N-th frame (default 1)"
+    )
+    rec.add_argument(
+        "--video",
+        metavar="FILE.mp4",
+        help="with --replay: render headless into an H.264 MP4 (the frames --output-dir writes)",
+    )
+    rec.add_argument(
+        "--fps", type=parse_fps, help="with --video: frames per second (default: the recorded flight's duration)"
+    )
     return p
 
 
-def render_headless(args: argparse.Namespace, scene) -> None:
+def parse_options(argv: list[str] | None = None) -> RunOptions:
+    """The command line as RunOptions (argparse exits 2 with one line on a bad flag)."""
+    return RunOptions(**vars(build_parser().parse_args(argv)))
+
+
+def render_headless(opts: RunOptions, scene) -> None:
     import numpy as np
 
     from .image_io import check_output_path, write_image
 
-    check_output_path(args.output)  # fail before spending time on the render
-    if args.renderer == "reference":
+    check_output_path(opts.output)  # fail before spending time on the render
+    if opts.renderer == "reference":
         from .reference import render_reference
 
-        if args.view != "shaded" or args.naive_intersect or args.general_shader or args.double or args.progressive:
-            raise UserError("--renderer reference: --view, --naive-intersect, --double, --general-shader and "
-                            "--progressive are GPU-only")  # fmt: skip
+        if opts.view != "shaded" or opts.naive_intersect or opts.general_shader or opts.double or opts.progressive:
+            raise UserError(
+                "--renderer reference: --view, --naive-intersect, --double, --general-shader and "
+                "--progressive are GPU-only"
+            )
 
-        image = render_reference(scene, time=args.time, spp=args.spp, seed=args.seed)
+        image = render_reference(scene, time=opts.time, spp=opts.spp, seed=opts.seed)
     else:
         from .camera import FlyCamera
         from .gl_context import HeadlessContext, load_gl
 
-        load_gl(args.gl_backend, args.gpu)
-        from .gl_objects import RenderTarget
-        from .sampling import Sampling
+        load_gl(opts.gl_backend, opts.gpu)
 
-        with HeadlessContext(args.gl_backend, args.gpu) as ctx:
+        with HeadlessContext(opts.gl_backend, opts.gpu) as ctx:
             _warn_software(ctx.software_warning())
-            renderer = _make_renderer(args, scene, args.view)
+            renderer = _make_renderer(opts, scene, opts.view)
             camera = FlyCamera.from_scene(scene.camera)
-            lights, w, h = scene.lights_at(args.time), scene.render.width, scene.render.height
-            if args.progressive:  # the window's scheme: Application.draw_frame
-                target = RenderTarget(w, h)
-                for i in range(args.spp):
-                    renderer.draw(camera, lights, target, Sampling(i, args.seed, jitter=i > 0))
-                image = target.read()
-                target.delete()
-            else:
-                image = renderer.render(camera, lights, w, h, spp=args.spp, seed=args.seed)
+            lights, w, h = scene.lights_at(opts.time), scene.render.width, scene.render.height
+            image = renderer.render(camera, lights, w, h, spp=opts.spp, seed=opts.seed, progressive=opts.progressive)
             renderer.delete()
-    write_image(args.output, np.asarray(image, dtype=np.float32))
+    write_image(opts.output, np.asarray(image, dtype=np.float32))
 
 
 def _reload_targets(scene: str) -> tuple[Path | None, str | None]:
@@ -187,10 +275,14 @@ def _reload_targets(scene: str) -> tuple[Path | None, str | None]:
     if not INSTALLED:
         return SHADER_DIR, None
     if Path(scene).resolve() == DEFAULT_SCENE:
-        return None, ("note: hot reload: nothing to reload in an installed package (its shaders and default scene "
-                      "are part of it; edit them in a checkout of the source)")  # fmt: skip
-    return None, ("note: hot reload: watching the scene file only; the shaders are part of the installed package "
-                  "(edit them in a checkout of the source)")  # fmt: skip
+        return None, (
+            "note: hot reload: nothing to reload in an installed package (its shaders and default scene "
+            "are part of it; edit them in a checkout of the source)"
+        )
+    return None, (
+        "note: hot reload: watching the scene file only; the shaders are part of the installed package "
+        "(edit them in a checkout of the source)"
+    )
 
 
 def _warn_software(line: str | None) -> None:
@@ -199,42 +291,51 @@ def _warn_software(line: str | None) -> None:
         print(one_line(line), file=sys.stderr)
 
 
-def print_info(args: argparse.Namespace) -> None:
+def print_info(opts: RunOptions) -> None:
     """--info: one JSON object on stdout describing the context the chosen backend gives."""
     import json
 
     from .gl_context import HeadlessContext
 
-    with HeadlessContext(args.gl_backend, args.gpu) as ctx:
+    with HeadlessContext(opts.gl_backend, opts.gpu) as ctx:
         info = {**ctx.info(), "notes": list(ctx.notes), "hardware_listed": list(ctx.hardware_listed)}
         _warn_software(ctx.software_warning())
     print(json.dumps(info))
 
 
-def _make_renderer(args: argparse.Namespace, scene, view: str):
+def _make_renderer(opts: RunOptions, scene, view: str):
     from .renderer import GpuRenderer
 
-    return GpuRenderer(scene, general=args.general_shader, naive_intersect=args.naive_intersect, view=view,
-                    double=args.double)  # fmt: skip
+    return GpuRenderer(
+        scene, general=opts.general_shader, naive_intersect=opts.naive_intersect, view=view, double=opts.double
+    )
 
 
-def _load(args: argparse.Namespace):
+def _load(opts: RunOptions):
     """The scene as the flags make it: [render] and [camera] overrides applied."""
     from .scene_loader import load_scene
 
-    scene = load_scene(args.scene).with_overrides(args.width, args.height, args.max_bounces)
-    cam = {k: v for k, v in (("position", args.camera_position), ("yaw", args.yaw), ("pitch", args.pitch))
-           if v is not None}  # fmt: skip
+    scene = load_scene(opts.scene).with_overrides(opts.width, opts.height, opts.max_bounces)
+    cam = {
+        k: v for k, v in (("position", opts.camera_position), ("yaw", opts.yaw), ("pitch", opts.pitch)) if v is not None
+    }
     return dataclasses.replace(scene, camera=dataclasses.replace(scene.camera, **cam)) if cam else scene
 
 
-def _headless_flags(args: argparse.Namespace) -> tuple[str, ...]:
+def _headless_flags(opts: RunOptions) -> tuple[str, ...]:
     """The flags a headless render needs to draw what this window draws (the rest comes per screenshot)."""
-    flags = ["--scene", str(Path(args.scene).resolve())]
-    if args.max_bounces is not None:
-        flags += ["--max-bounces", str(args.max_bounces)]
-    flags += [f for f, on in (("--general-shader", args.general_shader), ("--naive-intersect", args.naive_intersect),
-                              ("--double", args.double)) if on]  # fmt: skip
+    flags = ["--scene", str(Path(opts.scene).resolve())]
+    if opts.max_bounces is not None:
+        flags += ["--max-bounces", str(opts.max_bounces)]
+    flags += [
+        f
+        for f, on in (
+            ("--general-shader", opts.general_shader),
+            ("--naive-intersect", opts.naive_intersect),
+            ("--double", opts.double),
+        )
+        if on
+    ]
     return tuple(flags)
 
 
@@ -263,72 +364,61 @@ def _open_record(path: str):
         raise UserError(f"{shown}: --record: cannot write: {getattr(e, 'strerror', None) or e}") from None
 
 
-def _folders(args: argparse.Namespace) -> tuple[Path, Path | None]:
+def _folders(opts: RunOptions) -> tuple[Path, Path | None]:
     """--screenshot-dir and --output-dir, checked (and the latter made) before anything opens."""
-    shots = _folder(args.screenshot_dir or ".", "--screenshot-dir")
-    return shots, _folder(args.output_dir, "--output-dir", create=True) if args.output_dir else None
+    shots = _folder(opts.screenshot_dir or ".", "--screenshot-dir")
+    return shots, _folder(opts.output_dir, "--output-dir", create=True) if opts.output_dir else None
 
 
-def _app_options(args: argparse.Namespace, folders, view: str, seed: int, max_samples: int | None, headless: bool):
+def _app_options(opts: RunOptions, folders: tuple[Path, Path | None], start, headless: bool):
     from .app import MAX_SAMPLES, AppOptions
 
     return AppOptions(
-        max_samples=max_samples or MAX_SAMPLES, seed=seed, view=view, screenshot_dir=folders[0],
-        headless_flags=_headless_flags(args), log_state=sys.stdout if args.log_state else None,
-        present=not headless, output_dir=folders[1], every=args.every or 1,
-    )  # fmt: skip
+        max_samples=start.max_samples or MAX_SAMPLES,
+        seed=start.seed,
+        view=start.view,
+        screenshot_dir=folders[0],
+        headless_flags=_headless_flags(opts),
+        log_state=sys.stdout if opts.log_state else None,
+        present=not headless,
+        output_dir=folders[1],
+        every=opts.every or 1,
+        motion_frame_ms=start.motion_frame_ms,
+    )
 
 
-def _motion_frame_ms(args: argparse.Namespace, record) -> float | None:
-    """Reduced-resolution motion frames: the flag, else the recording's value, else the default.
-    The scale follows from the frame times alone, so a replay reproduces it frame by frame."""
-    from .app import MOTION_FRAME_MS
+def _start_settings(opts: RunOptions, record):
+    from .recording import start_settings
 
-    h = record.header if record is not None else {}
-    ms = args.motion_frame_ms if args.motion_frame_ms is not None else h.get("motion_frame_ms", MOTION_FRAME_MS)
-    return float(ms) if isinstance(ms, (int, float)) and ms > 0 else None
+    return start_settings(record, opts.scene, opts.time, opts.view, opts.seed, opts.max_samples, opts.motion_frame_ms)
 
 
-def _settings(args: argparse.Namespace, record) -> tuple[float, str, int, int | None]:
-    """Start time, view, seed and sample cap (None: the default): from the flags, and for a replay
-    the recorded run's where no flag says otherwise."""
-    h = record.header if record is not None else {}
-    scene = h.get("scene")
-    if isinstance(scene, str) and Path(scene).resolve() != Path(args.scene).resolve():
-        print(f"warning: --replay: recorded with --scene {one_line(scene)}, replaying on {one_line(args.scene)}",
-              file=sys.stderr)  # fmt: skip
-    pick = lambda flag, key, default: flag if flag is not None else h.get(key, default)  # noqa: E731
-    return (float(pick(args.time, "time", 0.0)), pick(args.view, "view", "shaded"), pick(args.seed, "seed", 0),
-            pick(args.max_samples, "max_samples", None))  # fmt: skip
-
-
-def replay_headless(args: argparse.Namespace, scene) -> None:
+def replay_headless(opts: RunOptions, scene) -> None:
     """--replay FILE --output-dir DIR / --video FILE.mp4: the recorded frames through the same Application,
     no window."""
     from .gl_context import HeadlessContext, load_gl
     from .recording import NullWindow, ReplayFrames, read_record
 
-    record = read_record(args.replay)
-    start, view, seed, max_samples = _settings(args, record)
-    folders = _folders(args)
-    size = (scene.render.width, scene.render.height) if args.width or args.height else None
-    video = _video_plan(args, record, size)  # checked before any GL work
-    load_gl(args.gl_backend, args.gpu)
+    record = read_record(opts.replay)
+    start = _start_settings(opts, record)
+    folders = _folders(opts)
+    size = (scene.render.width, scene.render.height) if opts.width or opts.height else None
+    video = _video_plan(opts, record, size)  # checked before any GL work
+    load_gl(opts.gl_backend, opts.gpu)
     from .app import Application
 
-    options = _app_options(args, folders, view, seed, max_samples, headless=True)
-    options.motion_frame_ms = _motion_frame_ms(args, record)
+    options = _app_options(opts, folders, start, headless=True)
     frames = ReplayFrames(record, size=size)
-    with HeadlessContext(args.gl_backend, args.gpu) as ctx:
+    with HeadlessContext(opts.gl_backend, opts.gpu) as ctx:
         _warn_software(ctx.software_warning())
-        app = Application(scene, NullWindow(frames.input), _make_renderer(args, scene, view), start_time=start,
-                          options=options, frames=frames)  # fmt: skip
+        renderer = _make_renderer(opts, scene, start.view)
+        app = Application(scene, NullWindow(frames.input), renderer, start.time, options=options, frames=frames)
         try:
             if video is not None:
                 from .video import VideoWriter
 
                 app.output.video = VideoWriter(*video)
-            app.run(max_frames=args.frames)
+            app.run(max_frames=opts.frames)
             if app.output.video is not None:
                 app.output.video.finish()
         finally:
@@ -337,26 +427,26 @@ def replay_headless(args: argparse.Namespace, scene) -> None:
             app.close()
 
 
-def _video_plan(args: argparse.Namespace, record, size: tuple[int, int] | None):
+def _video_plan(opts: RunOptions, record, size: tuple[int, int] | None):
     """--video: (path, size, fps, frame count) of the MP4 this replay will write, checked: a writable
     .mp4 path, at least one frame, one size."""
-    if not args.video:
+    if not opts.video:
         return None
     from .video import check_video_path, default_fps, one_size, planned_sizes
 
-    path = check_video_path(args.video)
-    sizes = planned_sizes(record, args.every or 1, size, args.frames)
-    fps = args.fps or default_fps(len(sizes), record.duration)
-    return path, one_size(sizes, args.replay), fps, len(sizes)
+    path = check_video_path(opts.video)
+    sizes = planned_sizes(record, opts.every or 1, size, opts.frames)
+    fps = opts.fps or default_fps(len(sizes), record.duration)
+    return path, one_size(sizes, opts.replay), fps, len(sizes)
 
 
-def run_window(args: argparse.Namespace, scene) -> None:
+def run_window(opts: RunOptions, scene) -> None:
     from .recording import LiveFrames, Recorder, ReplayFrames, read_record
 
-    record = read_record(args.replay) if args.replay else None
-    start, view, seed, max_samples = _settings(args, record)
-    folders = _folders(args)
-    record_file = _open_record(args.record) if args.record else None
+    record = read_record(opts.replay) if opts.replay else None
+    start = _start_settings(opts, record)
+    folders = _folders(opts)
+    record_file = _open_record(opts.record) if opts.record else None
     try:
         from .gl_context import load_gl
 
@@ -369,10 +459,9 @@ def run_window(args: argparse.Namespace, scene) -> None:
         from .hot_reload import Reloader
         from .window import Window
 
-        options = _app_options(args, folders, view, seed, max_samples, headless=False)
-        options.motion_frame_ms = _motion_frame_ms(args, record)
+        options = _app_options(opts, folders, start, headless=False)
         width, height = scene.render.width, scene.render.height
-        if record is not None and not (args.width or args.height):
+        if record is not None and not (opts.width or opts.height):
             width, height = record.header.get("width", width), record.header.get("height", height)
         window = Window(width, height, TITLE)
         from .gl_backends import window_software_warning
@@ -384,23 +473,31 @@ def run_window(args: argparse.Namespace, scene) -> None:
             frames = ReplayFrames(record, window=window, pace=True)
             input_state = frames.input
         elif record_file is not None:
-            header = {"scene": str(Path(args.scene).resolve()), "time": start, "view": view, "seed": seed,
-                      "max_samples": options.max_samples, "width": width, "height": height,
-                      "motion_frame_ms": options.motion_frame_ms or 0}  # fmt: skip
+            header = {
+                "scene": str(Path(opts.scene).resolve()),
+                "time": start.time,
+                "view": start.view,
+                "seed": start.seed,
+                "max_samples": options.max_samples,
+                "width": width,
+                "height": height,
+                "motion_frame_ms": options.motion_frame_ms or 0,
+            }
             frames = Recorder(LiveFrames(window), window.input, record_file, header)
             record_file = None  # the recorder closes it
         reloader = None
-        if record is None and not args.no_reload:
-            shaders, note = _reload_targets(args.scene)
+        if record is None and not opts.no_reload:
+            shaders, note = _reload_targets(opts.scene)
             if note:
                 print(note, file=sys.stderr)
-            if shaders is not None or Path(args.scene).resolve() != DEFAULT_SCENE:
-                reloader = Reloader(args.scene, shaders, lambda: _load(args),
-                                    lambda s, v: _make_renderer(args, s, v))  # fmt: skip
-        app = Application(scene, window, _make_renderer(args, scene, view), start_time=start, options=options,
-                          frames=frames, input=input_state, reloader=reloader)  # fmt: skip
+            if shaders is not None or Path(opts.scene).resolve() != DEFAULT_SCENE:
+                reloader = Reloader(opts.scene, shaders, lambda: _load(opts), lambda s, v: _make_renderer(opts, s, v))
+        renderer = _make_renderer(opts, scene, start.view)
+        app = Application(
+            scene, window, renderer, start.time, options=options, frames=frames, input=input_state, reloader=reloader
+        )
         try:
-            app.run(max_frames=args.frames)
+            app.run(max_frames=opts.frames)
         finally:
             app.close()
     finally:
@@ -409,88 +506,70 @@ def run_window(args: argparse.Namespace, scene) -> None:
 
 
 # Flags that mean nothing for a single headless render (--frames is ignored there, as it always was).
-_WINDOW_ONLY = ("max_samples", "motion_frame_ms", "screenshot_dir", "no_reload", "log_state", "record", "video",
-                "fps")
+_WINDOW_ONLY = ("max_samples", "motion_frame_ms", "screenshot_dir", "no_reload", "log_state", "record", "video", "fps")
 _FLAG = lambda name: "--" + name.replace("_", "-")  # noqa: E731
 
 
-def _check_combinations(args: argparse.Namespace) -> None:
+def _check_combinations(opts: RunOptions) -> RunOptions:
+    """Reject flags that do not go together; returns the options with the headless GL backend
+    resolved and a single render's defaults filled in."""
     from .gl_backends import resolve
 
-    choice = resolve(args.gl_backend, args.gpu)  # a bad RAYTRACER_GL_BACKEND / _EGL_DEVICE is a usage error too
-    headless = bool(args.output or args.output_dir or args.video or args.info)
-    if not headless and args.gl_backend not in (None, "auto", "glfw"):
-        raise UserError(f"--gl-backend {args.gl_backend}: the window's context comes from GLFW; this backend is for "
-                        "headless renders (--output FILE, --replay FILE --output-dir DIR or --video, --info)")  # fmt: skip
-    if not headless and args.gpu is not None:
+    choice = resolve(opts.gl_backend, opts.gpu)  # a bad RAYTRACER_GL_BACKEND / _EGL_DEVICE is a usage error too
+    headless = bool(opts.output or opts.output_dir or opts.video or opts.info)
+    if not headless and opts.gl_backend not in (None, "auto", "glfw"):
+        raise UserError(
+            f"--gl-backend {opts.gl_backend}: the window's context comes from GLFW; this backend is for "
+            "headless renders (--output FILE, --replay FILE --output-dir DIR or --video, --info)"
+        )
+    if not headless and opts.gpu is not None:
         raise UserError("--gpu: chooses an EGL device for headless renders (--output FILE, --info)")
-    if headless:
-        args.gl_backend, args.gpu = choice.backend, choice.gpu
-    if args.headless and not (args.output or args.output_dir):
+    if opts.headless and not (opts.output or opts.output_dir):
         raise UserError("--headless: needs --output FILE (or --replay FILE --output-dir DIR)")
-    if args.output:
+    if opts.output:
         for name in (*_WINDOW_ONLY, "replay", "output_dir", "every"):
-            if getattr(args, name) not in (None, False):
-                raise UserError(f"{_FLAG(name)}: not for a single headless render (--output)"
-                                + ("; replay into --output-dir DIR instead" if name == "replay" else ""))  # fmt: skip
-    if args.output_dir and not args.replay:
+            if getattr(opts, name) not in (None, False):
+                raise UserError(
+                    f"{_FLAG(name)}: not for a single headless render (--output)"
+                    + ("; replay into --output-dir DIR instead" if name == "replay" else "")
+                )
+    if opts.output_dir and not opts.replay:
         raise UserError("--output-dir: needs --replay FILE (a single frame is --output FILE)")
-    if args.every is not None and not (args.output_dir or args.video):
+    if opts.every is not None and not (opts.output_dir or opts.video):
         raise UserError("--every: needs --replay FILE --output-dir DIR (or --video FILE.mp4)")
-    if args.video and not args.replay:
+    if opts.video and not opts.replay:
         raise UserError("--video: needs --replay FILE (a video of a recorded flight)")
-    if args.fps is not None and not args.video:
+    if opts.fps is not None and not opts.video:
         raise UserError("--fps: needs --video FILE.mp4")
-    if args.progressive and not args.output:
+    if opts.progressive and not opts.output:
         raise UserError("--progressive: only for a headless render (--output FILE)")
-    if args.record and args.replay:
+    if opts.record and opts.replay:
         raise UserError("--record and --replay: choose one")
-    if (args.output_dir or args.video) and args.record:
+    if (opts.output_dir or opts.video) and opts.record:
         raise UserError("--record: only in the window")
-    if not args.output and args.renderer != "gpu":
+    if not opts.output and opts.renderer != "gpu":
         raise UserError("--renderer reference: only for headless renders (add --output FILE)")
-
-
-_GL_ERRORS = {0x500: "GL_INVALID_ENUM", 0x501: "GL_INVALID_VALUE", 0x502: "GL_INVALID_OPERATION",
-              0x505: "GL_OUT_OF_MEMORY", 0x506: "GL_INVALID_FRAMEBUFFER_OPERATION"}  # fmt: skip
-
-
-def _gl_failure(e: BaseException) -> str | None:
-    """A one-line message for an error raised by PyOpenGL or the GL code, or None if it is not one."""
-    gl_program = sys.modules.get("raytracer.gl_program")  # imported only once GL is loaded
-    if gl_program is not None and isinstance(e, gl_program.ShaderCompileError):
-        return str(e)  # the mapped driver log: several lines on purpose
-    platform = getattr(sys.modules.get("OpenGL.platform"), "PLATFORM", None)
-    if platform is not None and (getattr(platform, "EGL", 0) is None or getattr(platform, "GL", 0) is None):
-        # PyOpenGL could not load libEGL/libGL and failed later, wherever OpenGL was first imported.
-        from .gl_context import INSTALL_HINT
-
-        return one_line(f"cannot load the EGL or OpenGL library ({type(e).__name__}: {e}); {INSTALL_HINT}")
-    gl_error = getattr(sys.modules.get("OpenGL.error"), "Error", None)
-    if gl_error is not None and isinstance(e, gl_error):
-        op = getattr(getattr(e, "baseOperation", None), "__name__", "a GL call")
-        err = getattr(e, "err", None)
-        what = _GL_ERRORS.get(err, repr(err)) if isinstance(err, int) else str(err or type(e).__name__)
-        hint = " (the image is too large for this driver: use a smaller --width/--height)" if err == 0x505 else ""
-        return one_line(f"OpenGL error in {op}: {what}{hint}")
-    return None
+    if headless:
+        opts = dataclasses.replace(opts, gl_backend=choice.backend, gpu=choice.gpu)
+    if opts.output:
+        opts = dataclasses.replace(opts, view=opts.view or "shaded", seed=opts.seed or 0, time=opts.time or 0.0)
+    return opts
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    opts = parse_options(argv)
     try:
-        _check_combinations(args)
-        if args.info:
-            print_info(args)
+        opts = _check_combinations(opts)
+        if opts.info:
+            print_info(opts)
             return 0
-        scene = _load(args)
-        if args.output:
-            args.view, args.seed, args.time = args.view or "shaded", args.seed or 0, args.time or 0.0
-            render_headless(args, scene)
-        elif args.output_dir or args.video:
-            replay_headless(args, scene)
+        scene = _load(opts)
+        if opts.output:
+            render_headless(opts, scene)
+        elif opts.output_dir or opts.video:
+            replay_headless(opts, scene)
         else:
-            run_window(args, scene)
+            run_window(opts, scene)
     except (UserError, GLEnvironmentError) as e:
         return report(e)
     except KeyboardInterrupt:
@@ -499,7 +578,7 @@ def main(argv: list[str] | None = None) -> int:
         print("error: out of memory (try a smaller --width/--height)", file=sys.stderr)
         return 1
     except Exception as e:
-        message = _gl_failure(e)
+        message = gl_failure(e)
         if message is None:
             if os.environ.get("RAYTRACER_DEBUG"):
                 raise

@@ -47,6 +47,37 @@ def report(e: RaytracerError) -> int:
     return e.exit_code
 
 
+# fmt: off
+_GL_ERRORS = {0x500: "GL_INVALID_ENUM", 0x501: "GL_INVALID_VALUE", 0x502: "GL_INVALID_OPERATION",
+              0x505: "GL_OUT_OF_MEMORY", 0x506: "GL_INVALID_FRAMEBUFFER_OPERATION"}
+# fmt: on
+
+
+def gl_failure(e: BaseException) -> str | None:
+    """The message for an unexpected exception that came from OpenGL (a shader compile error, a
+    library that did not load, a GL error), or None if it is not one; the command lines print it."""
+    import sys
+
+    from .shader_source import ShaderCompileError
+
+    if isinstance(e, ShaderCompileError):
+        return str(e)  # the mapped driver log: several lines on purpose
+    platform = getattr(sys.modules.get("OpenGL.platform"), "PLATFORM", None)
+    if platform is not None and (getattr(platform, "EGL", 0) is None or getattr(platform, "GL", 0) is None):
+        # PyOpenGL could not load libEGL/libGL and failed later, wherever OpenGL was first imported.
+        from .gl_backends.hints import LINUX_EGL
+
+        return one_line(f"cannot load the EGL or OpenGL library ({type(e).__name__}: {e}); {LINUX_EGL}")
+    gl_error = getattr(sys.modules.get("OpenGL.error"), "Error", None)
+    if gl_error is not None and isinstance(e, gl_error):
+        op = getattr(getattr(e, "baseOperation", None), "__name__", "a GL call")
+        err = getattr(e, "err", None)
+        what = _GL_ERRORS.get(err, repr(err)) if isinstance(err, int) else str(err or type(e).__name__)
+        hint = " (the image is too large for this driver: use a smaller --width/--height)" if err == 0x505 else ""
+        return one_line(f"OpenGL error in {op}: {what}{hint}")
+    return None
+
+
 def one_line(text: str, limit: int = 2000) -> str:
     """`text` as a single printable line: control characters escaped, overlong text cut in the middle.
 

@@ -8,17 +8,12 @@ import math
 
 from .camera import FlyCamera
 from .protocols import FrameRenderer, Target
-from .sampling import Sampling
+from .sampling import Sampling, window_sampling
 from .scene import Vec3
 
 MAX_SAMPLES = 4096  # progressive refinement stops here; the converged image is shown as it is
 MOTION_FRAME_MS = 25.0  # while the view moves, render at 1/s of the size so a frame takes about this long
 MAX_MOTION_SCALE = 8
-
-
-def window_sampling(index: int, seed: int) -> Sampling:
-    """The window's scheme: sample 0 through the pixel centres (the deterministic image), later ones jittered."""
-    return Sampling(index, seed=seed, jitter=index > 0)
 
 
 class Progressive:

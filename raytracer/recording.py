@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +28,7 @@ from typing import Any, TextIO
 
 from .errors import UserError, one_line
 from .input_map import ACTIONS, InputState
+from .progressive import MOTION_FRAME_MS
 from .shader_source import VIEWS
 
 FORMAT = "raytracer-record"
@@ -230,6 +232,52 @@ def read_record(path: str | Path) -> Record:
                 fail(number, problem)
         frames.append((float(dt), events))
     return Record(header, frames)
+
+
+@dataclass(frozen=True)
+class StartSettings:
+    """How a run starts: light time, view, seed, sample cap (None: the default) and the motion frame
+    budget (None: always full resolution)."""
+
+    time: float
+    view: str
+    seed: int
+    max_samples: int | None
+    motion_frame_ms: float | None
+
+
+def start_settings(
+    record: Record | None,
+    scene: str,
+    start_time: float | None = None,
+    view: str | None = None,
+    seed: int | None = None,
+    max_samples: int | None = None,
+    motion_frame_ms: float | None = None,
+) -> StartSettings:
+    """The flags (None: not given) win; a replay takes the recorded run's value for every flag not
+    given, so it starts as the recording did; then the defaults.  The motion budget follows from the
+    frame times alone, so a replay reproduces the reduced frames frame by frame.  A replay on another
+    scene file than the recorded one is allowed, with a warning."""
+    h = record.header if record is not None else {}
+    recorded_scene = h.get("scene")
+    if isinstance(recorded_scene, str) and Path(recorded_scene).resolve() != Path(scene).resolve():
+        print(
+            f"warning: --replay: recorded with --scene {one_line(recorded_scene)}, replaying on {one_line(scene)}",
+            file=sys.stderr,
+        )
+
+    def pick(flag: Any, key: str, default: Any) -> Any:
+        return flag if flag is not None else h.get(key, default)
+
+    ms = pick(motion_frame_ms, "motion_frame_ms", MOTION_FRAME_MS)
+    return StartSettings(
+        time=float(pick(start_time, "time", 0.0)),
+        view=pick(view, "view", "shaded"),
+        seed=pick(seed, "seed", 0),
+        max_samples=pick(max_samples, "max_samples", None),
+        motion_frame_ms=float(ms) if isinstance(ms, (int, float)) and ms > 0 else None,
+    )
 
 
 class ReplayFrames:

@@ -15,7 +15,7 @@ from .errors import UserError
 from .gl_objects import FullscreenQuad, RenderTarget
 from .gl_program import Uniforms, link_program
 from .pruning import prune_weight
-from .sampling import Sampling
+from .sampling import Sampling, passes
 from .scene import Scene, Vec3
 from .scene_upload import SceneArrays, SphereBuffers
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
@@ -297,6 +297,13 @@ class GpuRenderer:
             self._presenter = Presenter(self.quad)
         self._presenter.draw(target, width, height)
 
+    def accumulate(
+        self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget, samplings: list[Sampling]
+    ) -> None:
+        """Draw `samplings` in order into `target`: their running mean (sampling.passes makes the list)."""
+        for sampling in samplings:
+            self.draw(camera, lights, target, sampling)
+
     def render(
         self,
         camera: FlyCamera,
@@ -306,14 +313,14 @@ class GpuRenderer:
         spp: int = 1,
         seed: int = 0,
         jitter: bool | None = None,
+        progressive: bool = False,
     ) -> np.ndarray:
-        """One offscreen image as float32 (H, W, 3) linear radiance, the mean of `spp` samples per pixel,
-        jittered inside the pixel when spp > 1 (unless `jitter` says otherwise)."""
+        """One offscreen image as float32 (H, W, 3) linear radiance, the mean of `spp` samples per pixel
+        (sampling.passes: jittered when spp > 1 unless `jitter` says otherwise; `progressive`: the
+        window's scheme)."""
         target = RenderTarget(width, height)
-        jitter = spp > 1 if jitter is None else jitter
         try:
-            for index in range(spp):
-                self.draw(camera, lights, target, Sampling(index, seed, jitter))
+            self.accumulate(camera, lights, target, passes(spp, seed, jitter, progressive))
             return target.read()
         finally:
             target.delete()

@@ -67,16 +67,17 @@ def _gpu(scene: Scene, setting: Setting, frames: int, seed: int) -> tuple[np.nda
     from .gl_objects import RenderTarget
     from .gpu_timer import time_frames
     from .renderer import GpuRenderer
-    from .sampling import Sampling
+    from .sampling import passes
 
     s = _with(scene, setting.max_bounces)
     renderer = GpuRenderer(s, double=setting.precision == "float64")
     target = RenderTarget(s.render.width, s.render.height)
     camera, lights = FlyCamera.from_scene(s.camera), s.lights_at(0.0)
 
+    samplings = passes(setting.spp, seed)
+
     def draw() -> None:
-        for index in range(setting.spp):
-            renderer.draw(camera, lights, target, Sampling(index, seed, jitter=setting.spp > 1))
+        renderer.accumulate(camera, lights, target, samplings)
 
     try:
         timing = time_frames(draw, frames=frames, warmup=1)

@@ -13,3 +13,18 @@ class Sampling:
     index: int = 0
     seed: int = 0
     jitter: bool = False
+
+
+def window_sampling(index: int, seed: int) -> Sampling:
+    """The window's scheme: sample 0 through the pixel centres (the deterministic image), later ones jittered."""
+    return Sampling(index, seed=seed, jitter=index > 0)
+
+
+def passes(spp: int, seed: int = 0, jitter: bool | None = None, progressive: bool = False) -> list[Sampling]:
+    """The samples of one image of `spp` samples per pixel, in order: with `progressive` the window's
+    scheme (so the image equals a window screenshot after spp samples); otherwise all jittered when
+    spp > 1, unless `jitter` says otherwise."""
+    if progressive:
+        return [window_sampling(index, seed) for index in range(spp)]
+    jitter = spp > 1 if jitter is None else jitter
+    return [Sampling(index, seed, jitter) for index in range(spp)]

@@ -680,3 +680,25 @@ def test_the_application_imports_no_opengl_and_no_glfw():
     code = "import sys, raytracer.app; print(sorted({m.split('.')[0] for m in sys.modules} & {'OpenGL', 'glfw'}))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_start_settings_take_the_flag_then_the_recording_then_the_default(tmp_path, capsys):
+    from raytracer.recording import Record, start_settings
+
+    header = {
+        "scene": str(tmp_path / "recorded.toml"),
+        "time": 2.5,
+        "view": "normals",
+        "seed": 7,
+        "max_samples": 16,
+        "motion_frame_ms": 0,
+    }
+    record = Record(header, [])
+    s = start_settings(record, str(tmp_path / "recorded.toml"), view="id", max_samples=4)
+    assert (s.time, s.view, s.seed, s.max_samples, s.motion_frame_ms) == (2.5, "id", 7, 4, None)
+    assert capsys.readouterr().err == "", "the same scene file: no warning"
+    s = start_settings(record, str(tmp_path / "other.toml"), start_time=1.0, motion_frame_ms=10.0)
+    assert (s.time, s.view, s.motion_frame_ms) == (1.0, "normals", 10.0)
+    assert "recorded with --scene" in capsys.readouterr().err
+    s = start_settings(None, "s.toml")
+    assert (s.time, s.view, s.seed, s.max_samples, s.motion_frame_ms) == (0.0, "shaded", 0, None, 25.0)

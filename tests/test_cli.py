@@ -148,3 +148,16 @@ def test_double_flag_and_its_sphere_limit(tmp_path):
     many = tmp_path / "many.toml"
     many.write_text("".join(f"[[sphere]]\nposition = [{i}, 0, -5]\nradius = 0.3\n" for i in range(300)))
     _one_line_error(run("--scene", str(many), "--output", str(out), *SMALL, "--double"), "--double", "256")
+
+
+def test_the_options_dataclass_holds_every_flag_and_is_frozen():
+    import dataclasses
+
+    from raytracer.cli import RunOptions, build_parser, parse_options
+
+    dests = {a.dest for a in build_parser()._actions if a.dest != "help"}
+    assert {f.name for f in dataclasses.fields(RunOptions)} == dests
+    opts = parse_options(["--spp", "3", "--camera-position=-1,2,3"])
+    assert (opts.spp, opts.camera_position, opts.seed) == (3, (-1.0, 2.0, 3.0), None)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        opts.spp = 4  # type: ignore[misc]

@@ -162,6 +162,6 @@ def test_gl_backend_flags_are_usage_errors_where_they_mean_nothing():
     from raytracer import cli
 
     with pytest.raises(UserError, match="window's context comes from GLFW"):
-        cli._check_combinations(cli.build_parser().parse_args(["--gl-backend", "osmesa"]))
+        cli._check_combinations(cli.parse_options(["--gl-backend", "osmesa"]))
     with pytest.raises(UserError, match="--gpu: chooses an EGL device for headless renders"):
-        cli._check_combinations(cli.build_parser().parse_args(["--gpu", "0"]))
+        cli._check_combinations(cli.parse_options(["--gpu", "0"]))
