@@ -5,6 +5,7 @@
     python -m raytracer.bench --suite specialisation [--json PATH]
     python -m raytracer.bench --suite crossover [--json PATH]   arrays against the BVH
     python -m raytracer.bench --suite profile [--json PATH]     the default scene stage by stage
+    python -m raytracer.bench --suite probes [--json PATH]      each stage against its probe shader
 
 Each row: median, p10 and p90 of the frame time over >= 20 frames after warm-up. On Mesa's
 llvmpipe a GL_TIME_ELAPSED query does not cover the rasteriser threads, so the frame time is the
@@ -125,6 +126,39 @@ def crossover_rows(frames: int) -> list[dict]:
     return rows
 
 
+def probe_rows(frames: int) -> list[dict]:
+    """Each profile stage (and the full-featured scene) timed against its probe shader, interleaved
+    frame by frame in this process; ratio = tracer / probe."""
+    from .camera import FlyCamera
+    from .gpu_timer import time_interleaved
+    from .probes import ProbeProgram
+    from .renderer import Renderer, RenderTarget
+
+    rows = []
+    for label, scene, probe in bs.probe_stages():
+        w, h = scene.render.width, scene.render.height
+        camera, lights = FlyCamera.from_scene(scene.camera), scene.lights_at(0.0)
+        renderer = Renderer(scene)
+        program = ProbeProgram(probe, scene, renderer.quad)
+        ours, bare = RenderTarget(w, h), RenderTarget(w, h)
+        try:
+            probe_ms, ours_ms = time_interleaved(
+                [lambda: program.draw(camera, lights, bare), lambda: renderer.draw(camera, lights, ours)], frames
+            )
+            rays = [float(t.read(channels=4)[..., 3].astype(np.float64).sum()) for t in (bare, ours)]
+        finally:
+            for target in (ours, bare):
+                target.delete()
+            program.delete()
+            renderer.delete()
+        p, o = float(np.median(probe_ms)), float(np.median(ours_ms))
+        rows.append({"stage": label, "probe": probe, "width": w, "height": h, "probe_ms": round(p, 3),
+                     "ours_ms": round(o, 3), "ratio": round(o / p, 2), "probe_rays": int(rays[0]),
+                     "rays": int(rays[1])})  # fmt: skip
+        print(f"  {label}: probe {probe} {p:.1f} ms, ours {o:.1f} ms, ratio {o / p:.2f}", file=sys.stderr)
+    return rows
+
+
 def print_table(rows: list[dict], out=sys.stdout) -> None:
     cols = [k for k in rows[0] if k != "image" and k not in GL_FIELDS]  # the context's fields: one line above
     print("| " + " | ".join(cols) + " |", file=out)
@@ -141,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--width", type=int)
     p.add_argument("--height", type=int)
     p.add_argument("--frames", type=int, default=20, help="timed frames per row (>= 20 recommended)")
-    p.add_argument("--suite", choices=("default", "specialisation", "crossover", "profile"), default="default")
+    p.add_argument("--suite", choices=("default", "specialisation", "crossover", "profile", "probes"), default="default")
     p.add_argument("--json", metavar="PATH", help="write the rows as a JSON list")
     add_gl_flags(p)
     args = p.parse_args(argv)
@@ -158,6 +192,8 @@ def main(argv: list[str] | None = None) -> int:
                 rows = specialisation_rows(args.frames)
             elif args.suite == "crossover":
                 rows = crossover_rows(args.frames)
+            elif args.suite == "probes":
+                rows = probe_rows(args.frames)
             else:
                 if args.scene:
                     from .scene_loader import load_scene

@@ -82,6 +82,16 @@ def profile_stages() -> list[tuple[str, Scene]]:
     ]
 
 
+# The probe (shaders/probes/, raytracer/probes.py) that does the bare work of each profile stage.
+STAGE_PROBES = ("sky", "closest_hit", "occlusion", "tree", "tree")
+
+
+def probe_stages() -> list[tuple[str, Scene, str]]:
+    """Each profile stage with its probe, and the full-featured scene at 1200x800 with the tree walk."""
+    stages = [(label, scene, probe) for (label, scene), probe in zip(profile_stages(), STAGE_PROBES, strict=True)]
+    return stages + [("full-featured", with_size(full_featured(), 1200, 800), "tree")]
+
+
 def with_size(scene: Scene, width: int, height: int, max_bounces: int | None = None) -> Scene:
     render: Render = replace(scene.render, width=width, height=height)
     if max_bounces is not None:

@@ -40,3 +40,17 @@ def time_frames(draw: Callable[[], None], frames: int = 20, warmup: int = 3) -> 
     finally:
         GL.glDeleteQueries(1, [query])
     return Timing(np.array(gpu), np.array(wall))
+
+
+def time_interleaved(draws: list[Callable[[], None]], frames: int = 20, warmup: int = 3) -> list[np.ndarray]:
+    """Wall ms of each of `draws` (+ glFinish), taken in turn frame by frame, so that a slow phase of
+    the machine hits every candidate alike (an interleaved A/B; docs/performance.md)."""
+    wall: list[list[float]] = [[] for _ in draws]
+    for i in range(warmup + frames):
+        for k, draw in enumerate(draws):
+            t0 = time.perf_counter()
+            draw()
+            GL.glFinish()
+            if i >= warmup:
+                wall[k].append((time.perf_counter() - t0) * 1e3)
+    return [np.array(w) for w in wall]
