@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 from .resources import DEFAULT_SCENE
-from .scene import Light, Render, Scene, Sphere
+from .scene import Render, Scene, Sphere
 from .scene_loader import load_scene
+
+FULL_FEATURED_SCENE = DEFAULT_SCENE.with_name("full-featured.toml")
 
 
 def default_scene() -> Scene:
@@ -15,15 +17,7 @@ def default_scene() -> Scene:
 
 def full_featured() -> Scene:
     """Every feature at once: Lambert, mirror, glossy, clear and absorbing glass, checker mirror plane, 3 lights."""
-    base = default_scene()
-    extra = (
-        Sphere((-0.6, 0.35, 2.2), 0.35, transparency=1.0, ior=1.33),
-        Sphere((1.6, 2.6, -2.5), 0.6, color=(0.9, 0.7, 0.2), reflectivity=0.4),
-        Sphere((-1.2, 0.6, -2.0), 0.6, color=(0.8, 0.8, 0.8), transparency=0.5, absorption=(0.2, 0.2, 0.05)),
-    )
-    lights = (*base.lights, Light((0.0, 7.0, -4.0), (0.25, 0.2, 0.3)))
-    planes = (replace(base.planes[0], reflectivity=0.3),)
-    return replace(base, spheres=base.spheres + extra, lights=lights, planes=planes, source="full-featured")
+    return replace(load_scene(FULL_FEATURED_SCENE), source="full-featured")
 
 
 def sphere_grid(count: int) -> Scene:
