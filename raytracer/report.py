@@ -4,9 +4,13 @@
 
 writes DIR/report.csv (one row per setting), DIR/report.md and DIR/error_vs_time.png (log-log,
 one curve per knob). The knobs: max_bounces 0..N, samples per pixel 1..M, float32 against float64
-arithmetic in the shader, and the CPU reference itself. The converged reference is the float64 CPU
-reference with many samples per pixel and more bounces than the ladder reaches (named in the
-report). How to read the plot: README.md, "Error against run time".
+arithmetic in the shader, and the CPU reference itself. The converged reference has many samples per
+pixel and more bounces than the ladder reaches, unpruned (named in the report). It is computed by the
+float64 shader and checked against the float64 CPU reference on a crop (`check_reference`: at the
+pixel centres to rounding where the scene draws no random numbers but the jitter, and as two
+converged estimates that must agree far inside the ladder's errors); `--cpu-reference` computes it
+with the CPU reference over the whole image instead. How to read the plot: README.md, "Error against
+run time".
 """
 
 from __future__ import annotations
@@ -55,10 +59,143 @@ def _with(scene: Scene, max_bounces: int) -> Scene:
     return replace(scene, render=replace(scene.render, max_bounces=max_bounces))
 
 
-def converged_reference(scene: Scene, spp: int, max_bounces: int, seed: int) -> np.ndarray:
+REFERENCE_CHUNK = 16  # samples averaged in the float32 target before the float64 sum on the host
+CHECK_FRACTION = 4  # the check crop: the central 1/4 x 1/4 of the image
+CPU_BATCH_RAYS = 65536  # rays the CPU reference traces together in the check (reference.CHUNK)
+
+
+class ReferenceCheckError(Exception):
+    """The shader's converged image disagrees with the CPU reference: no report is written."""
+
+    exit_code = 1
+
+
+def _chunk_seed(seed: int, chunk: int) -> int:
+    """Seed of the converged image's chunk `chunk`: distinct from every ladder seed (seed + 1)."""
+    return (seed + (chunk + 1) * 2**20) & 0xFFFFFFFF
+
+
+def converged_reference(scene: Scene, spp: int, max_bounces: int, seed: int, progress=None) -> np.ndarray:
+    """The float64 shader, unpruned, `spp` jittered samples per pixel: chunks of REFERENCE_CHUNK samples
+    are averaged on the GPU and summed in float64 here. Needs a current GL context."""
+    from .camera import FlyCamera
+    from .renderer import Renderer
+
+    s = _with(scene, max_bounces)
+    w, h = s.render.width, s.render.height
+    renderer = Renderer(s, double=True, prune=False)
+    camera, lights = FlyCamera.from_scene(s.camera), s.lights_at(0.0)
+    total, done = np.zeros((h, w, 3)), 0
+    try:
+        for chunk in range(math.ceil(spp / REFERENCE_CHUNK)):
+            n = min(REFERENCE_CHUNK, spp - done)
+            image = renderer.render(camera, lights, w, h, spp=n, seed=_chunk_seed(seed, chunk), jitter=spp > 1)
+            total += n * image.astype(np.float64)
+            done += n
+            if progress is not None:
+                progress.update(n)
+    finally:
+        renderer.delete()
+    return total / spp
+
+
+def cpu_converged_reference(scene: Scene, spp: int, max_bounces: int, seed: int, progress=None) -> np.ndarray:
+    """The float64 CPU reference over the whole image (`--cpu-reference`), one sample at a time."""
     from .reference import render_reference
 
-    return render_reference(_with(scene, max_bounces), spp=spp, seed=seed)
+    s = _with(scene, max_bounces)
+    total = np.zeros((s.render.height, s.render.width, 3))
+    for index in range(spp):
+        total += render_reference(s, spp=1, seed=seed + index) if spp == 1 else _cpu_sample(s, index, seed)
+        if progress is not None:
+            progress.update(1)
+    return total / spp
+
+
+def _cpu_sample(scene: Scene, index: int, seed: int, pixels: np.ndarray | None = None, count: int = 1) -> np.ndarray:
+    """Sum of `count` jittered samples (index, index + 1, ...) of the CPU reference, at every pixel or at
+    the flat indices `pixels`; the samples are traced as one batch (numpy's cost is per batch)."""
+    from .reference import jittered_rays, trace_rays
+
+    w, h = scene.render.width, scene.render.height
+    d = []
+    for k in range(index, index + count):
+        xi = np.random.default_rng([seed, k, 7]).random((h * w, 2))
+        rays = jittered_rays(scene.camera, w, h, xi)
+        d.append(rays if pixels is None else rays[pixels])
+    out = trace_rays(scene, np.asarray(scene.camera.position, float), np.concatenate(d), seed=seed + index)
+    out = out.reshape(count, -1, 3).sum(axis=0)
+    return out.reshape(h, w, 3) if pixels is None else out
+
+
+def check_window(width: int, height: int) -> tuple[slice, slice]:
+    """Rows and columns of the check crop: the central 1/CHECK_FRACTION of each side (at least 1 pixel)."""
+    cw, ch = max(1, width // CHECK_FRACTION), max(1, height // CHECK_FRACTION)
+    x0, y0 = (width - cw) // 2, (height - ch) // 2
+    return slice(y0, y0 + ch), slice(x0, x0 + cw)
+
+
+def check_reference(scene: Scene, converged: np.ndarray, spp: int, max_bounces: int, seed: int,
+                    progress=None) -> dict:  # fmt: skip
+    """The converged image against the float64 CPU reference on the check crop.
+
+    exact_max_abs: the float64 shader's single unjittered sample against the CPU's at the same pixel
+    centres (None where lights or indirect light draw random numbers: then there is no common sample);
+    crop_rmse: the converged crop against an independent CPU estimate with as many samples. Needs a
+    current GL context.
+    """
+    from .camera import FlyCamera
+    from .reference import primary_rays, trace_rays
+    from .renderer import Renderer
+
+    s = _with(scene, max_bounces)
+    w, h = s.render.width, s.render.height
+    rows, cols = check_window(w, h)
+    pixels = (np.arange(h)[rows, None] * w + np.arange(w)[None, cols]).ravel()
+    crop_shape = (rows.stop - rows.start, cols.stop - cols.start, 3)
+    stochastic = s.render.indirect or any(light.radius > 0.0 for light in s.lights)
+    exact = None
+    if not stochastic:
+        renderer = Renderer(s, double=True, prune=False)
+        try:
+            gpu = renderer.render(FlyCamera.from_scene(s.camera), s.lights_at(0.0), w, h, spp=1, jitter=False)
+        finally:
+            renderer.delete()
+        cpu = trace_rays(s, np.asarray(s.camera.position, float), primary_rays(s.camera, w, h)[pixels])
+        exact = float(np.abs(gpu[rows, cols].astype(np.float64) - cpu.reshape(crop_shape)).max())
+    cpu_sum = np.zeros(crop_shape)
+    batch = max(1, CPU_BATCH_RAYS // len(pixels))  # samples per trace
+    for index in range(0, spp, batch):
+        n = min(batch, spp - index)
+        cpu_sum += _cpu_sample(s, index, seed + 2**31, pixels, n).reshape(crop_shape)
+        if progress is not None:
+            progress.update(n)
+    rmse = float(np.sqrt(np.mean((converged[rows, cols] - cpu_sum / spp) ** 2)))
+    return {"window": (rows, cols), "exact_max_abs": exact, "crop_rmse": rmse}
+
+
+def validate(check: dict, rows: list[dict], reference: np.ndarray) -> str:
+    """Raise ReferenceCheckError unless the check holds; else the sentence the report prints.
+
+    Holds: the exact comparison agrees to 1e-4 (float32 exp in Beer-Lambert is the only difference),
+    and the two converged crops differ by less than the smallest error any ladder row has on it (the
+    report's errors then measure the ladder, not the reference)."""
+    exact, rmse = check["exact_max_abs"], check["crop_rmse"]
+    if exact is not None and not exact <= 1e-4:
+        raise ReferenceCheckError(f"converged reference: the float64 shader differs from the CPU reference by "
+                                  f"{exact:.3g} at the check crop's pixel centres (allowed 1e-4)")  # fmt: skip
+    smallest = min(r["crop_rmse"] for r in rows)
+    if not rmse < smallest:
+        raise ReferenceCheckError(f"converged reference: on the check crop it differs from an independent CPU "
+                                  f"estimate by rmse {rmse:.3g}, not below the smallest ladder rmse "
+                                  f"{smallest:.3g} there; raise --reference-spp or use --cpu-reference")  # fmt: skip
+    rows_, cols = check["window"]
+    where = f"pixels [{cols.start}, {cols.stop}) x [{rows_.start}, {rows_.stop})"
+    text = f"checked against the float64 CPU reference on {where}: "
+    if exact is not None:
+        text += f"one unjittered sample agrees to {exact:.2g} (max abs), and "
+    return text + (f"an independent CPU estimate with as many samples differs by rmse {rmse:.2g}, "
+                   f"{smallest / rmse:.1f}x below the smallest ladder rmse on that crop ({smallest:.2g})")  # fmt: skip
 
 
 def _gpu(scene: Scene, setting: Setting, frames: int, seed: int) -> tuple[np.ndarray, float, float]:
@@ -97,7 +234,8 @@ def _cpu(scene: Scene, setting: Setting, seed: int) -> tuple[np.ndarray, float]:
 
 
 def measure(scene: Scene, settings: list[Setting], reference: np.ndarray, frames: int, seed: int,
-            progress=None) -> list[dict]:  # fmt: skip
+            progress=None, window: tuple[slice, slice] | None = None) -> list[dict]:  # fmt: skip
+    """One row per setting; with `window`, each row also carries its rmse on that crop (crop_rmse)."""
     rows = []
     for setting in settings:
         if setting.renderer == "gpu":
@@ -108,6 +246,8 @@ def measure(scene: Scene, settings: list[Setting], reference: np.ndarray, frames
         m = image_metrics(image, reference)
         rows.append({**setting.__dict__, "gpu_ms": gpu_ms, "wall_ms": wall_ms, "rmse": m["rmse"],
                      "p99_abs": m["p99_abs"], "flip": m["flip"]})  # fmt: skip
+        if window is not None:
+            rows[-1]["crop_rmse"] = float(np.sqrt(np.mean((image[window] - reference[window]) ** 2)))
         if progress is not None:
             progress.update(1)
     return rows
@@ -178,6 +318,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--frames", type=int, default=5, help="timed repeats per GPU setting (median)")
     p.add_argument("--seed", type=int, default=0)
     add_gl_flags(p)
+    p.add_argument("--cpu-reference", action="store_true",
+                   help="converged reference from the float64 CPU reference over the whole image (slow)")
     args = p.parse_args(argv)
     try:
         from tqdm import tqdm
@@ -192,23 +334,32 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         ref_bounces = top + 4  # the unpruned reference tree doubles with every bounce through glass
-        converged = (f"float64 CPU reference, {args.reference_spp} jittered samples per pixel, "
+        engine = "CPU reference" if args.cpu_reference else "shader (GLSL doubles)"
+        converged = (f"float64 {engine}, unpruned, {args.reference_spp} jittered samples per pixel, "
                      f"max_bounces {ref_bounces}, {args.width}x{args.height}")  # fmt: skip
         settings = ladder(scene, top, args.max_spp, args.reference_spp // 4)
-        with tqdm(total=len(settings) + 1, desc="report", unit="setting", file=sys.stderr) as bar:
-            bar.set_postfix_str("converged reference")
-            reference = converged_reference(scene, args.reference_spp, ref_bounces, args.seed)
-            bar.update(1)
-            bar.set_postfix_str("ladder")
-            with HeadlessContext(args.gl_backend, args.gpu) as ctx:
-                gl = ctx.info()
-                rows = measure(scene, settings, reference, args.frames, args.seed, progress=bar)
+        with HeadlessContext(args.gl_backend, args.gpu) as ctx, tqdm(total=len(settings), desc="report",
+                                                                     unit="setting", file=sys.stderr) as bar:
+            gl = ctx.info()
+            with tqdm(total=args.reference_spp, desc="converged reference", unit="spp", leave=False,
+                      file=sys.stderr) as inner:  # fmt: skip
+                build = cpu_converged_reference if args.cpu_reference else converged_reference
+                reference = build(scene, args.reference_spp, ref_bounces, args.seed, progress=inner)
+            check = None
+            if not args.cpu_reference:
+                with tqdm(total=args.reference_spp, desc="check on a crop (CPU)", unit="spp", leave=False,
+                          file=sys.stderr) as inner:  # fmt: skip
+                    check = check_reference(scene, reference, args.reference_spp, ref_bounces, args.seed, inner)
+            window = None if check is None else check["window"]
+            rows = measure(scene, settings, reference, args.frames, args.seed, progress=bar, window=window)
+        if check is not None:
+            converged += "; " + validate(check, rows, reference)
         title = f"{Path(args.scene).name}, {args.width}x{args.height}"
         write_csv(out / "report.csv", rows)
         write_markdown(out / "report.md", rows, title, converged, gl)
         plot(out / "error_vs_time.png", rows, title)
         print(f"wrote {out / 'report.csv'}, {out / 'report.md'}, {out / 'error_vs_time.png'}")
-    except (UserError, GLEnvironmentError) as e:
+    except (UserError, GLEnvironmentError, ReferenceCheckError) as e:
         return report(e)
     return 0
 

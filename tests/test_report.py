@@ -33,7 +33,7 @@ def test_report_writes_csv_markdown_and_plot(tmp_path):
     assert {row["precision"] for row in rows} == {"float32", "float64"}
     for row in rows:
         assert float(row["wall_ms"]) > 0 and np.isfinite(float(row["rmse"])) and float(row["flip"]) >= 0
-    assert "Converged reference: float64 CPU reference" in (out / "report.md").read_text()
+    assert "Converged reference: float64 shader" in (out / "report.md").read_text()
     assert (out / "error_vs_time.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -64,3 +64,37 @@ def test_truncation_error_falls_with_max_bounces_as_the_model_predicts(render_gp
         centre = render_gpu(s, prune=False)[2, 2, 0]
         predicted = 0.0 if m == 0 else sky * (1 - (1 - F) * F ** (m - 1))
         assert centre == pytest.approx(predicted, abs=2e-6), m
+
+
+def test_shader_converged_reference_is_checked_against_the_cpu_reference(gl):
+    """The check the report runs: the float64 shader agrees with the CPU reference at the crop's pixel
+    centres, its converged crop agrees with an independent CPU estimate, and a wrong image is refused."""
+    from raytracer import bench_scenes as bs
+    from raytracer import report
+
+    scene = bs.with_size(bs.full_featured(), 48, 32, 3)
+    converged = report.converged_reference(scene, 32, 5, seed=0)
+    check = report.check_reference(scene, converged, 32, 5, seed=0)
+    assert check["exact_max_abs"] < 1e-6
+    rows, cols = check["window"]
+    assert (rows.stop - rows.start, cols.stop - cols.start) == (8, 12)
+    ladder_rows = [{"crop_rmse": 0.05}]
+    assert check["crop_rmse"] < 0.05 and "checked against the float64 CPU reference" in report.validate(
+        check, ladder_rows, converged
+    )
+    with pytest.raises(report.ReferenceCheckError, match="smallest ladder rmse"):
+        report.validate({**check, "crop_rmse": 0.06}, ladder_rows, converged)
+    with pytest.raises(report.ReferenceCheckError, match="pixel centres"):
+        report.validate({**check, "exact_max_abs": 0.01}, ladder_rows, converged)
+
+
+def test_cpu_converged_reference_option(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text("[render]\nmax_bounces = 1\n[[sphere]]\nposition = [0, 1, 0]\nradius = 1\n")
+    out = tmp_path / "rep"
+    r = subprocess.run([sys.executable, "-m", "raytracer.report", "--scene", str(scene), "--out", str(out),
+                        "--width", "16", "--height", "12", "--max-spp", "1", "--reference-spp", "4",
+                        "--frames", "1", "--cpu-reference"], cwd=ROOT, capture_output=True, text=True,
+                       timeout=300)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "Converged reference: float64 CPU reference" in (out / "report.md").read_text()
