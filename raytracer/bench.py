@@ -132,13 +132,13 @@ def probe_rows(frames: int) -> list[dict]:
     from .camera import FlyCamera
     from .gpu_timer import time_interleaved
     from .probes import ProbeProgram
-    from .renderer import Renderer, RenderTarget
+    from .renderer import GpuRenderer, RenderTarget
 
     rows = []
     for label, scene, probe in bs.probe_stages():
         w, h = scene.render.width, scene.render.height
         camera, lights = FlyCamera.from_scene(scene.camera), scene.lights_at(0.0)
-        renderer = Renderer(scene)
+        renderer = GpuRenderer(scene)
         program = ProbeProgram(probe, scene, renderer.quad)
         ours, bare = RenderTarget(w, h), RenderTarget(w, h)
         try:

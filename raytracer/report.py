@@ -79,11 +79,11 @@ def converged_reference(scene: Scene, spp: int, max_bounces: int, seed: int, pro
     """The float64 shader, unpruned, `spp` jittered samples per pixel: chunks of REFERENCE_CHUNK samples
     are averaged on the GPU and summed in float64 here. Needs a current GL context."""
     from .camera import FlyCamera
-    from .renderer import Renderer
+    from .renderer import GpuRenderer
 
     s = _with(scene, max_bounces)
     w, h = s.render.width, s.render.height
-    renderer = Renderer(s, double=True, prune=False)
+    renderer = GpuRenderer(s, double=True, prune=False)
     camera, lights = FlyCamera.from_scene(s.camera), s.lights_at(0.0)
     total, done = np.zeros((h, w, 3)), 0
     try:
@@ -146,7 +146,7 @@ def check_reference(scene: Scene, converged: np.ndarray, spp: int, max_bounces: 
     """
     from .camera import FlyCamera
     from .reference import primary_rays, trace_rays
-    from .renderer import Renderer
+    from .renderer import GpuRenderer
 
     s = _with(scene, max_bounces)
     w, h = s.render.width, s.render.height
@@ -156,7 +156,7 @@ def check_reference(scene: Scene, converged: np.ndarray, spp: int, max_bounces: 
     stochastic = s.render.indirect or any(light.radius > 0.0 for light in s.lights)
     exact = None
     if not stochastic:
-        renderer = Renderer(s, double=True, prune=False)
+        renderer = GpuRenderer(s, double=True, prune=False)
         try:
             gpu = renderer.render(FlyCamera.from_scene(s.camera), s.lights_at(0.0), w, h, spp=1, jitter=False)
         finally:
