@@ -164,10 +164,15 @@ def test_minimised_window_draws_nothing_and_resize_follows_framebuffer(app):
 
 
 def test_lights_rotate_with_time(app):
+    """The light at (1, 2, 3) orbits the Y axis at 90 degrees/s; the fake window's clock steps 10 ms
+    per frame, so the two frames see it turned by 0.9 and 1.8 degrees (right-handed about +Y)."""
     a = app()
     a.run(max_frames=2)
-    (_, _, l0), (_, _, l1) = a.renderer.draws
-    assert l0 != l1
+    (_, _, (l0,)), (_, _, (l1,)) = a.renderer.draws
+    for light, degrees in ((l0, 0.9), (l1, 1.8)):
+        t = np.radians(degrees)
+        expected = [np.cos(t) * 1 + np.sin(t) * 3, 2.0, -np.sin(t) * 1 + np.cos(t) * 3]
+        np.testing.assert_allclose(light, expected, rtol=0, atol=1e-12)
 
 
 def test_frame_clock_title():

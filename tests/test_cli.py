@@ -12,6 +12,7 @@ import pytest
 from PIL import Image
 
 from raytracer.image_io import read_pfm, to_srgb8
+from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
 SMALL = ["--width", "48", "--height", "32"]
@@ -55,14 +56,6 @@ def test_flags_override_the_scene(tmp_path):
     assert np.array_equal(np.load(a), np.load(c)), "renders are deterministic"
 
 
-def _one_line_error(r: subprocess.CompletedProcess, *needles: str) -> None:
-    assert r.returncode == 2, (r.returncode, r.stderr)
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
-    for n in needles:
-        assert n in lines[0], lines[0]
-
-
 @pytest.mark.parametrize(
     "args,needles",
     [
@@ -74,8 +67,8 @@ def _one_line_error(r: subprocess.CompletedProcess, *needles: str) -> None:
     ],
 )
 def test_bad_flags_exit_2_with_one_line(tmp_path, args, needles):
-    _one_line_error(run(*args, "--output", str(tmp_path / "x.png")) if "--headless" not in args else run(*args),
-                    *needles)  # fmt: skip
+    r = run(*args, "--output", str(tmp_path / "x.png")) if "--headless" not in args else run(*args)
+    assert_one_line_error(r, 2, *needles)
     assert not (tmp_path / "x.png").exists()
 
 
@@ -83,19 +76,19 @@ def test_bad_scene_exits_2_and_leaves_no_output(tmp_path):
     scene = tmp_path / "bad.toml"
     scene.write_text("[[sphere]]\nposition = [0, 0, 0]\nradius = -1\n")
     out = tmp_path / "out.png"
-    _one_line_error(run("--scene", str(scene), "--output", str(out)), "bad.toml", "sphere[0].radius", "> 0")
+    assert_one_line_error(run("--scene", str(scene), "--output", str(out)), 2, "bad.toml", "sphere[0].radius", "> 0")
     assert not out.exists()
-    _one_line_error(run("--scene", str(tmp_path / "missing.toml"), "--output", str(out)), "missing.toml")
+    assert_one_line_error(run("--scene", str(tmp_path / "missing.toml"), "--output", str(out)), 2, "missing.toml")
 
 
 @pytest.mark.parametrize("name,needle", [("x.jpg", "unknown image type"), ("nodir/x.png", "does not exist")])
 def test_bad_output_path_exits_2(tmp_path, name, needle):
-    _one_line_error(run("--output", str(tmp_path / name), *SMALL), needle)
+    assert_one_line_error(run("--output", str(tmp_path / name), *SMALL), 2, needle)
 
 
 def test_output_into_a_directory_exits_2(tmp_path):
     (tmp_path / "dir.png").mkdir()
-    _one_line_error(run("--output", str(tmp_path / "dir.png"), *SMALL), "is a directory")
+    assert_one_line_error(run("--output", str(tmp_path / "dir.png"), *SMALL), 2, "is a directory")
 
 
 def test_unwritable_folder_is_refused_before_rendering(tmp_path, monkeypatch):
@@ -138,7 +131,7 @@ def test_view_and_naive_switches(tmp_path):
     assert run("--output", str(ids), *SMALL, "--view", "id").returncode == 0
     assert run("--output", str(naive), *SMALL, "--naive-intersect").returncode == 0
     assert np.isfinite(np.load(ids)).all() and np.isfinite(np.load(naive)).all()
-    _one_line_error(run("--output", str(ids), *SMALL, "--view", "nope"), "--view")
+    assert_one_line_error(run("--output", str(ids), *SMALL, "--view", "nope"), 2, "--view")
 
 
 @pytest.mark.gl
@@ -147,7 +140,7 @@ def test_double_flag_and_its_sphere_limit(tmp_path):
     assert run("--output", str(out), *SMALL, "--double").returncode == 0
     many = tmp_path / "many.toml"
     many.write_text("".join(f"[[sphere]]\nposition = [{i}, 0, -5]\nradius = 0.3\n" for i in range(300)))
-    _one_line_error(run("--scene", str(many), "--output", str(out), *SMALL, "--double"), "--double", "256")
+    assert_one_line_error(run("--scene", str(many), "--output", str(out), *SMALL, "--double"), 2, "--double", "256")
 
 
 def test_the_options_dataclass_holds_every_flag_and_is_frozen():

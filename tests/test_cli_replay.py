@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.util import assert_one_line_error
+
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = """\
 [camera]
@@ -45,14 +47,6 @@ def scene(tmp_path):
     path = tmp_path / "scene.toml"
     path.write_text(SCENE)
     return path
-
-
-def one_line_error(r: subprocess.CompletedProcess, *needles: str) -> None:
-    assert r.returncode == 2, (r.returncode, r.stderr)
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
-    for n in needles:
-        assert n in lines[0], lines[0]
 
 
 @pytest.mark.gl
@@ -124,13 +118,14 @@ def test_headless_replay_writes_every_nth_frame_and_logs_the_states(tmp_path, sc
 
 def test_bad_records_exit_2_with_one_line(tmp_path, scene):
     out = str(tmp_path / "out")
-    one_line_error(run("--scene", str(scene), "--replay", str(tmp_path / "none.jsonl"), "--output-dir", out),
+    assert_one_line_error(run("--scene", str(scene), "--replay", str(tmp_path / "none.jsonl"), "--output-dir", out), 2,
                    "none.jsonl", "no such file")  # fmt: skip
     bad = tmp_path / "bad.jsonl"
     bad.write_text(record_lines([{"dt": 0.1, "events": [["press", "jump"]]}]))
-    one_line_error(run("--scene", str(scene), "--replay", str(bad), "--output-dir", out), "bad.jsonl:2", "jump")
+    r = run("--scene", str(scene), "--replay", str(bad), "--output-dir", out)
+    assert_one_line_error(r, 2, "bad.jsonl:2", "jump")
     bad.write_text('{"format": "raytracer-record", "version": 1, "view": "x-ray"}\n')
-    one_line_error(run("--scene", str(scene), "--replay", str(bad)), "bad.jsonl:1", "'view'")
+    assert_one_line_error(run("--scene", str(scene), "--replay", str(bad)), 2, "bad.jsonl:1", "'view'")
 
 
 @pytest.mark.parametrize(
@@ -151,5 +146,5 @@ def test_bad_records_exit_2_with_one_line(tmp_path, scene):
     ],
 )  # fmt: skip
 def test_bad_combinations_exit_2_with_one_line(tmp_path, args, needles):
-    one_line_error(run(*args, cwd=tmp_path), *needles)
+    assert_one_line_error(run(*args, cwd=tmp_path), 2, *needles)
     assert not list(tmp_path.iterdir()), "nothing is written"

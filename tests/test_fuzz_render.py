@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from raytracer.scene_loader import MAX_MAGNITUDE, MAX_SPHERES, MIN_POSITIVE, parse_scene
+from raytracer.scene_loader import MAX_MAGNITUDE, MIN_POSITIVE, parse_scene
 from raytracer.shader_source import BVH_MIN_SPHERES, ShaderConfig, ray_tracer_source
 from tests.fuzz_support import COLOUR, examples, log_uniform, scene_dicts, signed, sphere, vec3
 
@@ -134,7 +134,8 @@ EXTREMES = {
 @pytest.mark.parametrize("general", [False, True], ids=["specialised", "general"])
 def test_hand_picked_extremes_render_finite(render_gpu, name, general):
     doc = EXTREMES[name]
-    render_gpu(parse_scene({**doc, "render": {**doc.get("render", {}), **SMALL}}, name), general=general)
+    image = render_gpu(parse_scene({**doc, "render": {**doc.get("render", {}), **SMALL}}, name), general=general)
+    assert np.isfinite(image).all()
 
 
 @pytest.mark.gl
@@ -151,8 +152,6 @@ def test_a_point_light_exactly_on_a_surface_renders_finite(render_gpu):
 
 @pytest.mark.gl
 def test_ten_thousand_spheres_render(render_gpu):
-    if MAX_SPHERES < 10_000:
-        pytest.skip(f"MAX_SPHERES = {MAX_SPHERES}: test_fuzz_scenes checks the clear error instead")
     spheres = [{"position": [i % 100 * 1.0, i // 100 * 1.0, -20.0], "radius": 0.4} for i in range(10_000)]
     scene = parse_scene({"sphere": spheres, "light": [{"position": [50, 50, 10]}],
                          "camera": {"position": [50, 50, 60]}, "render": {**SMALL, "max_bounces": 2}})  # fmt: skip

@@ -22,6 +22,7 @@ from raytracer import scene_loader
 from raytracer.errors import UserError, one_line
 from raytracer.scene_loader import MAX_LIGHTS, MAX_PLANES, MAX_SPHERES, load_scene, parse_scene
 from tests.fuzz_support import ARRAYS, KINDS, REQUIRED, examples, scene_dicts, to_toml
+from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
 FILE = "bad.toml"
@@ -404,16 +405,6 @@ def run_main(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=timeout)  # fmt: skip
 
 
-def assert_exit_2_one_line(r: subprocess.CompletedProcess, *needles: str) -> str:
-    assert r.returncode == 2, (r.returncode, r.stderr[-2000:])
-    assert "Traceback" not in r.stderr, r.stderr[-2000:]
-    lines = r.stderr.splitlines()
-    assert len(lines) == 1 and "error: " in lines[0], r.stderr[-2000:]
-    for n in needles:
-        assert n in lines[0], lines[0]
-    return lines[0]
-
-
 def test_main_exits_2_with_one_line_for_files_that_are_not_scenes(tmp_path):
     (tmp_path / "bytes.toml").write_bytes(b"\xff\xfe[camera]\n")
     (tmp_path / "loop.toml").symlink_to(tmp_path / "loop.toml")
@@ -429,7 +420,7 @@ def test_main_exits_2_with_one_line_for_files_that_are_not_scenes(tmp_path):
     ]  # fmt: skip
     for name, problem in cases:
         r = run_main("--scene", str(tmp_path / name), "--output", str(out), timeout=30)
-        assert_exit_2_one_line(r, str(tmp_path / name), problem)
+        assert_one_line_error(r, 2, str(tmp_path / name), problem)
     assert not out.exists()
 
 
@@ -443,16 +434,16 @@ def test_main_exits_2_naming_the_broken_key(tmp_path, case):
         load_scene(f)
     assert_clear(e.value, f"{f}: {path}")
     r = run_main("--scene", str(f), "--output", str(tmp_path / "o.png"), timeout=30)
-    assert_exit_2_one_line(r, f"{f}: {path}")
+    assert_one_line_error(r, 2, f"{f}: {path}")
 
 
 def test_main_control_characters_in_names_stay_on_one_line(tmp_path):
     odd = tmp_path / "new\nline\x1b[31m.toml"
-    assert_exit_2_one_line(run_main("--scene", str(odd), "--output", str(tmp_path / "o.png")), "no such file", "\\n")
-    assert_exit_2_one_line(run_main("--output", str(tmp_path / "a\nb" / "x.png")), "does not exist", "a\\nb")
-    assert_exit_2_one_line(run_main("--renderer", "x\ny"), "invalid choice", "x\\ny")
+    assert_one_line_error(run_main("--scene", str(odd), "--output", str(tmp_path / "o.png")), 2, "no such file", "\\n")
+    assert_one_line_error(run_main("--output", str(tmp_path / "a\nb" / "x.png")), 2, "does not exist", "a\\nb")
+    assert_one_line_error(run_main("--renderer", "x\ny"), 2, "invalid choice", "x\\ny")
 
 
 def test_main_time_flag_must_keep_orbits_finite():
     # orbit_speed * time used to reach inf, and math.cos(inf) raised ValueError
-    assert_exit_2_one_line(run_main("--time", "1e300", "--output", "x.png"), "--time", "1e+09")
+    assert_one_line_error(run_main("--time", "1e300", "--output", "x.png"), 2, "--time", "1e+09")

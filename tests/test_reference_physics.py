@@ -639,12 +639,8 @@ def test_chunking_does_not_change_the_image(monkeypatch: pytest.MonkeyPatch) -> 
 
 
 def test_default_scene_is_finite() -> None:
-    from pathlib import Path
-
+    from raytracer.resources import DEFAULT_SCENE
     from raytracer.scene_loader import load_scene
 
-    path = Path(__file__).resolve().parent.parent / "scenes" / "default.toml"
-    if not path.exists():
-        pytest.skip("no scenes/default.toml")
-    image = render_reference(load_scene(path).with_overrides(width=96, height=64))
+    image = render_reference(load_scene(DEFAULT_SCENE).with_overrides(width=96, height=64))
     assert image.shape == (64, 96, 3) and np.all(np.isfinite(image)) and image.min() >= 0.0

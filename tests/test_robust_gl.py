@@ -18,6 +18,7 @@ import pytest
 
 from raytracer import cli
 from raytracer.gl_context import INSTALL_HINT
+from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
 SMALL = ["--width", "16", "--height", "12"]
@@ -27,16 +28,6 @@ def run(*args: str, env: dict | None = None, code: str | None = None, timeout: f
     base = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     cmd = [sys.executable, "-c", code, *args] if code else [sys.executable, str(ROOT / "main.py"), *args]
     return subprocess.run(cmd, cwd=ROOT, env={**base, **(env or {})}, capture_output=True, text=True, timeout=timeout)
-
-
-def one_line(r: subprocess.CompletedProcess, code: int, *needles: str) -> str:
-    assert r.returncode == code, (r.returncode, r.stderr[-3000:])
-    assert "Traceback" not in r.stderr, r.stderr[-3000:]
-    lines = r.stderr.splitlines()
-    assert len(lines) == 1 and "error: " in lines[0], r.stderr[-3000:]
-    for n in needles:
-        assert n in lines[0], lines[0]
-    return lines[0]
 
 
 NO_VENDOR = {"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/egl_vendor.json"}  # libglvnd finds no driver
@@ -55,10 +46,10 @@ def test_no_egl_driver_headless_exits_1(tmp_path):
     r = run("--output", str(tmp_path / "x.png"), *SMALL, "--gl-backend", "surfaceless", env=NO_VENDOR)
     if r.returncode == 0:
         pytest.skip("libEGL here is not libglvnd: __EGL_VENDOR_LIBRARY_FILENAMES changes nothing")
-    one_line(r, 1, "EGL", "apt-get install")
+    assert_one_line_error(r, 1, "EGL", "apt-get install")
     assert not (tmp_path / "x.png").exists()
-    one_line(run("--output", str(tmp_path / "x.png"), *SMALL, "--gl-backend", "egl-device", env=NO_VENDOR), 1,
-             "egl-device", "apt-get install")  # fmt: skip
+    r = run("--output", str(tmp_path / "x.png"), *SMALL, "--gl-backend", "egl-device", env=NO_VENDOR)
+    assert_one_line_error(r, 1, "egl-device", "apt-get install")
 
 
 def test_auto_falls_back_to_osmesa_when_egl_gives_no_display(tmp_path):
@@ -75,9 +66,9 @@ def test_unloadable_libegl_exits_1_headless_and_in_the_window(tmp_path, broken_l
     r = run("--output", str(tmp_path / "x.png"), *SMALL, "--gl-backend", "surfaceless", env=broken_libegl)
     if r.returncode == 0:
         pytest.skip("this PyOpenGL did not pick up LD_LIBRARY_PATH's libEGL")
-    one_line(r, 1, "cannot load the EGL or OpenGL library", INSTALL_HINT)
+    assert_one_line_error(r, 1, "cannot load the EGL or OpenGL library", INSTALL_HINT)
     # The window loads the same libraries before it looks for a display.
-    one_line(run("--frames", "1", env={**broken_libegl, "DISPLAY": ":9999"}), 1, "EGL")
+    assert_one_line_error(run("--frames", "1", env={**broken_libegl, "DISPLAY": ":9999"}), 1, "EGL")
     # auto: libEGL does not load, so PyOpenGL goes on OSMesa
     r = run("--info", env=broken_libegl)
     assert r.returncode == 0 and json.loads(r.stdout)["backend"] == "osmesa", r.stderr
@@ -86,18 +77,19 @@ def test_unloadable_libegl_exits_1_headless_and_in_the_window(tmp_path, broken_l
 def test_without_libegl_help_flags_and_scene_errors_still_work(tmp_path, broken_libegl):
     r = run("--help", env=broken_libegl)
     assert r.returncode == 0 and "--output" in r.stdout, r.stderr
-    one_line(run("--width", "0", "--output", "x.png", env=broken_libegl), 2, "--width")
+    assert_one_line_error(run("--width", "0", "--output", "x.png", env=broken_libegl), 2, "--width")
     bad = tmp_path / "bad.toml"
     bad.write_text("[[sphere]]\nposition = [0, 0, 0]\n")
-    one_line(run("--scene", str(bad), "--output", "x.png", env=broken_libegl), 2, "sphere[0].radius", "required")
+    r = run("--scene", str(bad), "--output", "x.png", env=broken_libegl)
+    assert_one_line_error(r, 2, "sphere[0].radius", "required")
 
 
 def test_window_without_a_display_exits_1():
-    one_line(run("--frames", "1"), 1, "display", "DISPLAY", "--output")
+    assert_one_line_error(run("--frames", "1"), 1, "display", "DISPLAY", "--output")
 
 
 def test_window_on_a_display_that_is_not_there_exits_1():
-    one_line(run("--frames", "1", env={"DISPLAY": ":9999"}), 1, "display")
+    assert_one_line_error(run("--frames", "1", env={"DISPLAY": ":9999"}), 1, "display")
 
 
 _HARNESS = """
@@ -123,7 +115,7 @@ def test_gl_out_of_memory_is_one_line_exit_1(tmp_path):
     # llvmpipe really fails glTexImage2D for a 16384x16384 RGBA32F target; simulated here so the
     # test does not depend on the driver's limits.
     r = run("--output", str(tmp_path / "x.npy"), *SMALL, code=_HARNESS.format(patch=_OUT_OF_MEMORY))
-    one_line(r, 1, "glTexImage2D", "GL_OUT_OF_MEMORY", "--width/--height")
+    assert_one_line_error(r, 1, "glTexImage2D", "GL_OUT_OF_MEMORY", "--width/--height")
     assert list(tmp_path.iterdir()) == []
 
 

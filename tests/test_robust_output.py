@@ -20,6 +20,7 @@ import pytest
 
 from raytracer import image_io
 from raytracer.errors import UserError
+from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
 OLD = b"an earlier, good image"
@@ -158,14 +159,6 @@ def run_main(*args: str, env: dict | None = None, code: str | None = None) -> su
     return subprocess.run(cmd, cwd=ROOT, env={**base, **(env or {})}, capture_output=True, text=True, timeout=120)
 
 
-def assert_one_line(r: subprocess.CompletedProcess, code: int, *needles: str) -> None:
-    assert r.returncode == code, (r.returncode, r.stderr[-2000:])
-    lines = r.stderr.splitlines()
-    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr[-2000:]
-    for n in needles:
-        assert n in lines[0], lines[0]
-
-
 _FULL_DISK = """
 import errno, os, sys
 sys.path.insert(0, os.getcwd())
@@ -180,7 +173,7 @@ sys.exit(cli.main(sys.argv[1:]))
 @pytest.mark.gl
 def test_main_full_disk_exits_2_and_keeps_the_earlier_file(folder):
     r = run_main("--output", str(folder / "img.npy"), *SMALL, code=_FULL_DISK)
-    assert_one_line(r, 2, "img.npy", "--output", "No space left on device")
+    assert_one_line_error(r, 2, "img.npy", "--output", "No space left on device")
     assert_untouched(folder)
 
 
@@ -188,7 +181,7 @@ def test_main_full_disk_exits_2_and_keeps_the_earlier_file(folder):
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux /proc")
 def test_main_unwritable_place_exits_2():
     # /proc passes os.access for root, yet refuses to create files: caught at mkstemp.
-    assert_one_line(run_main("--output", "/proc/raytracer-test.png", *SMALL), 2, "/proc/raytracer-test.png",
+    assert_one_line_error(run_main("--output", "/proc/raytracer-test.png", *SMALL), 2, "/proc/raytracer-test.png",
                     "cannot write")  # fmt: skip
 
 
@@ -196,15 +189,15 @@ def test_main_failed_runs_never_touch_an_existing_file(folder):
     bad = folder.parent / f"{folder.name}-bad.toml"
     bad.write_text("[camera]\nfov = 200\n")
     try:
-        assert_one_line(run_main("--scene", str(bad), "--output", str(folder / "img.npy")), 2, "camera.fov")
+        assert_one_line_error(run_main("--scene", str(bad), "--output", str(folder / "img.npy")), 2, "camera.fov")
     finally:
         bad.unlink()
-    assert_one_line(run_main("--output", str(folder / "img.npy"), "--width", "0"), 2, "--width")
+    assert_one_line_error(run_main("--output", str(folder / "img.npy"), "--width", "0"), 2, "--width")
     no_driver = {"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent.json"}
     r = run_main("--output", str(folder / "img.npy"), *SMALL, env=no_driver)
     assert r.returncode in (0, 1), r.stderr  # 0 only where libEGL is not libglvnd (then the render succeeded)
     if r.returncode == 1:
-        assert_one_line(r, 1, "EGL")
+        assert_one_line_error(r, 1, "EGL")
         assert_untouched(folder)
 
 
@@ -229,6 +222,6 @@ def test_main_on_a_really_full_disk(tiny_disk):
     old = os.urandom(40_000)
     (tiny_disk / "img.npy").write_bytes(old)  # 40 KB of 64: the 200x150 float image (360 KB) cannot fit
     r = run_main("--output", str(tiny_disk / "img.npy"), "--width", "200", "--height", "150")
-    assert_one_line(r, 2, "No space left on device")
+    assert_one_line_error(r, 2, "No space left on device")
     assert (tiny_disk / "img.npy").read_bytes() == old
     assert sorted(p.name for p in tiny_disk.iterdir()) == ["img.npy"]

@@ -10,7 +10,8 @@ import pytest
 from PIL import Image
 
 from raytracer.video import VideoWriter, default_fps, scale_as_shown
-from tests.test_cli_replay import SCENE, one_line_error, record_lines, run
+from tests.test_cli_replay import SCENE, record_lines, run
+from tests.util import assert_one_line_error
 
 imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 
@@ -95,7 +96,7 @@ def test_an_aborted_video_leaves_no_file(tmp_path):
 )  # fmt: skip
 def test_bad_video_flags_exit_2_with_one_line_and_write_nothing(flight, extra, needles):
     before = sorted(flight.iterdir())
-    one_line_error(run("--scene", "scene.toml", "--replay", "r.jsonl", *extra, cwd=flight), *needles)
+    assert_one_line_error(run("--scene", "scene.toml", "--replay", "r.jsonl", *extra, cwd=flight), 2, *needles)
     assert sorted(flight.iterdir()) == before
 
 
@@ -103,6 +104,6 @@ def test_a_recording_that_changes_size_needs_one_size_for_the_video(flight):
     lines = (flight / "r.jsonl").read_text().splitlines()
     lines.append(json.dumps({"dt": 0.1, "events": [["resize", 64, 40]]}))
     (flight / "r.jsonl").write_text("\n".join(lines) + "\n")
-    one_line_error(run("--scene", "scene.toml", "--replay", "r.jsonl", "--video", "v.mp4", cwd=flight),
+    assert_one_line_error(run("--scene", "scene.toml", "--replay", "r.jsonl", "--video", "v.mp4", cwd=flight), 2,
                    "48x32 to 64x40", "--width")  # fmt: skip
     assert not (flight / "v.mp4").exists()

@@ -30,3 +30,16 @@ def sphere_hits(origin, dirs, centre, radius):
     disc = radius * radius - impact2
     s = np.sqrt(np.where(disc >= 0, disc, np.nan))
     return -b - s, -b + s, np.sqrt(impact2)
+
+
+def assert_one_line_error(result, code: int, *needles: str) -> str:
+    """A command that failed as promised: exit `code`, no traceback, one `error: ...` line on stderr
+    holding every needle; returns that line."""
+    stderr = result.stderr
+    assert result.returncode == code, (result.returncode, stderr[-3000:])
+    assert "Traceback" not in stderr, stderr[-3000:]
+    lines = stderr.splitlines()
+    assert len(lines) == 1 and "error: " in lines[0], stderr[-3000:]
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+    return lines[0]
