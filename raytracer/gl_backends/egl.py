@@ -31,13 +31,28 @@ def egl_module():
     return EGL
 
 
+# EGL displays are shared: the same device or platform gives the same EGLDisplay, and eglTerminate
+# invalidates every context on it.  So a display is terminated only when the last of our contexts
+# on it closes (a context inside another, such as a raytracer.Renderer in a test session, is safe).
+_display_users: dict[int, int] = {}
+
+
+def _key(display) -> int:
+    return ctypes.cast(display, ctypes.c_void_p).value or 0
+
+
 class EglContext(Context):
-    """A context with no surface on an initialised EGL display (from `display()` of a subclass)."""
+    """A context with no surface on an initialised EGL display (from `display()` of a subclass).
+    Closing it makes current again whatever EGL context was current when it was made."""
 
     def __init__(self, major: int = 3, minor: int = 3) -> None:
         super().__init__()
         self.display = self.context = None
+        self._initialised = False
         self._egl = egl_module()
+        EGL = self._egl
+        self._previous = (EGL.eglGetCurrentDisplay(), EGL.eglGetCurrentSurface(EGL.EGL_DRAW),
+                          EGL.eglGetCurrentSurface(EGL.EGL_READ), EGL.eglGetCurrentContext())  # fmt: skip
         try:
             self._create(major, minor)
         except GLEnvironmentError:
@@ -62,6 +77,8 @@ class EglContext(Context):
         major_v, minor_v = EGL.EGLint(), EGL.EGLint()
         if not EGL.eglInitialize(self.display, ctypes.pointer(major_v), ctypes.pointer(minor_v)):
             raise self._fail("eglInitialize failed")
+        self._initialised = True
+        _display_users[_key(self.display)] = _display_users.get(_key(self.display), 0) + 1
         config = self._config()
         if not EGL.eglBindAPI(EGL.EGL_OPENGL_API):
             raise self._fail("EGL has no desktop OpenGL")
@@ -99,8 +116,16 @@ class EglContext(Context):
             if self.context:
                 EGL.eglMakeCurrent(self.display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, EGL.EGL_NO_CONTEXT)
                 EGL.eglDestroyContext(self.display, self.context)
-            if self.display:
-                EGL.eglTerminate(self.display)
+            if self._initialised:
+                self._initialised = False
+                key = _key(self.display)
+                _display_users[key] -= 1
+                if _display_users[key] == 0:
+                    del _display_users[key]
+                    EGL.eglTerminate(self.display)
+            display, draw, read, context = self._previous
+            if context:
+                EGL.eglMakeCurrent(display, draw, read, context)
         except Exception:
             pass
         self.context = self.display = None
