@@ -1,19 +1,26 @@
 """An interactive GPU raytracer after the term paper in shared/seed (see docs/model.md).
 
-From Python (README, "From Python"):
+From Python (README, "From Python"; raytracer/api.py):
 
     import raytracer
     scene = raytracer.load_scene("scenes/default.toml")
-    raytracer.save_scene(dataclasses.replace(scene, spheres=scene.spheres[:1]), "one.toml")
+    img = raytracer.render(scene, width=320, height=200)    # float32 (H, W, 3) linear radiance
+    raytracer.save_image(img, "out.png")
+
+Importing the package imports no OpenGL: the context (and PyOpenGL's platform) is chosen when the
+first GPU render asks for one.
 """
 
 from . import platform as _platform  # noqa: F401  (must run before any OpenGL import)
+from . import resources  # noqa: F401  (resources.DEFAULT_SCENE: the bundled default scene)
 from .errors import GLEnvironmentError, RaytracerError, SceneError, UserError
 from .scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
 from .scene_loader import load_scene, parse_scene
 from .scene_writer import save_scene, scene_to_dict
+from .api import Renderer, render, save_image, to_srgb8  # noqa: E402,I001  (after platform: api imports no GL)
 
 __all__ = [
-    "Camera", "GLEnvironmentError", "Light", "Plane", "RaytracerError", "Render", "Scene", "SceneError", "Sky",
-    "Sphere", "UserError", "load_scene", "parse_scene", "save_scene", "scene_to_dict",
+    "Camera", "GLEnvironmentError", "Light", "Plane", "RaytracerError", "Render", "Renderer", "Scene", "SceneError",
+    "Sky", "Sphere", "UserError", "load_scene", "parse_scene", "render", "save_image", "save_scene", "scene_to_dict",
+    "to_srgb8",
 ]  # fmt: skip

@@ -104,10 +104,11 @@ def _fsync_folder(folder: Path) -> None:
         os.close(fd)
 
 
-def write_image(path: str | os.PathLike[str], image: np.ndarray) -> None:
-    """Encode `image` (H, W, 3 linear radiance, row 0 = top) by suffix and write it atomically."""
-    p = check_output_path(path)
-    write_atomic(p, _ENCODERS[p.suffix.lower()](image), "--output")
+def write_image(path: str | os.PathLike[str], image: np.ndarray, flag: str = "--output") -> None:
+    """Encode `image` (H, W, 3 linear radiance, row 0 = top) by suffix and write it atomically;
+    `flag` names what asked for the file in a one-line error (raytracer.save_image: 'save_image')."""
+    p = check_output_path(path, flag)
+    write_atomic(p, _ENCODERS[p.suffix.lower()](image), flag)
 
 
 def write_atomic(path: str | os.PathLike[str], data: bytes, what: str) -> None:

@@ -52,6 +52,10 @@ class Context:
         self.notes: tuple[str, ...] = ()
         self.hardware_listed: tuple[str, ...] = ()  # GPUs the backend saw (for the software warning)
 
+    def make_current(self) -> None:
+        """Make this context current again (after another one was, e.g. a second raytracer.Renderer)."""
+        raise NotImplementedError
+
     def close(self) -> None:
         """Release the context; never raises (it may run while another error is on its way)."""
 

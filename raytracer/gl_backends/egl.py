@@ -110,6 +110,11 @@ class EglContext(Context):
             return EGL.EGL_NO_CONFIG_KHR if hasattr(EGL, "EGL_NO_CONFIG_KHR") else EGL.EGLConfig()
         raise self._fail("no EGL config with desktop OpenGL")
 
+    def make_current(self) -> None:
+        EGL = self._egl
+        if not EGL.eglMakeCurrent(self.display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, self.context):
+            raise GLEnvironmentError(f"{self.backend}: eglMakeCurrent failed")
+
     def close(self) -> None:
         EGL = self._egl
         try:

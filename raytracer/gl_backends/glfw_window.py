@@ -36,6 +36,11 @@ class GlfwContext(Context):
             raise GLEnvironmentError(f"glfw: {e}") from None
         self.device = f"hidden GLFW {glfw.get_version_string().decode(errors='replace').split()[0]} window"
 
+    def make_current(self) -> None:
+        import glfw
+
+        glfw.make_context_current(self.window.handle)
+
     def close(self) -> None:
         try:
             if self.window is not None:

@@ -37,8 +37,8 @@ class OSMesaContext(Context):
             if not self.context:
                 raise GLEnvironmentError(f"osmesa: no OpenGL {major}.{minor} core context; {install_hint('osmesa')}")
             self._buffer = arrays.GLubyteArray.zeros((1, 1, 4))  # kept alive while the context is current
-            if not osmesa.OSMesaMakeCurrent(self.context, self._buffer, GL.GL_UNSIGNED_BYTE, 1, 1):
-                raise GLEnvironmentError(f"osmesa: OSMesaMakeCurrent failed; {install_hint('osmesa')}")
+            self._unsigned_byte = GL.GL_UNSIGNED_BYTE
+            self.make_current()
         except GLEnvironmentError:
             self.close()
             raise
@@ -46,6 +46,10 @@ class OSMesaContext(Context):
             self.close()
             raise GLEnvironmentError(f"osmesa: {describe(e)}; {install_hint('osmesa')}") from None
         self.device = "libOSMesa"
+
+    def make_current(self) -> None:
+        if not self._osmesa.OSMesaMakeCurrent(self.context, self._buffer, self._unsigned_byte, 1, 1):
+            raise GLEnvironmentError(f"osmesa: OSMesaMakeCurrent failed; {install_hint('osmesa')}")
 
     def close(self) -> None:
         try:

@@ -1,0 +1,270 @@
+"""The Python API: scenes in, NumPy images out (README, "From Python").
+
+After Mitsuba's `mi.load_file` / `mi.render(scene)` and pyrender's `OffscreenRenderer`:
+
+    scene = raytracer.load_scene("scenes/default.toml")
+    img = raytracer.render(scene, width=320, height=200)          # float32 (H, W, 3), linear radiance
+    with raytracer.Renderer(scene, width=320, height=200) as r:   # one context, programs compiled once
+        frames = [r.render(camera=c) for c in cameras]
+    raytracer.save_image(img, "out.png")                          # the CLI's formats, written atomically
+
+`render` equals the command line's `--output x.npy` bit for bit for the same arguments: both draw
+with the same GpuRenderer and read back the same float32 target.  `renderer="reference"` runs the
+float64 CPU ground truth instead (slow: seconds for 320x200; the result is cast to float32 as the
+CLI's .npy is).  Nothing here prints or exits: every failure is a `raytracer.RaytracerError` --
+`UserError` for a bad argument, `SceneError` for a bad scene value, `GLEnvironmentError` when no
+OpenGL context or program can be had.  The headless context comes from RAYTRACER_GL_BACKEND (else
+auto) unless `gl_backend=` says otherwise; see docs/gpu.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from typing import Any
+
+import numpy as np
+
+from . import scene_rules as rules
+from .errors import GLEnvironmentError, RaytracerError, UserError
+from .scene import Camera, Scene
+
+__all__ = ["RENDERERS", "VIEWS", "Renderer", "render", "save_image", "to_srgb8"]
+
+VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel")  # shader_source.VIEWS (tested equal)
+RENDERERS = ("gpu", "reference")
+MAX_SPP = 1 << 16  # the CLI's --spp range
+MAX_SEED = 2**32 - 1
+
+
+def _check(where: str, key: str, rule: rules.Rule, value: Any) -> Any:
+    """`value` through a scene rule; a broken rule is a UserError naming the function and the argument."""
+    try:
+        return rule(key, value)
+    except rules.Invalid as e:
+        raise UserError(f"{where}: {e.key}: {e.problem}") from None
+
+
+def _choice(where: str, key: str, value: Any, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise UserError(f"{where}: {key}: must be one of {', '.join(allowed)}, got {value!r}")
+    return value
+
+
+def _scene(where: str, scene: Any, width: Any, height: Any, max_bounces: Any) -> Scene:
+    """The scene with the [render] overrides (None: the scene's own), as --width/--height/--max-bounces."""
+    if not isinstance(scene, Scene):
+        raise UserError(f"{where}: scene: must be a raytracer.Scene (raytracer.load_scene(path)), got "
+                        f"{type(scene).__name__}")  # fmt: skip
+    if width is not None:
+        width = _check(where, "width", rules.pixels, width)
+    if height is not None:
+        height = _check(where, "height", rules.pixels, height)
+    if max_bounces is not None:
+        max_bounces = _check(where, "max_bounces", rules.bounces, max_bounces)
+    return scene.with_overrides(width, height, max_bounces)
+
+
+def _setup(where: str, scene: Any, width: Any, height: Any, max_bounces: Any, view: Any, renderer: Any):
+    """(scene with overrides, view, renderer), checked; errors name `where` and the argument."""
+    sized = _scene(where, scene, width, height, max_bounces)
+    view = _choice(where, "view", view, VIEWS)
+    renderer = _choice(where, "renderer", renderer, RENDERERS)
+    if renderer == "reference" and view != "shaded":
+        raise UserError(f"{where}: renderer='reference' draws the shaded view only (the debug views are GPU-only)")
+    return sized, view, renderer
+
+
+def _frame(where: str, scene: Scene, camera: Any, time: Any, spp: Any, seed: Any):
+    """(camera, time, spp, seed) of one image, checked; camera None is the scene's."""
+    if camera is None:
+        camera = scene.camera
+    elif not isinstance(camera, Camera):
+        raise UserError(f"{where}: camera: must be a raytracer.Camera, got {type(camera).__name__}")
+    time = _check(where, "time", rules.number, time)
+    spp = _check(where, "spp", rules.int_range(1, MAX_SPP), spp)
+    seed = _check(where, "seed", rules.int_range(0, MAX_SEED), seed)
+    return camera, time, spp, seed
+
+
+def _gl_error(e: BaseException) -> RaytracerError | None:
+    """A GL failure (a shader the driver rejects, a GL error such as out of memory) as a typed error."""
+    import sys
+
+    gl_program = sys.modules.get("raytracer.gl_program")
+    if gl_program is not None and isinstance(e, gl_program.ShaderCompileError):
+        return GLEnvironmentError(str(e))  # the driver's log mapped to shaders/ file:line (several lines)
+    gl_error = getattr(sys.modules.get("OpenGL.error"), "Error", None)
+    if gl_error is not None and isinstance(e, gl_error):
+        op = getattr(getattr(e, "baseOperation", None), "__name__", "a GL call")
+        return GLEnvironmentError(f"OpenGL error in {op}: {getattr(e, 'err', None) or type(e).__name__}")
+    return None
+
+
+class Renderer:
+    """Renders one scene many times with one OpenGL context and its compiled shader programs.
+
+        with raytracer.Renderer(scene, width=320, height=200) as r:
+            img = r.render(camera=raytracer.Camera(position=(0, 1, 5)), time=0.5)
+
+    width, height and max_bounces override the scene's [render] values; `view` is a debug view
+    (shaded, normals, id, distance, bounces, fresnel); `renderer` is "gpu" (the shader) or
+    "reference" (the float64 CPU renderer, no context).  `gl_backend` and `gpu` choose the headless
+    context as --gl-backend and --gpu do (default: RAYTRACER_GL_BACKEND / RAYTRACER_EGL_DEVICE, else
+    auto).  Use it as a context manager, or call close().
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        *,
+        width: int | None = None,
+        height: int | None = None,
+        max_bounces: int | None = None,
+        view: str = "shaded",
+        renderer: str = "gpu",
+        gl_backend: str | None = None,
+        gpu: int | None = None,
+    ) -> None:
+        """Check the arguments, open the context and compile the scene's program (GPU only)."""
+        self._context = self._gpu = None
+        self._overrides = (width, height, max_bounces)
+        self.scene, self.view, self.renderer = _setup("Renderer", scene, width, height, max_bounces, view, renderer)
+        if renderer == "gpu":
+            self._open(gl_backend, gpu)
+
+    def _open(self, gl_backend: str | None, gpu: int | None) -> None:
+        from .gl_context import HeadlessContext, load_gl
+
+        load_gl(gl_backend, gpu)  # PyOpenGL's platform before renderer.py imports OpenGL.GL
+        self._context = HeadlessContext(gl_backend, gpu)
+        try:
+            from .renderer import GpuRenderer
+
+            self._gpu = GpuRenderer(self.scene, view=self.view)
+        except Exception as e:
+            self._context.close()
+            self._context = None
+            mapped = _gl_error(e)
+            if mapped is None:
+                raise
+            raise mapped from None
+
+    @property
+    def info(self) -> dict | None:
+        """The OpenGL context's backend, device, GL_VENDOR, GL_RENDERER, GL_VERSION, GLSL version and
+        whether it is a software rasteriser (the fields of `--info`); None for the reference renderer."""
+        if self._context is None:
+            return None
+        self._context.make_current()
+        return self._context.info()
+
+    def set_scene(self, scene: Scene) -> None:
+        """Render `scene` from now on, with this renderer's width, height and max_bounces arguments
+        applied to it as well; a scene with the same features reuses the compiled program."""
+        new = _scene("Renderer.set_scene", scene, *self._overrides)
+        if self._gpu is not None:
+            self._context.make_current()
+            self._gpu.set_scene(new)
+        self.scene = new
+
+    def render(self, *, camera: Camera | None = None, time: float = 0.0, spp: int = 1, seed: int = 0) -> np.ndarray:
+        """One image: float32 (H, W, 3), linear radiance, row 0 at the top.
+
+        camera: a raytracer.Camera (default: the scene's); time: seconds of light orbiting;
+        spp: samples per pixel (jittered inside the pixel when > 1, as the CLI's --spp); seed: the
+        Monte Carlo seed (--seed).
+        """
+        camera, time, spp, seed = _frame("Renderer.render", self.scene, camera, time, spp, seed)
+        if self.renderer == "reference":
+            from .reference import render_reference
+
+            scene = dataclasses.replace(self.scene, camera=camera)
+            return np.asarray(render_reference(scene, time=time, spp=spp, seed=seed), dtype=np.float32)
+        if self._gpu is None:
+            raise UserError("Renderer.render: the renderer is closed")
+        from .camera import FlyCamera
+
+        self._context.make_current()
+        w, h = self.scene.render.width, self.scene.render.height
+        try:
+            image = self._gpu.render(FlyCamera.from_scene(camera), self.scene.lights_at(time), w, h, spp=spp, seed=seed)
+        except Exception as e:
+            mapped = _gl_error(e)
+            if mapped is None:
+                raise
+            raise mapped from None
+        return np.asarray(image, dtype=np.float32)
+
+    def close(self) -> None:
+        """Delete the programs and release the context (the one current before it is current again)."""
+        if self._gpu is not None:
+            try:
+                self._context.make_current()
+                self._gpu.delete()
+            except Exception:
+                pass
+            self._gpu = None
+        if self._context is not None:
+            self._context.close()
+            self._context = None
+
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        if getattr(self, "_context", None) is not None:
+            self.close()
+
+
+def render(
+    scene: Scene,
+    *,
+    width: int | None = None,
+    height: int | None = None,
+    max_bounces: int | None = None,
+    spp: int = 1,
+    seed: int = 0,
+    time: float = 0.0,
+    camera: Camera | None = None,
+    view: str = "shaded",
+    renderer: str = "gpu",
+) -> np.ndarray:
+    """One image of `scene`: float32 (H, W, 3), linear radiance, row 0 at the top.
+
+    The same as `raytracer --scene S --output x.npy` with --width, --height, --max-bounces, --spp,
+    --seed, --time, --view and --renderer set alike (camera: --camera-position, --yaw, --pitch),
+    bit for bit.  Opens and closes a context each call: for many images use `Renderer`.
+    """
+    sized, _, _ = _setup("render", scene, width, height, max_bounces, view, renderer)  # named "render" in errors
+    _frame("render", sized, camera, time, spp, seed)
+    with Renderer(scene, width=width, height=height, max_bounces=max_bounces, view=view, renderer=renderer) as r:
+        return r.render(camera=camera, time=time, spp=spp, seed=seed)
+
+
+def _image(where: str, img: Any) -> np.ndarray:
+    a = np.asarray(img)
+    if a.ndim != 3 or a.shape[2] != 3 or a.shape[0] < 1 or a.shape[1] < 1:
+        raise UserError(f"{where}: img: must be an (H, W, 3) array, got shape {a.shape}")
+    if not np.issubdtype(a.dtype, np.floating):
+        raise UserError(f"{where}: img: must hold linear radiance as floats, got {a.dtype}")
+    return a
+
+
+def to_srgb8(img: np.ndarray) -> np.ndarray:
+    """Linear radiance (H, W, 3) as 8-bit sRGB (H, W, 3) uint8: clamped to [0, 1], IEC 61966-2-1 curve,
+    rounded; the pixels of a .png the CLI writes (NaN becomes 0)."""
+    from .image_io import to_srgb8 as encode
+
+    return encode(_image("to_srgb8", img))
+
+
+def save_image(img: np.ndarray, path: str | os.PathLike[str]) -> None:
+    """Write linear radiance (H, W, 3) by suffix, as --output does: .png (8-bit sRGB), .npy (float32)
+    or .pfm; atomically (a reader sees the old file or the whole new one, never a part)."""
+    from .image_io import write_image
+
+    write_image(path, _image("save_image", img), flag="save_image")
