@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from . import scene_rules as rules
-from .errors import GLEnvironmentError, RaytracerError, UserError
+from .errors import GLEnvironmentError, RaytracerError, UserError, gl_failure
 from .scene import Camera, Scene
 
 __all__ = ["RENDERERS", "VIEWS", "Renderer", "render", "save_image", "to_srgb8"]
@@ -88,17 +88,10 @@ def _frame(where: str, scene: Scene, camera: Any, time: Any, spp: Any, seed: Any
 
 
 def _gl_error(e: BaseException) -> RaytracerError | None:
-    """A GL failure (a shader the driver rejects, a GL error such as out of memory) as a typed error."""
-    import sys
-
-    gl_program = sys.modules.get("raytracer.gl_program")
-    if gl_program is not None and isinstance(e, gl_program.ShaderCompileError):
-        return GLEnvironmentError(str(e))  # the driver's log mapped to shaders/ file:line (several lines)
-    gl_error = getattr(sys.modules.get("OpenGL.error"), "Error", None)
-    if gl_error is not None and isinstance(e, gl_error):
-        op = getattr(getattr(e, "baseOperation", None), "__name__", "a GL call")
-        return GLEnvironmentError(f"OpenGL error in {op}: {getattr(e, 'err', None) or type(e).__name__}")
-    return None
+    """A GL failure (a shader the driver rejects, a GL error such as out of memory, an OpenGL library
+    that did not load) as a typed error with the command line's text; None for anything else."""
+    message = gl_failure(e)
+    return GLEnvironmentError(message) if message is not None else None
 
 
 class Renderer:
