@@ -29,11 +29,12 @@ from typing import Any, TextIO
 from .errors import UserError, one_line
 from .input_map import ACTIONS, InputState
 from .progressive import MOTION_FRAME_MS
+from .scene_rules import MAX_PIXELS
 from .shader_source import VIEWS
 
 FORMAT = "raytracer-record"
 VERSION = 1
-MAX_SIZE = 16384  # per side, as scene_loader.MAX_PIXELS
+MAX_SIZE = MAX_PIXELS  # per side, the largest render the scene allows
 
 
 @dataclass(frozen=True)

@@ -34,8 +34,7 @@ bool nodeHit(int node, vec3 roB, vec3 invD, float tMax) {
 // One traversal for both queries: it visits the leaves whose boxes the ray enters before the closest
 // hit so far (closest-hit query) or before the light (shadow query, which multiplies T and returns
 // false at the first opaque sphere). `shadow` is a literal at each call, so each copy compiles lean.
-// Both children's boxes are tested at their parent and only those hit are pushed, so a pop is
-// always a node to open (measured against testing each node after its pop in docs/performance.md).
+// Children are box-tested at their parent, only those hit pushed (docs/performance.md, "Optimisation log").
 bool bvhTraverse(bool shadow, rvec3 ro, rvec3 rd, real dist, Spawn spawn, bool primary, inout Hit h,
                  inout rvec3 T) {
     vec3 roB = vec3(ro) + uFrameToBvh;

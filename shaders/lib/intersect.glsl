@@ -1,7 +1,6 @@
 // ============================================================================
 // Intersectors in Inigo Quilez's form, one per primitive.
-// Written without branches: on a SIMD CPU driver (llvmpipe) a select costs one instruction, an
-// `if` a mask test and a jump; measured in docs/performance.md ("branch-free hot paths").
+// Selects, not branches: cheaper on SIMD drivers (docs/performance.md, "Optimisation log").
 // ============================================================================
 
 // Ray/sphere, eqs. (2)-(4) with unit rd. sph = (centre, radius); c = |ro - C|^2 - r^2.

@@ -101,8 +101,8 @@ Hit closestHit(rvec3 ro, rvec3 rd, Spawn spawn, bool primary) {
 
 // Fraction of a light's colour that reaches p along unit wl over distance dist:
 // the product of tau * exp(-sigma * chord) over the spheres crossed; 0 past any plane
-// or opaque sphere. A blocking plane skips the sphere tests (often true of a whole SIMD group);
-// the unrolled sphere tests run without early exits (cheaper on llvmpipe than one branch each).
+// or opaque sphere. A blocking plane returns early, the sphere tests do not (docs/performance.md,
+// "Optimisation log").
 rvec3 shadowTransmittance(rvec3 p, rvec3 wl, real dist, Spawn spawn) {
 #if HAS_PLANES
     for (int j = 0; j < PLANE_COUNT; ++j) {
