@@ -1,6 +1,7 @@
-"""Progressive refinement: one more sample into the running mean per frame while nothing changes,
-and, while the camera moves, frames traced at reduced resolution so that one takes about
-`motion_frame_ms` (docs/performance.md).  No GL here: targets come from the renderer."""
+"""Progressive refinement: one more sample into the running mean per frame while nothing changes;
+while the camera moves, frames traced at reduced resolution, and while only the lights move, frames
+that trace 1/k of the rows at full resolution, so that a frame takes about `motion_frame_ms`
+(docs/performance.md, "The window").  No GL here: targets come from the renderer."""
 
 from __future__ import annotations
 
@@ -8,12 +9,13 @@ import math
 
 from .camera import FlyCamera
 from .protocols import FrameRenderer, Target
-from .sampling import Sampling, window_sampling
+from .sampling import Bands, Sampling, window_sampling
 from .scene import Vec3
 
 MAX_SAMPLES = 4096  # progressive refinement stops here; the converged image is shown as it is
 MOTION_FRAME_MS = 25.0  # while the view moves, render at 1/s of the size so a frame takes about this long
 MAX_MOTION_SCALE = 8
+MAX_LIGHT_PHASES = 8  # while only the lights move, a frame traces at least 1/8 of the rows
 
 
 class Progressive:
@@ -29,6 +31,11 @@ class Progressive:
         self.drawn: Target | None = None  # what the last frame drew into (the motion target or `target`)
         self.scale = 1  # 1/s resolution for frames drawn while the view moves
         self.last_scale = 1  # the scale the last frame was drawn at
+        self.phases = 1  # while only the lights move: a frame traces the bands of one phase in `phases`
+        self.bands: Bands | None = None  # the rows the last frame traced, if not all
+        self._phase = 0
+        self._view: tuple | None = None  # camera and context that every pixel of `target` was traced for
+        self._mixed = False  # target holds rows traced for different light positions
         self._motion_target: Target | None = None
         self._state: tuple | None = None
 
@@ -43,13 +50,22 @@ class Progressive:
             return (self.drawn.width, self.drawn.height)
         return None
 
+    @property
+    def last_fraction(self) -> float:
+        """The fraction of the full image's pixels that the last frame traced."""
+        if self.last_scale > 1:
+            return 1.0 / self.last_scale**2
+        return 1.0 / self.bands.count if self.bands is not None else 1.0
+
     def adapt(self, dt: float) -> None:
-        """From the last frame's time, the scale at which a moving frame takes about motion_frame_ms:
-        the cost of a full-size frame is about dt * s^2 when it was drawn at 1/s of the size."""
+        """From the last frame's time, the scale at which a moving frame takes about motion_frame_ms,
+        and the number of band phases for frames where only the lights move: a full-size frame
+        costs about dt / f when the last frame traced the fraction f of its pixels."""
         if self.motion_frame_ms is None or dt <= 0.0:
             return
-        full_ms = 1000.0 * dt * self.last_scale**2
+        full_ms = 1000.0 * dt / self.last_fraction
         self.scale = min(MAX_MOTION_SCALE, max(1, math.ceil(math.sqrt(full_ms / self.motion_frame_ms))))
+        self.phases = min(MAX_LIGHT_PHASES, max(1, math.ceil(full_ms / self.motion_frame_ms)))
 
     def draw(
         self,
@@ -65,17 +81,26 @@ class Progressive:
         a reduced frame (a screenshot is being taken)."""
         width, height = size
         cam = (width, height, tuple(camera.position), camera.yaw, camera.pitch, camera.fov)
-        state = (cam, lights, context)
+        state, view = (cam, lights, context), (cam, context)
         camera_moved = self._state is None or cam != self._state[0]  # not just the lights
-        if state != self._state:
+        lights_only = state != self._state and view == self._view  # every pixel shows this view
+        if state != self._state or self._mixed:
             self._state, self.samples = state, 0
         reduced = camera_moved and self.motion_frame_ms is not None and self.scale > 1 and not full
+        banded = lights_only and self.motion_frame_ms is not None and self.phases > 1 and not full
         self.last_scale = self.scale if reduced else 1
+        self.bands = Bands(self._phase % self.phases, self.phases) if banded else None
         if reduced:
             small = self.drawn = self._motion_target_for(renderer, width, height)
             renderer.draw(camera, lights, small, Sampling(0, seed=self.seed))
             return small
         target = self.drawn = self._target_for(renderer, width, height)
+        if banded:  # the other rows keep the last lights' image: at most phases - 1 frames old
+            renderer.draw(camera, lights, target, Sampling(0, seed=self.seed), self.bands)
+            self._phase += 1
+            self._mixed = True
+            return target
+        self._view, self._mixed = view, False
         if not self.converged:
             renderer.draw(camera, lights, target, window_sampling(self.samples, self.seed))
             self.samples += 1

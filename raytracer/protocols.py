@@ -11,7 +11,7 @@ if TYPE_CHECKING:
     from .camera import FlyCamera
     from .input_map import InputState
     from .recording import Frame
-    from .sampling import Sampling
+    from .sampling import Bands, Sampling
     from .scene import Scene, Vec3
 
 
@@ -57,7 +57,9 @@ class Target(Protocol):
 class FrameRenderer(Protocol):
     """What the application asks of the renderer (renderer.GpuRenderer)."""
 
-    def draw(self, camera: FlyCamera, lights: tuple[Vec3, ...], target: Target, sampling: Sampling) -> None: ...
+    def draw(
+        self, camera: FlyCamera, lights: tuple[Vec3, ...], target: Target, sampling: Sampling, bands: Bands | None = None
+    ) -> None: ...
     def present(self, target: Target, width: int, height: int) -> None: ...
     def new_target(self, width: int, height: int) -> Target: ...
     def set_scene(self, scene: Scene) -> None: ...

@@ -15,7 +15,7 @@ from .errors import UserError
 from .gl_objects import FullscreenQuad, RenderTarget
 from .gl_program import Uniforms, link_program
 from .pruning import prune_weight
-from .sampling import Sampling, passes
+from .sampling import Bands, Sampling, passes
 from .scene import Scene, Vec3
 from .scene_upload import SceneArrays, SphereBuffers
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
@@ -171,10 +171,16 @@ class TracerProgram:
             self._vec3s("uLightPos", np.array(lights, dtype=np.float64) - origin)
 
     def draw(
-        self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget, sampling: Sampling | None = None
+        self,
+        camera: FlyCamera,
+        lights: tuple[Vec3, ...],
+        target: RenderTarget,
+        sampling: Sampling | None = None,
+        bands: Bands | None = None,
     ) -> None:
-        """Trace one sample per pixel into `target`; with sampling.index > 0 it is blended into the
-        running mean of the samples already there (GL blending, weight 1/(index + 1))."""
+        """Trace one sample per pixel into `target` (only the rows of `bands`, if given); with
+        sampling.index > 0 it is blended into the running mean of the samples already there (GL
+        blending, weight 1/(index + 1))."""
         s = sampling or Sampling()
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, target.fbo)
         GL.glViewport(0, 0, target.width, target.height)
@@ -189,7 +195,7 @@ class TracerProgram:
             GL.glEnable(GL.GL_BLEND)
             GL.glBlendColor(0.0, 0.0, 0.0, 1.0 / (s.index + 1))
             GL.glBlendFunc(GL.GL_CONSTANT_ALPHA, GL.GL_ONE_MINUS_CONSTANT_ALPHA)
-        self.quad.draw()
+        self.quad.draw(bands, target.height)
         GL.glDisable(GL.GL_BLEND)
         GL.glUseProgram(0)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
@@ -284,9 +290,14 @@ class GpuRenderer:
         self.view = index
 
     def draw(
-        self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget, sampling: Sampling | None = None
+        self,
+        camera: FlyCamera,
+        lights: tuple[Vec3, ...],
+        target: RenderTarget,
+        sampling: Sampling | None = None,
+        bands: Bands | None = None,
     ) -> None:
-        self.active.draw(camera, lights, target, sampling)
+        self.active.draw(camera, lights, target, sampling, bands)
 
     def new_target(self, width: int, height: int) -> RenderTarget:
         """A float render target of this context (the caller deletes it)."""

@@ -1,4 +1,4 @@
-"""Which Monte Carlo sample a pass draws (docs/model.md, "Sampling"). No GL here."""
+"""Which Monte Carlo sample a pass draws (docs/model.md, "Sampling"), and which rows. No GL here."""
 
 from __future__ import annotations
 
@@ -13,6 +13,26 @@ class Sampling:
     index: int = 0
     seed: int = 0
     jitter: bool = False
+
+
+@dataclass(frozen=True)
+class Bands:
+    """The rows one pass traces: the bands of `height` rows (counted from the bottom, as GL counts)
+    whose index is `phase` modulo `count`.  The window traces 1/count of the image per frame this
+    way while only the lights move (progressive.Progressive); the other rows keep what they show."""
+
+    phase: int
+    count: int
+    height: int = 8
+
+    def __post_init__(self) -> None:
+        if not (self.count >= 1 and 0 <= self.phase < self.count and self.height >= 1):
+            raise ValueError(f"bands {self.phase} of {self.count} ({self.height} rows) do not exist")
+
+    def rows(self, image_height: int) -> list[tuple[int, int]]:
+        """[start, stop) of each band this pass traces, in GL rows (0 = bottom)."""
+        starts = range(self.phase * self.height, image_height, self.count * self.height)
+        return [(y, min(y + self.height, image_height)) for y in starts]
 
 
 def window_sampling(index: int, seed: int) -> Sampling:

@@ -69,14 +69,16 @@ class FakeRenderer:
     def __init__(self, scene=None, view="shaded", broken_views=()):
         self.draws = []
         self.samplings = []
+        self.bands = []
         self.scene, self.view = scene, view
         self.broken_views = broken_views
         self.deleted = False
         self.presents = 0
 
-    def draw(self, camera, lights, target, sampling=None):
+    def draw(self, camera, lights, target, sampling=None, bands=None):
         self.draws.append((target.width, target.height, lights))
         self.samplings.append(sampling)
+        self.bands.append(bands)
         target.value = float(sampling.index) if target.value is not None else None
 
     def present(self, target, width, height):
@@ -633,6 +635,51 @@ def test_moving_views_render_at_reduced_resolution_and_still_ones_in_full(app):
     a.progressive.last_scale = 3
     a.progressive.adapt(0.01)  # a cheap 1/3-size frame: 90 ms at full size -> 1/2
     assert a.progressive.scale == 2
+
+
+def test_moving_lights_alone_trace_bands_of_rows_at_full_size(app):
+    """Camera still, lights orbiting: each frame traces every k-th band of rows at full size (k from the
+    last frame's cost), the rest keeps the previous lights; when the lights stop, one full frame
+    restarts the mean; after the camera moved, the first still frame is whole again."""
+    from raytracer.app import MOTION_FRAME_MS
+
+    a = app()
+    assert any(light.orbit_speed for light in a.scene.lights)
+    a.progressive.motion_frame_ms = MOTION_FRAME_MS
+    a.draw_frame(640, 400, 0.0)  # the first frame is whole
+    assert a.renderer.bands[-1] is None
+    a.progressive.adapt(0.1)  # 100 ms for the whole image: 4 phases for 25 ms
+    assert a.progressive.phases == 4
+    for k, t in enumerate((0.1, 0.2, 0.3, 0.4, 0.5)):
+        a.draw_frame(640, 400, t)
+        bands = a.renderer.bands[-1]
+        assert (bands.phase, bands.count) == (k % 4, 4) and a.renderer.draws[-1][:2] == (640, 400)
+        assert a.renderer.samplings[-1].index == 0
+    a.progressive.adapt(0.025)  # a quarter of the rows took 25 ms: the whole image costs 100 ms
+    assert a.progressive.phases == 4
+    a.draw_frame(640, 400, 0.5)  # the lights stopped: one whole frame, the mean starts again
+    assert a.renderer.bands[-1] is None and a.renderer.samplings[-1].index == 0
+    a.draw_frame(640, 400, 0.5)
+    assert a.renderer.bands[-1] is None and a.renderer.samplings[-1].index == 1
+    a.camera.move(0.5, 0.0, 0.0)
+    a.draw_frame(640, 400, 0.6)  # moving: reduced (scale 2 for 100 ms)
+    assert a.renderer.draws[-1][:2] == (320, 200)
+    a.draw_frame(640, 400, 0.7)  # still again, lights moving: the target shows the old view, so whole
+    assert a.renderer.bands[-1] is None and a.renderer.draws[-1][:2] == (640, 400)
+    a.draw_frame(640, 400, 0.8)
+    assert a.renderer.bands[-1] is not None
+
+
+def test_a_screenshot_frame_is_whole_while_the_lights_move(app):
+    from raytracer.app import MOTION_FRAME_MS
+
+    a = app()
+    a.progressive.motion_frame_ms = MOTION_FRAME_MS
+    a.draw_frame(640, 400, 0.0)
+    a.progressive.adapt(0.1)
+    target = a.progressive.draw(a.renderer, a.camera, a.scene.lights_at(0.1), (640, 400), ("ctx",), full=False)
+    target = a.progressive.draw(a.renderer, a.camera, a.scene.lights_at(0.2), (640, 400), ("ctx",), full=True)
+    assert a.renderer.bands[-1] is None and (target.width, target.height) == (640, 400)
 
 
 def test_log_state_and_title_name_the_reduced_render_size_while_moving(make_app):
