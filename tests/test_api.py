@@ -171,3 +171,21 @@ def test_importing_raytracer_imports_no_opengl():
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
     assert r.stdout.strip() == "False", r.stderr
+
+
+@pytest.mark.gl
+def test_the_readmes_from_python_example_runs(tmp_path):
+    """The README's notebook example, run as it stands in a folder of its own."""
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## From Python") :]
+    code = re.search(r"```python\n(.*?)```", section, re.S)[1]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    lines = r.stdout.splitlines()
+    assert lines[0] == "(200, 320, 3) float32" and lines[-1] == "Sphere.radius: must be > 0, got -1.0", r.stdout
+    assert Image.open(tmp_path / "turntable.png").size == (4 * 320, 200)
+    glass = raytracer.load_scene(tmp_path / "glass.toml")
+    assert glass.spheres[0].transparency == 0.9 and glass.spheres[1:] == raytracer.load_scene(DEFAULT).spheres[1:]
