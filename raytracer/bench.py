@@ -187,6 +187,8 @@ def main(argv: list[str] | None = None) -> int:
         with HeadlessContext(args.gl_backend, args.gpu) as ctx:
             gl = ctx.info()  # every row records the context it was measured on (docs/gpu.md)
             print(f"OpenGL: {gl['backend']}, {gl['gl_renderer']}, {gl['gl_version']}", file=sys.stderr)
+            if warning := ctx.software_warning():
+                print(warning, file=sys.stderr)
             t0 = time.perf_counter()
             if args.suite == "specialisation":
                 rows = specialisation_rows(args.frames)

@@ -65,9 +65,12 @@ def gl_failure(e: BaseException) -> str | None:
     platform = getattr(sys.modules.get("OpenGL.platform"), "PLATFORM", None)
     if platform is not None and (getattr(platform, "EGL", 0) is None or getattr(platform, "GL", 0) is None):
         # PyOpenGL could not load libEGL/libGL and failed later, wherever OpenGL was first imported.
-        from .gl_backends.hints import LINUX_EGL
+        from . import platform as gl_platform
+        from .gl_backends.hints import install_hint
 
-        return one_line(f"cannot load the EGL or OpenGL library ({type(e).__name__}: {e}); {LINUX_EGL}")
+        on = gl_platform.effective()
+        hint = install_hint("egl" if on == "egl" else "osmesa" if on == "osmesa" else "glfw")  # per system
+        return one_line(f"cannot load the EGL or OpenGL library ({type(e).__name__}: {e}); {hint}")
     gl_error = getattr(sys.modules.get("OpenGL.error"), "Error", None)
     if gl_error is not None and isinstance(e, gl_error):
         op = getattr(getattr(e, "baseOperation", None), "__name__", "a GL call")

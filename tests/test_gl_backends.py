@@ -47,6 +47,34 @@ def test_gpu_n_is_egls_own_numbering_and_a_missing_one_is_a_usage_error():
         order(devices, gpu=2)
 
 
+def test_a_gpu_that_fails_to_initialise_falls_back_to_the_software_device_and_says_so(monkeypatch):
+    from raytracer.gl_backends import egl_device
+
+    devices = [fake(0, *SOFTWARE), fake(1, "EGL_EXT_device_drm", path="/dev/dri/card1")]
+    tried = []
+
+    class FakeContext(egl_device.DeviceContext):
+        def __init__(self, device):  # no EGL: the hardware device fails as a driver without permission would
+            tried.append(device.index)
+            if not device.software:
+                raise GLEnvironmentError("egl-device: eglInitialize failed")
+            base.Context.__init__(self)
+            self.device = device.describe()
+
+    from raytracer.gl_backends import base
+
+    monkeypatch.setattr(egl_device, "enumerate_devices", lambda: devices)
+    monkeypatch.setattr(egl_device, "DeviceContext", FakeContext)
+    ctx = egl_device.open_context()
+    assert tried == [1, 0] and ctx.device == "EGL device 0 (software)"
+    assert ctx.notes == ("EGL device 1 (hardware, /dev/dri/card1): egl-device: eglInitialize failed",)
+    assert ctx.hardware_listed == ("EGL device 1 (hardware, /dev/dri/card1)",)  # so the warning line will fire
+    tried.clear()
+    with pytest.raises(GLEnvironmentError, match="no device gave a context: EGL device 1"):
+        egl_device.open_context(gpu=1)  # chosen by hand: no fallback
+    assert tried == [1]
+
+
 def test_flags_win_over_the_environment_and_bad_values_name_their_source():
     env = {"RAYTRACER_GL_BACKEND": "osmesa"}
     assert resolve(None, None, env).backend == "osmesa"
@@ -156,6 +184,19 @@ def test_info_is_one_json_object_with_the_fields(tmp_path):
     assert info["backend"] == "egl-device" and info["device"] == "EGL device 0 (software)"  # auto's first choice here
     assert "llvmpipe" in info["gl_renderer"] and info["software_rasterizer"] is True
     assert info["gl_version"].startswith(("3.3", "4.")) and info["glsl_version"][0].isdigit()
+    assert info["egl_devices"] == ["EGL device 0 (software)"] and info["hardware_listed"] == []
+
+
+@pytest.mark.gl
+def test_every_benchmark_row_records_the_context(tmp_path):
+    out = tmp_path / "rows.json"
+    r = subprocess.run([sys.executable, "-m", "raytracer.bench", "--scene", "scenes/default.toml", "--width", "16",
+                        "--height", "12", "--frames", "2", "--json", str(out)], cwd=ROOT, capture_output=True,
+                       text=True, timeout=120)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    (row,) = json.loads(out.read_text())
+    assert row["backend"] == "egl-device" and "llvmpipe" in row["gl_renderer"] and row["software_rasterizer"] is True
+    assert set(GL_FIELDS) <= set(row) and row["median_ms"] > 0
 
 
 def test_gl_backend_flags_are_usage_errors_where_they_mean_nothing():

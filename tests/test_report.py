@@ -34,6 +34,8 @@ def test_report_writes_csv_markdown_and_plot(tmp_path):
     for row in rows:
         assert float(row["wall_ms"]) > 0 and np.isfinite(float(row["rmse"])) and float(row["flip"]) >= 0
     assert "Converged reference: float64 shader" in (out / "report.md").read_text()
+    md = (out / "report.md").read_text()  # the OpenGL context the GPU rows ran on (docs/gpu.md)
+    assert "OpenGL: backend " in md and "gl_renderer " in md and "glsl_version " in md and "software_rasterizer " in md
     assert (out / "error_vs_time.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -23,7 +23,7 @@ from .base import Context, gl_info, is_software, software_warning
 from .hints import install_hint, system
 
 __all__ = [
-    "BACKENDS", "CHOICES", "Choice", "GL_FIELDS", "add_gl_flags", "Context", "auto_order", "gl_info", "hardware_listed", "is_software", "load_gl",
+    "BACKENDS", "CHOICES", "Choice", "GL_FIELDS", "add_gl_flags", "Context", "auto_order", "egl_device_list", "gl_info", "hardware_listed", "is_software", "load_gl",
     "open_context", "resolve", "window_software_warning",
 ]  # fmt: skip
 
@@ -168,6 +168,20 @@ def hardware_listed(known: tuple[str, ...] = ()) -> tuple[str, ...]:
     if not found and system() == "linux" and os.path.exists("/dev/nvidiactl"):
         found = ["NVIDIA driver (/dev/nvidiactl)"]
     return tuple(found)
+
+
+def egl_device_list() -> list[str]:
+    """EGL's devices as `--gpu N` numbers them ('EGL device 0 (software)', ...); [] where PyOpenGL is not on EGL."""
+    from .. import platform
+
+    if platform.effective() != "egl":
+        return []
+    from .egl_device import enumerate_devices
+
+    try:
+        return [d.describe() for d in enumerate_devices()]
+    except GLEnvironmentError:
+        return []
 
 
 def window_software_warning() -> str | None:
