@@ -4,7 +4,7 @@ Per frame (`step`): input -> clocks -> hot reload -> camera and lights -> draw -
 (-> overlays) -> output and checks -> state log.  No GL here: the application is written against
 the interfaces of raytracer/protocols.py, and its parts are small objects of their own
 (progressive.Progressive, nan_monitor.NanMonitor, title_status.TitleStatus,
-screenshot.FrameOutput, recording.StateLog).
+screenshot.FrameOutput, recording.StateLog, and the control panel's panel_control.PanelControl).
 
 Where a frame's time step and input come from is a frame source (raytracer/recording.py): the
 live window, a recorder wrapped around it, or a replay, in the window or headless; the frame
@@ -33,6 +33,7 @@ from .title_status import TITLE, TitleStatus
 
 if TYPE_CHECKING:
     from .hot_reload import Reloader
+    from .panel_control import PanelControl
 
 __all__ = ["MAX_SAMPLES", "MOTION_FRAME_MS", "TITLE", "AppOptions", "Application"]
 
@@ -66,6 +67,7 @@ class Application:
         input: InputState | None = None,
         reloader: Reloader | None = None,
         overlays: tuple[Overlay, ...] = (),
+        panel: PanelControl | None = None,
     ) -> None:
         self.scene, self.window, self.renderer = scene, window, renderer
         o = self.options = options or AppOptions()
@@ -73,6 +75,11 @@ class Application:
         self.input = input if input is not None else window.input  # the one place input is read
         self.reloader = reloader
         self.overlays = list(overlays)  # drawn after the frame is presented, before the swap
+        self.panel = panel  # applies the control panel's events, live or replayed; draws it if it has a ui
+        if panel is not None and panel.ui is not None:
+            panel.ui.bind(self)
+            self.overlays.append(panel.ui)
+        self.frame_dt = 0.0
         self.camera = FlyCamera.from_scene(scene.camera)
         self.view = o.view
         self.paused = False
@@ -122,10 +129,14 @@ class Application:
     def _help(self) -> None:
         print(f"keys in the window:\n{help_text()}", file=sys.stderr, flush=True)
 
+    def _toggle_panel(self) -> None:
+        if self.panel is not None and self.options.present:
+            self.panel.toggle(self.window)
+
     # fmt: off
     _ACTIONS: dict[str, Callable[[Application], None]] = {
         "escape": _escape, "pause": _pause, "reset": _reset, "faster": _faster, "slower": _slower,
-        "fullscreen": _fullscreen, "screenshot": _screenshot, "help": _help,
+        "fullscreen": _fullscreen, "screenshot": _screenshot, "help": _help, "panel": _toggle_panel,
     }
     # fmt: on
 
@@ -138,6 +149,9 @@ class Application:
                 handler(self)
             elif action.startswith("view:"):
                 self.set_view(action[5:])
+        for event in self.input.take_panel():
+            if self.panel is not None:
+                self.panel.apply(self, event)
         if clicked and not self.window.mouse_captured:
             self.window.capture_mouse(True)
         if self.window.mouse_captured:
@@ -167,6 +181,9 @@ class Application:
         old = self.scene
         try:
             scene = load()
+            if self.panel is not None and self.panel.keeps_edits_over(scene):
+                print(f"note: {self.panel.editor.notice}", file=sys.stderr, flush=True)
+                return
             self.renderer.set_scene(scene)
         except (UserError, ShaderCompileError) as e:
             if getattr(self.renderer, "scene", old) is not old:
@@ -176,6 +193,8 @@ class Application:
         if scene.camera != old.camera:
             self.camera = FlyCamera.from_scene(scene.camera)
         self.scene = scene
+        if self.panel is not None:
+            self.panel.editor.disk_changed(scene)
         self._recovered("scene", f"scene reloaded: {scene.source}")
 
     def reload_shaders(self, make_renderer: Callable[[Scene, str], FrameRenderer]) -> None:
@@ -192,10 +211,19 @@ class Application:
                 renderer.delete()
             self._failed("shaders", e, "shader edit not applied, keeping the last good shaders")
             return
+        self.replace_renderer(renderer)
+        self._recovered("shaders", "shaders reloaded")
+
+    def replace_renderer(self, renderer: FrameRenderer) -> None:
+        """Draw with `renderer` from now on (a shader reload, the panel's float64 / general switches)."""
         self.renderer.delete()
         self.renderer = renderer
         self._generation += 1
-        self._recovered("shaders", "shaders reloaded")
+
+    def use_scene(self, scene: Scene) -> None:
+        """Draw `scene` (a panel edit); raises what the renderer raises when its program does not compile."""
+        self.renderer.set_scene(scene)
+        self.scene = scene
 
     def _failed(self, what: str, e: Exception, doing: str) -> None:
         self.title.failed(what, e)
@@ -216,6 +244,7 @@ class Application:
     def step(self, frame: Frame) -> bool:
         """One frame: input, clocks, hot reload, draw (unless minimised); True if it drew."""
         self.progressive.adapt(frame.dt)
+        self.frame_dt = frame.dt
         self.process_input(frame.dt)
         self.clock += frame.dt
         if not self.paused:
@@ -268,14 +297,20 @@ class Application:
             image = target.read()
             state = {**self.state(), "width": target.width, "height": target.height}
             state["nonfinite_pixels"] = self._check(image)
-            self.output.take_screenshot(image, state)
+            flags, edited = self.panel.screenshot_source(self.output.headless_flags) if self.panel else (None, None)
+            self.output.take_screenshot(image, state, flags, edited)
         if self.output.writes(self.frame_index):
             if image is None:
                 image = target.read()
                 self._check(image)
             self.output.write(image, self.frame_index)
         elif image is None and self.nan.due(self.clock):
-            self._check(target.read())
+            if self.panel is not None and self.panel.shown:  # the shaded view's alpha counts each pixel's rays
+                rgba = target.read(channels=4)
+                self.panel.count_rays(rgba, self.view, self.frame_dt)
+                self._check(rgba[..., :3])
+            else:
+                self._check(target.read())
 
     def _check(self, image) -> int:
         context = f"view {self.view}, {self.progressive.samples} samples"
@@ -316,4 +351,6 @@ class Application:
         self.frames.close()
         self.progressive.close()
         self.renderer.delete()
+        if self.panel is not None:
+            self.panel.close()
         self.window.close()

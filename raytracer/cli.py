@@ -305,12 +305,24 @@ def print_info(opts: RunOptions) -> None:
     print(json.dumps(info))
 
 
-def _make_renderer(opts: RunOptions, scene, view: str):
+def _make_renderer(opts: RunOptions, scene, view: str, double: bool | None = None, general: bool | None = None):
+    """The GPU renderer the flags ask for; `double` / `general` (the control panel's switches) override them."""
     from .renderer import GpuRenderer
 
-    return GpuRenderer(
-        scene, general=opts.general_shader, naive_intersect=opts.naive_intersect, view=view, double=opts.double
-    )
+    double = opts.double if double is None else double
+    general = opts.general_shader if general is None else general
+    return GpuRenderer(scene, general=general, naive_intersect=opts.naive_intersect, view=view, double=double)
+
+
+def _panel_control(opts: RunOptions, scene, ui=None):
+    """The collaborator that applies the control panel's events (live, or from a recording)."""
+    from .panel_control import PanelControl
+    from .panel_model import SceneEditor
+
+    def make(s, view: str, double: bool, general: bool):
+        return _make_renderer(opts, s, view, double=double, general=general)
+
+    return PanelControl(SceneEditor(scene, Path(opts.scene)), make, opts.double, opts.general_shader, ui)
 
 
 def _load(opts: RunOptions):
@@ -414,7 +426,10 @@ def replay_headless(opts: RunOptions, scene) -> None:
     with HeadlessContext(opts.gl_backend, opts.gpu) as ctx:
         _warn_software(ctx.software_warning())
         renderer = _make_renderer(opts, scene, start.view)
-        app = Application(scene, NullWindow(frames.input), renderer, start.time, options=options, frames=frames)
+        panel = _panel_control(opts, scene)  # applies the recorded panel events
+        app = Application(
+            scene, NullWindow(frames.input), renderer, start.time, options=options, frames=frames, panel=panel
+        )
         try:
             if video is not None:
                 from .video import VideoWriter
@@ -487,16 +502,35 @@ def run_window(opts: RunOptions, scene) -> None:
             }
             frames = Recorder(LiveFrames(window), window.input, record_file, header)
             record_file = None  # the recorder closes it
+        from . import panel as panel_ui
+
+        ui = None
+        if record is None and panel_ui.available():  # in a replay the input is the recording's alone
+            ui = panel_ui.Panel(window)
+            window.attach_gui(ui)
+        panel = _panel_control(opts, scene, ui)
         reloader = None
         if record is None and not opts.no_reload:
             shaders, note = _reload_targets(opts.scene)
             if note:
                 print(note, file=sys.stderr)
             if shaders is not None or Path(opts.scene).resolve() != DEFAULT_SCENE:
-                reloader = Reloader(opts.scene, shaders, lambda: _load(opts), lambda s, v: _make_renderer(opts, s, v))
+
+                def remake(s, v):  # the shader switches as the panel last set them
+                    return _make_renderer(opts, s, v, double=panel.double, general=panel.general)
+
+                reloader = Reloader(opts.scene, shaders, lambda: _load(opts), remake)
         renderer = _make_renderer(opts, scene, start.view)
         app = Application(
-            scene, window, renderer, start.time, options=options, frames=frames, input=input_state, reloader=reloader
+            scene,
+            window,
+            renderer,
+            start.time,
+            options=options,
+            frames=frames,
+            input=input_state,
+            reloader=reloader,
+            panel=panel,
         )
         try:
             app.run(max_frames=opts.frames)

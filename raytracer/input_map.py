@@ -39,11 +39,12 @@ BINDINGS: tuple[Binding, ...] = (
     Binding(("F",), "fullscreen", "toggle fullscreen"),
     Binding(("F12",), "screenshot", "save screenshot-NNNN.png and its camera state (.json)"),
     Binding(("H",), "help", "print this key help (to stderr)"),
+    Binding(("TAB",), "panel", "show / hide the control panel (needs imgui-bundle: pip install imgui-bundle)"),
     *(Binding((str(i + 1),), f"view:{name}", f"debug view: {_VIEW_HELP[name]}") for i, name in enumerate(VIEWS)),
 )
 MOUSE_HELP: tuple[tuple[str, str], ...] = (
     ("mouse", "look around (yaw, pitch clamped to +-89 degrees)"),
-    ("left click", "capture the mouse again"),
+    ("left click", "capture the mouse again; with the panel open: select the object under the cursor"),
 )
 ACTIONS: frozenset[str] = frozenset(b.action for b in BINDINGS)
 
@@ -68,7 +69,8 @@ class InputState:
     mouse_dy: float = 0.0
     clicked: bool = False
     last_cursor: tuple[float, float] | None = None
-    log: list[tuple[str, str]] | None = None  # key events in order, while a recording wants them
+    log: list[tuple] | None = None  # key and panel events in order, while a recording wants them
+    panel: list[list] = field(default_factory=list)  # panel events (panel_model) for the next frame
 
     def press(self, action: str) -> None:
         self.held.add(action)
@@ -80,6 +82,16 @@ class InputState:
         self.held.discard(action)
         if self.log is not None:
             self.log.append(("release", action))
+
+    def push_panel(self, event: list) -> None:
+        """A panel edit or setting (raytracer/panel_model.py), applied at the start of the next frame."""
+        self.panel.append(event)
+        if self.log is not None:
+            self.log.append(tuple(event))
+
+    def take_panel(self) -> list[list]:
+        events, self.panel = self.panel, []
+        return events
 
     def take_events(self) -> tuple[list[str], float, float, bool]:
         events = (self.pressed, self.mouse_dx, self.mouse_dy, self.clicked)
@@ -102,7 +114,7 @@ def movement(held_actions: set[str]) -> tuple[int, int, int]:
 
 _LABELS = {
     "LEFT_SHIFT": "Shift", "RIGHT_SHIFT": "Shift", "SPACE": "Space", "ESCAPE": "Esc",
-    "EQUAL": "+", "KP_ADD": "+", "MINUS": "-", "KP_SUBTRACT": "-",
+    "EQUAL": "+", "KP_ADD": "+", "MINUS": "-", "KP_SUBTRACT": "-", "TAB": "Tab",
 }  # fmt: skip
 
 

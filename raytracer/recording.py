@@ -10,7 +10,9 @@ frame time `dt` and the input events that arrived before it, in order:
 
 Events: ["press", ACTION] / ["release", ACTION] (action names of input_map.BINDINGS), ["mouse", DX, DY]
 (the frame's summed motion while the mouse was captured), ["click"], ["resize", W, H] (the
-framebuffer size from this frame on; 0 x 0 is minimised).  Floats are written with Python's
+framebuffer size from this frame on; 0 x 0 is minimised), and the control panel's ["edit", KEY,
+VALUE], ["set", NAME, VALUE] and ["revert"] (raytracer/panel_model.py; version 2 added them, and a
+version 1 recording replays as it did).  Floats are written with Python's
 shortest round-trip repr, so a replay feeds Application.process_input the same InputState with
 the same dt and reproduces every camera state bit for bit.  Changes to the scene or shader files
 are not recorded: a replay uses the files as they are when it runs.
@@ -28,12 +30,15 @@ from typing import Any, TextIO
 
 from .errors import UserError, one_line
 from .input_map import ACTIONS, InputState
+from .panel_model import EVENT_KINDS
+from .panel_model import check_event as check_panel_event
 from .progressive import MOTION_FRAME_MS
 from .scene_rules import MAX_PIXELS
 from .shader_source import VIEWS
 
 FORMAT = "raytracer-record"
-VERSION = 1
+VERSION = 2  # 2: panel events
+READ_VERSIONS = (1, 2)
 MAX_SIZE = MAX_PIXELS  # per side, the largest render the scene allows
 
 
@@ -74,6 +79,8 @@ class StateLog:
             "nonfinite": app.nan.total,
             "nan_checks": app.nan.checks,
         }
+        if app.panel is not None:
+            line.update(app.panel.log_fields())
         self.file.write(json.dumps(line) + "\n")
         self.file.flush()
 
@@ -171,6 +178,8 @@ def _check_event(ev: Any) -> str | None:
     elif kind == "resize":
         if len(args) != 2 or not all(_size(a) for a in args):
             return f"'resize' needs two integers in [0, {MAX_SIZE}]"
+    elif kind in EVENT_KINDS:
+        return check_panel_event(ev)
     else:
         return f"unknown event '{one_line(kind, 40)}'"
     return None
@@ -202,8 +211,9 @@ def read_record(path: str | Path) -> Record:
         return value
 
     header = parse(1, lines[0])
-    if header.get("format") != FORMAT or header.get("version") != VERSION:
-        fail(1, f"not a recording of this program (the first line must hold format '{FORMAT}', version {VERSION})")
+    if header.get("format") != FORMAT or header.get("version") not in READ_VERSIONS:
+        versions = " or ".join(map(str, READ_VERSIONS))
+        fail(1, f"not a recording of this program (the first line must hold format '{FORMAT}', version {versions})")
     if "time" in header and not (_number(header["time"]) and abs(header["time"]) <= 1e9):
         fail(1, "'time' must be a finite number")
     if "view" in header and header["view"] not in VIEWS:
@@ -330,6 +340,8 @@ class ReplayFrames:
                 s.clicked = True
             elif kind == "resize":
                 self.size = (ev[1], ev[2])
+            elif kind in EVENT_KINDS:
+                s.push_panel(list(ev))
         if self.pace:
             self._elapsed += dt
             ahead = self._elapsed - (time.monotonic() - self._t0)

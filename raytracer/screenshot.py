@@ -24,7 +24,7 @@ import numpy as np
 from .errors import UserError, one_line
 from .image_io import write_atomic, write_image
 
-_NAME = re.compile(r"screenshot-(\d+)(?:-headless)?\.(?:png|json)")
+_NAME = re.compile(r"screenshot-(\d+)(?:-headless)?\.(?:png|json|toml)")
 
 
 def next_path(folder: Path) -> Path:
@@ -34,7 +34,7 @@ def next_path(folder: Path) -> Path:
     except OSError as e:
         raise UserError(f"{one_line(str(folder))}: --screenshot-dir: cannot list: {e.strerror or e}") from None
     n = max((int(m[1]) for m in map(_NAME.fullmatch, names) if m), default=0) + 1
-    while (folder / f"screenshot-{n:04d}.png").exists() or (folder / f"screenshot-{n:04d}.json").exists():
+    while any((folder / f"screenshot-{n:04d}.{ext}").exists() for ext in ("png", "json", "toml")):
         n += 1
     return folder / f"screenshot-{n:04d}.png"
 
@@ -66,14 +66,37 @@ def headless_argv(flags: tuple[str, ...] | list[str], state: dict[str, Any], out
     ]
 
 
-def save(folder: Path, image: np.ndarray, state: dict[str, Any], flags: tuple[str, ...] = ()) -> Path:
-    """Write the next screenshot-NNNN.png of `image` (linear, H x W x 3) and its .json; returns the PNG."""
+def save(folder: Path, image: np.ndarray, state: dict[str, Any], flags: tuple[str, ...] = (), scene=None) -> Path:
+    """Write the next screenshot-NNNN.png of `image` (linear, H x W x 3) and its .json; returns the PNG.
+
+    `scene`, when given (the control panel's edited scene), is saved beside them as screenshot-NNNN.toml
+    and `--scene` in the headless arguments names that copy, so they still render the same image."""
     path = next_path(folder)
     headless = (folder.resolve() / f"{path.stem}-headless.png").as_posix()
+    if scene is not None:
+        from .scene_writer import save_scene
+
+        copy = path.with_suffix(".toml")
+        save_scene(scene, copy)
+        flags = ("--scene", copy.resolve().as_posix(), *_without_scene(flags))
+        state = {**state, "scene": copy.name}
     sidecar = {"image": path.name, **state, "headless": headless_argv(flags, state, headless)}
     write_atomic(path.with_suffix(".json"), (json.dumps(sidecar, indent=1) + "\n").encode(), "screenshot")
     write_image(path, image)
     return path
+
+
+def _without_scene(flags: tuple[str, ...]) -> list[str]:
+    """`flags` without their `--scene FILE`."""
+    out, skip = [], False
+    for f in flags:
+        if skip:
+            skip = False
+        elif f == "--scene":
+            skip = True
+        else:
+            out.append(f)
+    return out
 
 
 class FrameOutput:
@@ -99,11 +122,13 @@ class FrameOutput:
     def request_screenshot(self) -> None:
         self.screenshot_wanted = True
 
-    def take_screenshot(self, image: np.ndarray, state: dict[str, Any]) -> None:
-        """Save the requested screenshot; a failure is reported on stderr and the window goes on."""
+    def take_screenshot(self, image: np.ndarray, state: dict[str, Any], flags: tuple[str, ...] | None = None,
+                        scene=None) -> None:  # fmt: skip
+        """Save the requested screenshot; a failure is reported on stderr and the window goes on.
+        `flags` and `scene` (an edited scene to save beside it) replace the command line's when given."""
         self.screenshot_wanted = False
         try:
-            path = save(self.screenshot_dir, image, state, self.headless_flags)
+            path = save(self.screenshot_dir, image, state, self.headless_flags if flags is None else flags, scene)
         except UserError as e:
             print(f"error: {one_line(str(e))}", file=sys.stderr, flush=True)
         else:

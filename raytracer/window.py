@@ -56,28 +56,52 @@ class Window:
         self.mouse_captured = False
         self.grab_cursor = True  # False while replaying: capture_mouse then only keeps the flag
         self._windowed: tuple[int, int, int, int] | None = None  # position and size before fullscreen
+        self.gui = None  # panel.Panel once attached: it sees the input events first
         glfw.set_key_callback(self.handle, self._on_key)
         glfw.set_cursor_pos_callback(self.handle, self._on_cursor)
         glfw.set_mouse_button_callback(self.handle, self._on_button)
 
-    def _on_key(self, _win, key: int, _scancode: int, action: int, _mods: int) -> None:
+    def attach_gui(self, gui) -> None:
+        """Give the control panel the input it needs (it draws only while shown)."""
+        self.gui = gui
+        glfw.set_char_callback(self.handle, gui.on_char)
+        glfw.set_scroll_callback(self.handle, gui.on_scroll)
+
+    def _on_key(self, win, key: int, scancode: int, action: int, mods: int) -> None:
         name = action_for_key(_KEY_NAMES.get(key, ""))
+        typing = self.gui is not None and self.gui.wants_keyboard and name != "panel"  # a text field has it
+        if self.gui is not None:
+            self.gui.on_key(win, key, scancode, action, mods)
         if name is None:
             return
-        if action == glfw.PRESS:
+        if action == glfw.PRESS and not typing:
             self.input.press(name)
         elif action == glfw.RELEASE:
             self.input.release(name)
 
-    def _on_cursor(self, _win, x: float, y: float) -> None:
+    def _on_cursor(self, win, x: float, y: float) -> None:
+        if self.gui is not None:
+            self.gui.on_cursor(win, x, y)
         if self.input.last_cursor is not None and self.mouse_captured:
             self.input.mouse_dx += x - self.input.last_cursor[0]
             self.input.mouse_dy += y - self.input.last_cursor[1]
         self.input.last_cursor = (x, y)
 
-    def _on_button(self, _win, button: int, action: int, _mods: int) -> None:
+    def _on_button(self, win, button: int, action: int, mods: int) -> None:
+        if self.gui is not None and not self.mouse_captured and self.gui.on_button(win, button, action, mods):
+            return  # the panel's: over the panel, or a pick on the image
         if button == glfw.MOUSE_BUTTON_LEFT and action == glfw.PRESS:
             self.input.clicked = True
+
+    def cursor_pos(self) -> tuple[float, float]:
+        """The cursor in screen coordinates of the window's content area."""
+        return glfw.get_cursor_pos(self.handle)
+
+    def cursor_in_pixels(self) -> tuple[float, float]:
+        """The cursor in framebuffer pixels (row 0 = top): screen coordinates scaled by the framebuffer."""
+        x, y = glfw.get_cursor_pos(self.handle)
+        (w, h), (fw, fh) = glfw.get_window_size(self.handle), glfw.get_framebuffer_size(self.handle)
+        return (x * fw / w if w else x, y * fh / h if h else y)
 
     def capture_mouse(self, captured: bool) -> None:
         """Hide and lock the cursor for mouse-look (raw motion where available), or release it."""
