@@ -314,7 +314,7 @@ def _make_renderer(opts: RunOptions, scene, view: str, double: bool | None = Non
     return GpuRenderer(scene, general=general, naive_intersect=opts.naive_intersect, view=view, double=double)
 
 
-def _panel_control(opts: RunOptions, scene, ui=None):
+def _panel_control(opts: RunOptions, scene, ui=None, hint: bool = True):
     """The collaborator that applies the control panel's events (live, or from a recording)."""
     from .panel_control import PanelControl
     from .panel_model import SceneEditor
@@ -322,7 +322,7 @@ def _panel_control(opts: RunOptions, scene, ui=None):
     def make(s, view: str, double: bool, general: bool):
         return _make_renderer(opts, s, view, double=double, general=general)
 
-    return PanelControl(SceneEditor(scene, Path(opts.scene)), make, opts.double, opts.general_shader, ui)
+    return PanelControl(SceneEditor(scene, Path(opts.scene)), make, opts.double, opts.general_shader, ui, hint)
 
 
 def _load(opts: RunOptions):
@@ -508,7 +508,7 @@ def run_window(opts: RunOptions, scene) -> None:
         if record is None and panel_ui.available():  # in a replay the input is the recording's alone
             ui = panel_ui.Panel(window)
             window.attach_gui(ui)
-        panel = _panel_control(opts, scene, ui)
+        panel = _panel_control(opts, scene, ui, hint=record is None)
         reloader = None
         if record is None and not opts.no_reload:
             shaders, note = _reload_targets(opts.scene)

@@ -252,7 +252,7 @@ class Panel:
                 changed, new = imgui.drag_float(label, value, _SPEED.get(name, 0.01), _MIN.get(name, 0.0), 0.0,
                                                 "%.4g")  # fmt: skip
         elif isinstance(value, tuple) and len(value) == 3:
-            if name in _COLOURS:
+            if name in _COLOURS or name.endswith("color"):
                 changed, new = imgui.color_edit3(label, list(value), imgui.ColorEditFlags_.float)
             else:
                 changed, new = imgui.drag_float3(label, list(value), _SPEED.get(name, 0.01), _MIN.get(name, 0.0),

@@ -42,13 +42,14 @@ RendererFactory = Callable[..., Any]  # (scene, view, *, double, general) -> ren
 
 class PanelControl:
     def __init__(self, editor: SceneEditor, make_renderer: RendererFactory | None = None,
-                 double: bool = False, general: bool = False, ui: Any = None) -> None:  # fmt: skip
+                 double: bool = False, general: bool = False, ui: Any = None, hint: bool = True) -> None:  # fmt: skip
         self.editor = editor
         self.make_renderer = make_renderer
         self.double, self.general = double, general  # the renderer's switches as the panel shows them
         self._started = (double, general)
         self.status = ""  # one line: the last compile or rejected setting
         self.ui = ui  # panel.Panel in a live window with imgui-bundle; None headless or without it
+        self.hint = hint  # without a ui, the panel key says how to install imgui-bundle (not in a replay)
         self.mrays: float | None = None  # at the last read-back of the shaded view, for the status
 
     # ---- the window's side ----------------------------------------------------------------------
@@ -60,7 +61,8 @@ class PanelControl:
     def toggle(self, window: Any) -> None:
         """The panel key: show or hide the panel (freeing the mouse while shown), or say how to get it."""
         if self.ui is None:
-            print(f"note: {INSTALL_HINT}", file=sys.stderr, flush=True)
+            if self.hint:
+                print(f"note: {INSTALL_HINT}", file=sys.stderr, flush=True)
             return
         self.ui.toggle()
         window.capture_mouse(not self.ui.visible)

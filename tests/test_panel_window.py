@@ -33,6 +33,20 @@ def grab(display: str, window: str, s: Session) -> np.ndarray:
     return png(out)
 
 
+def _pixel_of(scene_file, state: dict, wanted: tuple[str, int]) -> tuple[int, int]:
+    """A pixel right of the panel where the reference's primary ray hits `wanted` (the middle one)."""
+    from raytracer.picking import pick
+    from raytracer.scene import Camera
+    from raytracer.scene_loader import load_scene
+
+    scene = load_scene(scene_file)
+    camera = Camera(tuple(state["position"]), state["yaw"], state["pitch"], scene.camera.fov)
+    hits = [(x, y) for y in range(0, SIZE[1], 8) for x in range(400, SIZE[0], 8)
+            if pick(scene, camera, *SIZE, x, y) == wanted]  # fmt: skip
+    assert hits, f"{wanted} is not in view"
+    return hits[len(hits) // 2]
+
+
 def test_panel_edits_show_save_render_headless_and_replay(display, tmp_path):
     (tmp_path / "scene.toml").write_text(SCENE)
     (tmp_path / "shots").mkdir()
@@ -74,6 +88,11 @@ def test_panel_edits_show_save_render_headless_and_replay(display, tmp_path):
         s.xdotool("click", "1")
         saved = tmp_path / "scene-edited.toml"
         s.wait(lambda: saved.exists(), "Save as to write scene-edited.toml")
+        target = _pixel_of(tmp_path / "scene.toml", s.last(), ("sphere", 2))
+        s.xdotool("mousemove", "--window", s.window, *map(str, target))
+        time.sleep(0.3)
+        s.xdotool("click", "1")
+        s.wait_state(lambda st: st["selected"] == "sphere[2]", "a click on the mirror sphere to select it")
         s.key("Escape")  # the mouse is free while the panel is open: one Esc quits
         assert s.proc.wait(60) == 0, s.stderr()
         s.read()
