@@ -46,6 +46,7 @@ def _check(where: str, key: str, rule: rules.Rule, value: Any) -> Any:
 
 
 def _choice(where: str, key: str, value: Any, allowed: tuple[str, ...]) -> str:
+    """One of `allowed`, or a UserError naming the function and the argument."""
     if value not in allowed:
         raise UserError(f"{where}: {key}: must be one of {', '.join(allowed)}, got {value!r}")
     return value
@@ -127,6 +128,7 @@ class Renderer:
             self._open(gl_backend, gpu)
 
     def _open(self, gl_backend: str | None, gpu: int | None) -> None:
+        """Open the headless context and compile the scene's program; a GL failure is typed."""
         from .gl_context import HeadlessContext, load_gl
 
         load_gl(gl_backend, gpu)  # PyOpenGL's platform before renderer.py imports OpenGL.GL
@@ -203,12 +205,15 @@ class Renderer:
             self._context = None
 
     def __enter__(self) -> Renderer:
+        """The renderer itself, closed when the block ends."""
         return self
 
     def __exit__(self, *exc: object) -> None:
+        """Close the renderer (the context and its programs)."""
         self.close()
 
     def __del__(self) -> None:
+        """Release the context if the renderer was never closed."""
         if getattr(self, "_context", None) is not None:
             self.close()
 
@@ -239,6 +244,7 @@ def render(
 
 
 def _image(where: str, img: Any) -> np.ndarray:
+    """`img` as an (H, W, 3) float array, or a UserError naming the function."""
     a = np.asarray(img)
     if a.ndim != 3 or a.shape[2] != 3 or a.shape[0] < 1 or a.shape[1] < 1:
         raise UserError(f"{where}: img: must be an (H, W, 3) array, got shape {a.shape}")

@@ -53,6 +53,7 @@ def show(value: Any) -> str:
 
 
 def _fmt(x: float) -> str:
+    """A range bound for a message (inf stays inf)."""
     return "inf" if math.isinf(x) else f"{x:g}"
 
 
@@ -63,10 +64,12 @@ def _is_array(value: Any) -> bool:
 
 
 def _describe(value: Any) -> str:
+    """An array by its length, anything else by its type."""
     return f"{len(value)} elements" if _is_array(value) else kind(value)
 
 
 def number(key: str, value: Any) -> float:
+    """A finite real within +-MAX_MAGNITUDE, as float (a bool is no number)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise Invalid(key, f"must be a number, got {kind(value)}")
     if not isinstance(value, numbers.Integral) and not math.isfinite(value):
@@ -77,18 +80,21 @@ def number(key: str, value: Any) -> float:
 
 
 def boolean(key: str, value: Any) -> bool:
+    """true or false, nothing else (no 0/1)."""
     if not isinstance(value, bool):
         raise Invalid(key, f"must be true or false, got {kind(value)}")
     return value
 
 
 def integer(key: str, value: Any) -> int:
+    """An integer, as int (a bool or a float is no integer)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise Invalid(key, f"must be an integer, got {kind(value)}")
     return int(value)
 
 
 def vec3(key: str, value: Any) -> tuple[float, float, float]:
+    """Three numbers, as a tuple of floats."""
     if not _is_array(value) or len(value) != 3:
         raise Invalid(key, f"must be an array of 3 numbers, got {_describe(value)}")
     x, y, z = (number(f"{key}[{i}]", v) for i, v in enumerate(value))
@@ -96,6 +102,7 @@ def vec3(key: str, value: Any) -> tuple[float, float, float]:
 
 
 def colour(key: str, value: Any) -> tuple[float, float, float]:
+    """Three numbers >= 0 (linear RGB)."""
     c = vec3(key, value)
     if min(c) < 0.0:
         raise Invalid(key, f"colour components must be >= 0, got {list(c)}")
@@ -108,6 +115,7 @@ def optional(rule: Rule) -> Rule:
 
 
 def scalar_or_colour(key: str, value: Any) -> tuple[float, float, float]:
+    """A colour, or one number >= 0 meaning it in every channel."""
     if _is_array(value):
         return colour(key, value)
     v = number(key, value)
@@ -117,6 +125,7 @@ def scalar_or_colour(key: str, value: Any) -> tuple[float, float, float]:
 
 
 def in_range(lo: float, hi: float, lo_open: bool = False, hi_open: bool = False) -> Rule:
+    """The rule: a number in [lo, hi] (either end open on request)."""
     def rule(key: str, value: Any) -> float:
         v = number(key, value)
         if (v <= lo if lo_open else v < lo) or (v >= hi if hi_open else v > hi):
@@ -128,6 +137,7 @@ def in_range(lo: float, hi: float, lo_open: bool = False, hi_open: bool = False)
 
 
 def int_range(lo: int, hi: int) -> Rule:
+    """The rule: an integer in [lo, hi]."""
     def rule(key: str, value: Any) -> int:
         v = integer(key, value)
         if not lo <= v <= hi:
@@ -138,6 +148,7 @@ def int_range(lo: int, hi: int) -> Rule:
 
 
 def positive(key: str, value: Any) -> float:
+    """A number > 0 and at least MIN_POSITIVE (radius, ior, checker_size)."""
     v = number(key, value)
     if v <= 0.0:
         raise Invalid(key, f"must be > 0, got {v}")
@@ -147,6 +158,7 @@ def positive(key: str, value: Any) -> float:
 
 
 def nonzero_vec3(key: str, value: Any) -> tuple[float, float, float]:
+    """Three numbers whose length is > 0 and finite (a plane normal)."""
     v = vec3(key, value)
     length2 = sum(c * c for c in v)
     if not (length2 > 0.0 and math.isfinite(length2)):
@@ -183,6 +195,7 @@ def objects(cls: type, limit: int) -> Rule:
 
 
 def instance(cls: type) -> Rule:
+    """The rule: an instance of `cls` (a Scene's camera, render and sky)."""
     def rule(key: str, value: Any) -> Any:
         if not isinstance(value, cls):
             raise Invalid(key, f"must be a {cls.__name__}, got {kind(value)}")
@@ -192,6 +205,7 @@ def instance(cls: type) -> Rule:
 
 
 def text(key: str, value: Any) -> str:
+    """A string (the Scene's source)."""
     if not isinstance(value, str):
         raise Invalid(key, f"must be a string, got {kind(value)}")
     return value

@@ -121,6 +121,7 @@ def _auto_platform() -> str | None:
 
 
 def _compatible(backend: str, pyopengl_platform: str | None) -> bool:
+    """Whether `backend` can run on PyOpenGL's platform `pyopengl_platform` here."""
     if system() != "linux":
         return backend == "glfw"
     if pyopengl_platform == "glx":

@@ -68,7 +68,9 @@ class Context:
         return software_warning(gl_info(), self.hardware_listed)
 
     def __enter__(self) -> Context:
+        """The context itself, closed when the block ends."""
         return self
 
     def __exit__(self, *exc: object) -> None:
+        """Close the context."""
         self.close()

@@ -64,6 +64,7 @@ class EglContext(Context):
                                      f"{install_hint('egl')}") from None  # fmt: skip
 
     def make_display(self):
+        """The EGLDisplay to initialise (each backend's own)."""
         raise NotImplementedError
 
     def _fail(self, problem: str) -> GLEnvironmentError:
@@ -111,11 +112,13 @@ class EglContext(Context):
         raise self._fail("no EGL config with desktop OpenGL")
 
     def make_current(self) -> None:
+        """Make this context current, with no surface."""
         EGL = self._egl
         if not EGL.eglMakeCurrent(self.display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, self.context):
             raise GLEnvironmentError(f"{self.backend}: eglMakeCurrent failed")
 
     def close(self) -> None:
+        """Destroy the context, terminate the display when no other of ours uses it, restore the previous context."""
         EGL = self._egl
         try:
             if self.context:

@@ -33,9 +33,11 @@ class Device:
 
     @property
     def software(self) -> bool:
+        """Whether this is Mesa's software device (llvmpipe)."""
         return "EGL_MESA_device_software" in self.extensions
 
     def describe(self) -> str:
+        """The device as messages and --info name it: 'EGL device N (hardware, NVIDIA, /dev/dri/...)'."""
         what = ["software" if self.software else "hardware"]
         if "EGL_NV_device_cuda" in self.extensions:
             what.append("NVIDIA")
@@ -91,6 +93,7 @@ def enumerate_devices() -> list[Device]:
 
 
 class DeviceContext(EglContext):
+    """A context on the EGL display of one enumerated device."""
     backend = "egl-device"
 
     def __init__(self, device: Device) -> None:
@@ -99,6 +102,7 @@ class DeviceContext(EglContext):
         self.device = device.describe()
 
     def make_display(self):
+        """The device's display (EGL_PLATFORM_DEVICE_EXT)."""
         return self._egl.eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, self._device.handle, None)
 
 

@@ -14,6 +14,7 @@ from .hints import install_hint
 
 
 class GlfwContext(Context):
+    """The current context of a hidden 16x16 GLFW window."""
     backend = "glfw"
 
     def __init__(self) -> None:
@@ -37,11 +38,13 @@ class GlfwContext(Context):
         self.device = f"hidden GLFW {glfw.get_version_string().decode(errors='replace').split()[0]} window"
 
     def make_current(self) -> None:
+        """Make the hidden window's context current."""
         import glfw
 
         glfw.make_context_current(self.window.handle)
 
     def close(self) -> None:
+        """Destroy the window (and with it the context); never raises."""
         try:
             if self.window is not None:
                 self.window.close()

@@ -17,6 +17,7 @@ from .hints import install_hint
 
 
 class OSMesaContext(Context):
+    """A current OSMesa core context with a 1x1 colour buffer (rendering goes into FBOs)."""
     backend = "osmesa"
 
     def __init__(self, major: int = 3, minor: int = 3) -> None:
@@ -48,10 +49,12 @@ class OSMesaContext(Context):
         self.device = "libOSMesa"
 
     def make_current(self) -> None:
+        """Make the context current on its 1x1 buffer."""
         if not self._osmesa.OSMesaMakeCurrent(self.context, self._buffer, self._unsigned_byte, 1, 1):
             raise GLEnvironmentError(f"osmesa: OSMesaMakeCurrent failed; {install_hint('osmesa')}")
 
     def close(self) -> None:
+        """Destroy the context; never raises."""
         try:
             if self.context:
                 self._osmesa.OSMesaDestroyContext(self.context)

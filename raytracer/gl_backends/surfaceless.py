@@ -12,9 +12,11 @@ EGL_PLATFORM_SURFACELESS_MESA = 0x31DD
 
 
 class SurfacelessContext(EglContext):
+    """A context on Mesa's surfaceless EGL platform (today's path)."""
     backend = "surfaceless"
 
     def make_display(self):
+        """The surfaceless display, or EGL's default display where the platform is unknown."""
         EGL = self._egl
         self.device = "EGL_PLATFORM_SURFACELESS_MESA"
         try:
