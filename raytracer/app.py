@@ -105,6 +105,8 @@ class Application:
     def _escape(self) -> None:
         if self.window.mouse_captured:
             self.window.capture_mouse(False)
+        elif self.panel is not None and self.panel.shown:
+            self.panel.hide()  # the mouse stays free: Esc again quits
         else:
             self.window.request_close()
 

@@ -31,7 +31,7 @@ BINDINGS: tuple[Binding, ...] = (
     Binding(("D",), "right", "move right"),
     Binding(("SPACE",), "up", "move up (+Y)"),
     Binding(("LEFT_SHIFT", "RIGHT_SHIFT"), "down", "move down (-Y)"),
-    Binding(("ESCAPE",), "escape", "release the mouse; again to quit"),
+    Binding(("ESCAPE",), "escape", "release the mouse (or hide the panel); again to quit"),
     Binding(("EQUAL", "KP_ADD"), "faster", "move twice as fast (the =/+ key or keypad +)"),
     Binding(("MINUS", "KP_SUBTRACT"), "slower", "move half as fast"),
     Binding(("R",), "reset", "reset the camera to the scene's"),

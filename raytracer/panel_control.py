@@ -67,6 +67,10 @@ class PanelControl:
         self.ui.toggle()
         window.capture_mouse(not self.ui.visible)
 
+    def hide(self) -> None:
+        if self.shown:
+            self.ui.toggle()
+
     def count_rays(self, rgba: Any, view: str, dt: float) -> None:
         """Mrays/s from a read-back whose alpha holds the rays each pixel traced (the shaded view)."""
         rays = float(rgba[..., 3].astype("float64").sum()) if view == "shaded" else None

@@ -231,3 +231,27 @@ def test_without_imgui_bundle_the_panel_key_says_how_to_install_it(make, capsys)
     step(a)
     assert "pip install imgui-bundle" in capsys.readouterr().err
     assert a.frames_drawn == 1, "the window works on"
+
+
+def test_esc_hides_the_panel_before_it_quits(make):
+    class Shown:
+        visible = True
+
+        def toggle(self):
+            self.visible = not self.visible
+
+        def bind(self, app):
+            pass
+
+        def draw(self, size):
+            pass
+
+    a = make()
+    a.panel.ui = Shown()
+    a.window.mouse_captured = False  # the panel frees the mouse
+    a.input.press("escape")
+    step(a)
+    assert not a.panel.shown and not a.window.closed
+    a.input.press("escape")
+    step(a)
+    assert a.window.closed

@@ -93,7 +93,9 @@ def test_panel_edits_show_save_render_headless_and_replay(display, tmp_path):
         time.sleep(0.3)
         s.xdotool("click", "1")
         s.wait_state(lambda st: st["selected"] == "sphere[2]", "a click on the mirror sphere to select it")
-        s.key("Escape")  # the mouse is free while the panel is open: one Esc quits
+        s.key("Escape")
+        s.wait_state(lambda st: not st["panel"] and not st["captured"], "Esc to hide the panel, the mouse free")
+        s.key("Escape")
         assert s.proc.wait(60) == 0, s.stderr()
         s.read()
     finally:
