@@ -311,8 +311,12 @@ class Panel:
             implot.setup_axes("incidence (deg)", "R")
             implot.setup_axes_limits(0.0, 90.0, 0.0, 1.02, implot.Cond_.always)
             implot.setup_legend(implot.Location_.west)
-            for label, ys in (("exact, outside (8)-(10)", c.exact_outside), ("exact, inside", c.exact_inside),
-                              ("Schlick, outside", c.schlick_outside), ("Schlick, inside", c.schlick_inside)):
+            for label, ys in (
+                ("exact, outside (8)-(10)", c.exact_outside),
+                ("exact, inside", c.exact_inside),
+                ("Schlick, outside", c.schlick_outside),
+                ("Schlick, inside", c.schlick_inside),
+            ):
                 implot.plot_line(label, c.angle, np.ascontiguousarray(ys, dtype=np.float64))  # fmt: skip
             if c.critical_angle is not None:
                 implot.plot_inf_lines("critical angle (11)", np.array([c.critical_angle]))
@@ -340,4 +344,3 @@ def _describe(kind: str, item) -> str:
     if kind == "light":
         return f" (orbits {item.orbit_speed:g} deg/s)" if item.orbit_speed else ""
     return " (checker)" if getattr(item, "checker_color", None) is not None else ""
-

@@ -116,7 +116,9 @@ def test_panel_edits_show_save_render_headless_and_replay(display, tmp_path):
     from raytracer.scene_loader import load_scene
 
     edited_scene = load_scene(saved)
-    assert 0.3 < edited_scene.spheres[0].reflectivity < 1.0 and edited_scene == load_scene(shots / "screenshot-0002.toml")
+    assert 0.3 < edited_scene.spheres[0].reflectivity < 1.0 and edited_scene == load_scene(
+        shots / "screenshot-0002.toml"
+    )
     args = list(after["headless"])
     args[args.index("--scene") + 1] = str(saved)
     args[-1] = str(tmp_path / "from-saved.png")

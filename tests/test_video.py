@@ -48,8 +48,9 @@ def test_the_video_holds_the_frames_output_dir_writes(flight, size):
     assert meta["codec"] == "h264" and meta["size"] == (w, h) and len(video) == len(pngs)
     assert meta["fps"] == pytest.approx(5 / 0.9, abs=0.01), "by default the video lasts as long as the flight"
     stills = [np.asarray(Image.open(p).convert("RGB")).astype(int) for p in pngs]
-    errors = [np.abs(frame - still).mean() for frame, still in zip(video, stills, strict=True)
-              if still.shape[:2] == (h, w)]  # frames drawn in full; the others were traced smaller while moving
+    errors = [
+        np.abs(frame - still).mean() for frame, still in zip(video, stills, strict=True) if still.shape[:2] == (h, w)
+    ]  # frames drawn in full; the others were traced smaller while moving
     # limited-range YUV and CRF 18 on 48x32 frames: 2.3 levels (of 255) measured; frames 0 and 8 see the
     # scene from two places: a video of other frames would miss by far more
     assert len(errors) == 3 and max(errors) < 3.0, errors
