@@ -309,7 +309,8 @@ class Application:
         elif image is None and self.nan.due(self.clock):
             if self.panel is not None and self.panel.shown:  # the shaded view's alpha counts each pixel's rays
                 rgba = target.read(channels=4)
-                self.panel.count_rays(rgba, self.view, self.frame_dt)
+                p = self.progressive  # a banded frame traced only some of the target's rows
+                self.panel.count_rays(rgba, self.view, self.frame_dt, p.last_fraction if p.last_scale == 1 else 1.0)
                 self._check(rgba[..., :3])
             else:
                 self._check(target.read())

@@ -71,9 +71,10 @@ class PanelControl:
         if self.shown:
             self.ui.toggle()
 
-    def count_rays(self, rgba: Any, view: str, dt: float) -> None:
-        """Mrays/s from a read-back whose alpha holds the rays each pixel traced (the shaded view)."""
-        rays = float(rgba[..., 3].astype("float64").sum()) if view == "shaded" else None
+    def count_rays(self, rgba: Any, view: str, dt: float, fraction: float = 1.0) -> None:
+        """Mrays/s from a read-back whose alpha holds the rays each pixel traced (the shaded view), of
+        which the last frame traced `fraction` (the rest are earlier frames' rows)."""
+        rays = fraction * float(rgba[..., 3].astype("float64").sum()) if view == "shaded" else None
         self.mrays = rays / (dt * 1e6) if rays is not None and dt > 0 else None
 
     def status_values(self, app: Any) -> dict:

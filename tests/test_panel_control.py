@@ -255,3 +255,17 @@ def test_esc_hides_the_panel_before_it_quits(make):
     a.input.press("escape")
     step(a)
     assert a.window.closed
+
+
+def test_mrays_per_second_count_the_rays_the_last_frame_traced(make):
+    import numpy as np
+
+    a = make()
+    rgba = np.zeros((4, 8, 4), np.float32)
+    rgba[..., 3] = 3.0  # rays per pixel, as the shaded view's alpha holds them
+    a.panel.count_rays(rgba, "shaded", 0.002)
+    assert a.panel.mrays == pytest.approx(96 / 0.002 / 1e6)
+    a.panel.count_rays(rgba, "shaded", 0.002, fraction=0.25)  # a banded frame traced a quarter of the rows
+    assert a.panel.mrays == pytest.approx(24 / 0.002 / 1e6)
+    a.panel.count_rays(rgba, "normals", 0.002)
+    assert a.panel.mrays is None, "a debug view's alpha is not a ray count"
