@@ -42,7 +42,10 @@ void branchWeights(Surface s, real dn, out real wLocal, out real wR, out real wT
 
 // The tree is walked depth first: the reflected child continues in registers, a refracted
 // sibling waits on a small stack (at most one per depth), so opaque scenes need no stack.
-// Both children are formed with selects; only pushing a second one branches.
+// Both children are formed with selects; only pushing a second one branches. Each iteration
+// shades one surface: a ray that leaves the scene adds its sky in the search for the next ray
+// and takes no iteration (llvmpipe runs the whole loop body for all 8 lanes of a SIMD group
+// while any lane needs it, and `if` does not skip code there: docs/performance.md).
 rvec3 radiance(rvec3 ro, rvec3 rd) {
     rvec3 L = rvec3(0.0);
 #if HAS_TRANSPARENT && MAX_BOUNCES_CAP > 0
@@ -51,54 +54,63 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
 #endif
     Ray ray = Ray(ro, rd, rvec3(1.0), 0, FROM_CAMERA);
     Hit h = closestHit(ro, rd, FROM_CAMERA, true);  // primary ray outside the loop: `primary` is a literal
+    gRayCount += 1.0;
+    if (h.id == NO_PRIM) return sky(rd);
     for (;;) {
-        if (ray.depth > 0) h = closestHit(ray.ro, ray.rd, ray.spawn, false);
-        gRayCount += 1.0;
-        bool haveNext = false;
-        Ray next;
-        if (h.id == NO_PRIM) {
-            L += ray.weight * sky(ray.rd);
-        } else {
-            gMaxDepth = max(gMaxDepth, ray.depth);
-            Surface s = surfaceAt(h, ray.ro, ray.rd);
-            real dn = dot(ray.rd, s.n);
-            bool sphereHit = isSphere(h.id);
-            bool inside = dn > 0.0 && sphereHit;  // planes are two-sided: no inside
-            rvec3 nf = dn > 0.0 ? -s.n : s.n;
-            rvec3 w = ray.weight;
+        gMaxDepth = max(gMaxDepth, ray.depth);
+        Surface s = surfaceAt(h, ray.ro, ray.rd);
+        real dn = dot(ray.rd, s.n);
+        bool sphereHit = isSphere(h.id);
+        bool inside = dn > 0.0 && sphereHit;  // planes are two-sided: no inside
+        rvec3 nf = dn > 0.0 ? -s.n : s.n;
+        rvec3 w = ray.weight;
 #if HAS_ABSORPTION
-            if (inside) w *= beerLambert(s.sigma_a, h.t);  // eq. (12)
+        if (inside) w *= beerLambert(s.sigma_a, h.t);  // eq. (12)
 #endif
-            real wLocal, wR, wT;
-            branchWeights(s, dn, wLocal, wR, wT);
-            if (wLocal > 0.0) L += w * wLocal * localTerm(s, nf, Spawn(h.id, inside));
-#if MAX_BOUNCES_CAP > 0
-            bool deeper = ray.depth < MAX_BOUNCES;
-            rvec3 weightR = w * wR;
-            bool reflects = deeper && worthTracing(weightR);
-            next = Ray(s.p, reflect(ray.rd, s.n), weightR, ray.depth + 1, Spawn(h.id, inside));
-            haveNext = reflects;
+        real wLocal, wR, wT;
+        branchWeights(s, dn, wLocal, wR, wT);
+        if (wLocal > 0.0) L += w * wLocal * localTerm(s, nf, Spawn(h.id, inside));
+#if MAX_BOUNCES_CAP == 0
+        break;
+#else
+        bool deeper = ray.depth < MAX_BOUNCES;
+        rvec3 weightR = w * wR;
+        bool reflects = deeper && worthTracing(weightR);
+        Ray next = Ray(s.p, reflect(ray.rd, s.n), weightR, ray.depth + 1, Spawn(h.id, inside));
+        bool haveNext = reflects;
 #if HAS_TRANSPARENT
-            rvec3 weightT = w * wT;
-            rvec3 dt;
-            bool bends = refractDir(-ray.rd, s.n, s.eta, dt);
-            bool refracts = deeper && worthTracing(weightT) && bends;
-            Ray refracted = Ray(s.p, dt, weightT, ray.depth + 1, Spawn(h.id, sphereHit && !inside));
-            if (reflects && refracts) stack[sp++] = refracted;
-            next = reflects ? next : refracted;
-            haveNext = reflects || refracts;
+        rvec3 weightT = w * wT;
+        rvec3 dt;
+        bool bends = refractDir(-ray.rd, s.n, s.eta, dt);
+        bool refracts = deeper && worthTracing(weightT) && bends;
+        Ray refracted = Ray(s.p, dt, weightT, ray.depth + 1, Spawn(h.id, sphereHit && !inside));
+        if (reflects && refracts) stack[sp++] = refracted;
+        next = reflects ? next : refracted;
+        haveNext = reflects || refracts;
 #endif
+        // The next ray that hits a surface: the child, else the rays waiting on the stack in turn.
+        for (;;) {
+#if HAS_TRANSPARENT
+            if (!haveNext) {
+                if (sp == 0) break;
+                next = stack[--sp];
+            }
+#else
+            if (!haveNext) break;
 #endif
-        }
-        if (!haveNext) {
-#if HAS_TRANSPARENT && MAX_BOUNCES_CAP > 0
-            if (sp == 0) break;
-            next = stack[--sp];
+            h = closestHit(next.ro, next.rd, next.spawn, false);
+            gRayCount += 1.0;
+            haveNext = h.id != NO_PRIM;
+            if (!haveNext) L += next.weight * sky(next.rd);
+#if HAS_TRANSPARENT
+            if (haveNext || sp == 0) break;
 #else
             break;
 #endif
         }
+        if (!haveNext) break;
         ray = next;
+#endif
     }
     return L;
 }
