@@ -341,6 +341,8 @@ def main(argv: list[str] | None = None) -> int:
         with HeadlessContext(args.gl_backend, args.gpu) as ctx, tqdm(total=len(settings), desc="report",
                                                                      unit="setting", file=sys.stderr) as bar:
             gl = ctx.info()
+            if warning := ctx.software_warning():  # a GPU listed, llvmpipe drawing
+                print(warning, file=sys.stderr)
             with tqdm(total=args.reference_spp, desc="converged reference", unit="spp", leave=False,
                       file=sys.stderr) as inner:  # fmt: skip
                 build = cpu_converged_reference if args.cpu_reference else converged_reference
