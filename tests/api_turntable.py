@@ -8,7 +8,8 @@ Per round, interleaved so the machine's slow phases hit every variant alike (doc
   draws      36 draws of an already compiled program into one target, each finished (glFinish), no
              read-back: the floor;
   one-shot   36 x `raytracer.render(...)`, a context and a compile per frame (every 3rd round only).
-Prints the medians over the rounds and renderer/draws, the ratio the issue bounds by 1.5.
+Prints the medians over the rounds, their ratio renderer/draws (the issue bounds it by 1.5) and the
+median of each round's own ratio (the two ran back to back, so a slow phase of the machine cancels).
 """
 
 from __future__ import annotations
@@ -104,6 +105,8 @@ def main(argv: list[str] | None = None) -> int:
     result = {"frames": FRAMES, "width": WIDTH, "height": HEIGHT, "rounds": args.rounds,
               **{f"{k}_s": round(v, 4) for k, v in med.items()},
               "renderer_over_draws": round(med["renderer"] / med["draws"], 3),
+              "renderer_over_draws_per_round": round(statistics.median(  # each round's pair ran back to back
+                  r / d for r, d in zip(times["renderer"], times["draws"], strict=True)), 3),
               "one_shot_over_draws": round(med["one-shot"] / med["draws"], 3), **info}  # fmt: skip
     print(json.dumps(result, indent=1))
     if args.json:
