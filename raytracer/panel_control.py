@@ -26,7 +26,7 @@ INSTALL_HINT = "the control panel needs imgui-bundle: pip install imgui-bundle (
 class PanelHost(Protocol):
     """The part of the Application the panel changes."""
 
-    renderer: Any
+    renderer: Any  # a FrameRenderer with compiles_for(scene) (renderer.GpuRenderer)
     paused: bool
     speed_level: int
     view: str
@@ -127,7 +127,7 @@ class PanelControl:
     def _show(self, host: PanelHost, before: Scene) -> None:
         """Give the renderer the edited scene; one whose program does not compile is taken back."""
         scene = self.editor.scene
-        compiles = _compiles_for(host.renderer, scene)
+        compiles = host.renderer.compiles_for(scene)
         start = time.perf_counter()
         try:
             host.use_scene(scene)
@@ -179,11 +179,6 @@ class PanelControl:
         flags = ["--scene", scene_path]
         flags += [f for f, on in (("--general-shader", self.general), ("--double", self.double)) if on]
         return tuple(flags)
-
-
-def _compiles_for(renderer: Any, scene: Scene) -> bool:
-    check = getattr(renderer, "compiles_for", None)
-    return bool(check(scene)) if check is not None else False
 
 
 def _first_line(e: Exception) -> str:

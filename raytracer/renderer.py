@@ -104,10 +104,6 @@ class TracerProgram:
     def _floats(self, name: str, values: np.ndarray) -> None:
         self._reals(name, values, 1)
 
-    def compiles_for(self, scene: Scene) -> bool:
-        """Whether set_scene(scene) has to compile another shader variant (not yet in the cache)."""
-        return self.config_for(scene) not in self._programs
-
     def set_scene(self, scene: Scene) -> None:
         """Upload what does not change per frame: materials, colours, sky, counts."""
         self.scene = scene
@@ -280,6 +276,10 @@ class GpuRenderer:
         elif program.scene is not scene:
             program.set_scene(scene)
         return program
+
+    def compiles_for(self, scene: Scene) -> bool:
+        """Whether set_scene(scene) has to compile another shader variant (not yet in the cache)."""
+        return self.config_for(scene) not in self._programs
 
     def set_scene(self, scene: Scene) -> None:
         """Switch scenes; a new feature set compiles once, a known one reuses its program.

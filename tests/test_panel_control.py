@@ -269,3 +269,20 @@ def test_mrays_per_second_count_the_rays_the_last_frame_traced(make):
     assert a.panel.mrays == pytest.approx(24 / 0.002 / 1e6)
     a.panel.count_rays(rgba, "normals", 0.002)
     assert a.panel.mrays is None, "a debug view's alpha is not a ray count"
+
+
+@pytest.mark.gl
+def test_the_gpu_renderer_knows_when_an_edit_needs_another_shader_variant(gl):
+    from raytracer.panel_model import apply_edit
+    from raytracer.renderer import GpuRenderer
+
+    scene = still_scene()
+    glass = apply_edit(scene, "sphere[0].transparency", 1.0)
+    r = GpuRenderer(scene)
+    try:
+        assert not r.compiles_for(apply_edit(scene, "sphere[0].radius", 0.5)), "same features, same program"
+        assert r.compiles_for(glass), "glass needs the transparent variant"
+        r.set_scene(glass)
+        assert not r.compiles_for(apply_edit(glass, "sphere[0].ior", 1.33)) and not r.compiles_for(scene)
+    finally:
+        r.delete()
