@@ -41,7 +41,9 @@ bool bvhTraverse(bool shadow, rvec3 ro, rvec3 rd, real dist, Spawn spawn, bool p
     vec3 invD = safeInverse(vec3(rd));
     int stack[BVH_STACK];
     int sp = 0;
-    if (nodeHit(0, roB, invD, float(shadow ? dist : h.t))) stack[sp++] = 0;
+    // No spheres (the general shader on a sphere-less scene): no BVH is bound, and texels of 0 would
+    // make node 0 its own child, overflowing the stack.
+    if (SPHERE_COUNT > 0 && nodeHit(0, roB, invD, float(shadow ? dist : h.t))) stack[sp++] = 0;
     while (sp > 0) {
         int node = stack[--sp];
         int first = int(texelFetch(uBvhNodes, 2 * node).w);
