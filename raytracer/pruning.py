@@ -13,12 +13,22 @@ from .scene import Scene
 PRUNE_RADIANCE = 2.0**-13  # a pruned branch changes its pixel by less than this (linear radiance)
 
 
+def sky_bound(scene: Scene) -> float:
+    """The largest value of sky(d) over every direction and time (docs/model.md, "The sky"): with
+    follow_lights, per channel max(zenith, horizon, dusk) + glow * sum of the light colours."""
+    s = scene.sky
+    if not s.follow_lights:
+        return max(*s.zenith, *s.horizon)
+    return max(max(s.zenith[c], s.horizon[c], s.dusk[c]) + s.glow * sum(o.color[c] for o in scene.lights)
+               for c in range(3))  # fmt: skip
+
+
 def radiance_bound(scene: Scene) -> float:
     """An upper bound of any radiance in the scene: L is a weighted mean of sky and local terms.
 
     A local term is rho (ambient + sum of light colours [+ L1]); with one-bounce indirect light L1 is
     the sky or a local term without indirect, so it is bounded by the bound without indirect."""
-    sky = max(*scene.sky.zenith, *scene.sky.horizon)
+    sky = sky_bound(scene)
     irradiance = [scene.render.ambient[c] + sum(light.color[c] for light in scene.lights) for c in range(3)]
     albedo = [o.color for o in (*scene.spheres, *scene.planes)] + [
         o.checker_color for o in scene.planes if o.checker_color

@@ -18,8 +18,10 @@ from .pruning import prune_weight
 from .sampling import Bands, Sampling, passes
 from .scene import Scene, Vec3
 from .scene_upload import SceneArrays, SphereBuffers
+from .sky_upload import sky_constants, sky_lights
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
 
+SKY_UNIFORMS = ["uSkyFollow", "uSkyLight", "uSkyDusk", "uSkyGlow", "uSkyGlowA", "uSkySinDusk", "uSkyNight"]  # shaders/lib/sky.glsl
 ALL_UNIFORMS = [
     "uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution", "uRayOrigin", "uSkyZenith", "uSkyHorizon",
     "uSphereCount", "uPlaneCount", "uLightCount", "uMaxBounces", "uAmbient", "uPruneWeight",
@@ -27,6 +29,7 @@ ALL_UNIFORMS = [
     "uPlaneGeom", "uPlaneColor", "uPlaneChecker", "uPlaneTangent", "uPlaneBitangent", "uPlaneUV",
     "uLightPos", "uLightColor", "uLightRadius", "uIndirect", "uSeed", "uSample", "uJitter",
     "uBvhNodes", "uSphereFrame", "uSphereMaterial", "uFrameToBvh", "uBoxSlack",
+    *SKY_UNIFORMS,
 ]  # fmt: skip
 
 
@@ -55,6 +58,7 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
     if config.lights:
         names += ["uLightPos", "uLightColor"]
         names += ["uLightRadius"] if config.area_lights else []
+        names += SKY_UNIFORMS if config.sky_lights else []
     if config.indirect and (config.spheres or config.planes):
         names.append("uIndirect")
     if config.max_bounces > 0 and (config.spheres or config.planes):
@@ -129,6 +133,9 @@ class TracerProgram:
         self._vec3s("uAmbient", scene.render.ambient)
         self._vec3s("uSkyZenith", scene.sky.zenith)
         self._vec3s("uSkyHorizon", scene.sky.horizon)
+        self._set("uSkyFollow", GL.glUniform1i, int(scene.sky.follow_lights))
+        for name, value in sky_constants(scene.sky).items():
+            self._reals(name, value, 3 if name == "uSkyDusk" else 1)
         self._set("uSphereCount", GL.glUniform1i, len(s))
         self._set("uPlaneCount", GL.glUniform1i, len(p))
         self._set("uLightCount", GL.glUniform1i, len(scene.lights))
@@ -169,6 +176,8 @@ class TracerProgram:
             self._reals("uPlaneUV", uv, 2)
         if lights:
             self._vec3s("uLightPos", np.array(lights, dtype=np.float64) - origin)
+            if self.config.sky_lights:
+                self._vec4s("uSkyLight", sky_lights(self.scene, lights))
 
     def draw(
         self,

@@ -56,6 +56,12 @@ class Render:
 class Sky:
     zenith: Vec3 = (0.25, 0.45, 0.85)
     horizon: Vec3 = (0.85, 0.9, 1.0)
+    follow_lights: bool = False  # the sky follows the lights (docs/model.md, "The sky"); the rest is for it
+    glow: float = 1.0  # peak of a light's glow, times its colour
+    glow_size: float = 6.0  # degrees from the light where its glow is half the peak
+    dusk: Vec3 = (1.0, 0.45, 0.2)  # horizon colour with the lights on the horizon
+    dusk_elevation: float = 15.0  # degrees: lights at least this high leave the gradient as it is
+    night: float = 0.05  # gradient brightness with every light dusk_elevation or more below the horizon
 
     def __post_init__(self) -> None:
         _validate(self, _SKY_RULES)
@@ -156,7 +162,9 @@ class Scene:
 _CAMERA_RULES: dict[str, rules.Rule] = {"position": rules.vec3, "yaw": rules.number, "pitch": rules.number, "fov": rules.fov}
 _RENDER_RULES: dict[str, rules.Rule] = {"width": rules.pixels, "height": rules.pixels, "max_bounces": rules.bounces,
              "ambient": rules.scalar_or_colour, "indirect": rules.boolean}
-_SKY_RULES: dict[str, rules.Rule] = {"zenith": rules.colour, "horizon": rules.colour}
+_SKY_RULES: dict[str, rules.Rule] = {"zenith": rules.colour, "horizon": rules.colour, "follow_lights": rules.boolean,
+             "glow": rules.nonnegative, "glow_size": rules.glow_size, "dusk": rules.colour,
+             "dusk_elevation": rules.dusk_elevation, "night": rules.unit}
 _SPHERE_RULES: dict[str, rules.Rule] = {"position": rules.vec3, "radius": rules.positive, "color": rules.colour, "reflectivity": rules.unit,
              "transparency": rules.unit, "absorption": rules.scalar_or_colour, "ior": rules.positive}
 _PLANE_RULES: dict[str, rules.Rule] = {"position": rules.vec3, "normal": rules.nonzero_vec3, "color": rules.colour, "reflectivity": rules.unit,

@@ -123,6 +123,7 @@ class ShaderConfig:
     checker: bool = True
     area_lights: bool = True
     indirect: bool = True
+    sky_lights: bool = True  # the sky follows the lights ([sky] follow_lights)
     double: bool = False  # float64 arithmetic (GLSL 4.00 doubles)
     bvh: bool = False  # spheres in buffer textures, traversed through a BVH
     counts_are_uniforms: bool = False
@@ -144,6 +145,7 @@ class ShaderConfig:
             checker=any(o.checker_color is not None for o in p),
             area_lights=any(light.radius > 0.0 for light in scene.lights),
             indirect=scene.render.indirect,
+            sky_lights=scene.sky.follow_lights,
             naive_intersect=naive_intersect,
             view=view,
             double=double,
@@ -175,6 +177,7 @@ class ShaderConfig:
         d["HAS_CHECKER"] = int(self.checker and self.planes > 0)
         d["HAS_AREA_LIGHTS"] = int(self.area_lights and self.lights > 0)
         d["HAS_INDIRECT"] = int(self.indirect and (self.spheres + self.planes) > 0)
+        d["HAS_SKY_LIGHTS"] = int(self.sky_lights and self.lights > 0)
         d["NAIVE_INTERSECT"] = int(self.naive_intersect)
         d["VIEW"] = self.view
         d["DOUBLE_PRECISION"] = int(self.double)

@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..scene import Scene, Sky
+from ..scene import Scene
+from .sky import SkyFrame
 
 NO_PRIMITIVE = -1  # `source` of a primary ray: no surface to ignore
 
@@ -37,7 +38,7 @@ class World:
     light_color: np.ndarray  # (L, 3)
     light_radius: np.ndarray  # (L,), 0 = point light
     ambient: np.ndarray
-    sky: Sky
+    sky: SkyFrame  # at this time
     max_bounces: int
     indirect: bool
 
@@ -82,7 +83,7 @@ def world_at(scene: Scene, time: float) -> World:
         light_color=_rows([light.color for light in scene.lights]),
         light_radius=np.array([light.radius for light in scene.lights], float),
         ambient=np.array(scene.render.ambient, float),
-        sky=scene.sky,
+        sky=SkyFrame.of(scene, time),
         max_bounces=scene.render.max_bounces,
         indirect=bool(scene.render.indirect),
     )
