@@ -98,7 +98,9 @@ def scene_dicts(max_spheres: int = 6, max_planes: int = 3, max_lights: int = 4,
     render = _table({}, {"width": st.integers(1, max_pixels), "height": st.integers(1, max_pixels),
                          "max_bounces": st.integers(0, max_bounces), "ambient": scalar_or_colour(),
                          "indirect": st.booleans()})  # fmt: skip
-    sky = _table({}, {"zenith": COLOUR, "horizon": COLOUR})
+    sky = _table({}, {"zenith": COLOUR, "horizon": COLOUR, "follow_lights": st.booleans(),
+                      "glow": st.one_of(st.just(0.0), log_uniform(1e-6, 1e3)), "glow_size": st.floats(0.1, 180),
+                      "dusk": COLOUR, "dusk_elevation": st.floats(0, 90, exclude_min=True), "night": UNIT})  # fmt: skip
     return _table({}, {"camera": camera, "render": render, "sky": sky,
                        "sphere": st.lists(sphere(), max_size=max_spheres),
                        "plane": st.lists(plane(), max_size=max_planes),
@@ -111,7 +113,8 @@ KINDS = {
     "camera": {"position": "vec", "yaw": "num", "pitch": "num", "fov": "fov"},
     "render": {"width": "pixels", "height": "pixels", "max_bounces": "bounces", "ambient": "soc",
                "indirect": "bool"},
-    "sky": {"zenith": "colour", "horizon": "colour"},
+    "sky": {"zenith": "colour", "horizon": "colour", "follow_lights": "bool", "glow": "nonneg",
+            "glow_size": "glow_size", "dusk": "colour", "dusk_elevation": "dusk_elevation", "night": "unit"},
     "sphere": {"position": "vec", "radius": "pos", "color": "colour", "reflectivity": "unit",
                "transparency": "unit", "absorption": "soc", "ior": "pos"},
     "plane": {"position": "vec", "normal": "normal", "color": "colour", "reflectivity": "unit",

@@ -71,6 +71,8 @@ CASES = (
     Case("bounces_2", "bounces.toml", max_bounces=2),
     Case("bounces_5", "bounces.toml", max_bounces=5),
     Case("orbit_light", "orbit_light.toml", time=2.25),
+    Case("sky_follow_t0", "sky_follow.toml", time=0.0),
+    Case("sky_follow_t2", "sky_follow.toml", time=2.0),
 )
 
 

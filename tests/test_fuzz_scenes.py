@@ -101,6 +101,8 @@ _BAD_BY_KIND = {
     "pos": st.one_of(st.floats(-1e9, 0.0), st.floats(1e-300, 9.9e-10), st.floats(1.01e9, 1e300), st.integers(-5, 0)),
     "nonneg": st.one_of(st.floats(-1e9, -1e-12), st.floats(1.01e9, 1e300)),
     "fov": st.one_of(st.floats(-1e9, 0.0), st.floats(180.0, 1e9)),
+    "glow_size": st.one_of(st.floats(-1e9, 0.0999999), st.floats(180.00001, 1e9)),
+    "dusk_elevation": st.one_of(st.floats(-1e9, 0.0), st.floats(90.00001, 1e9)),
     "pixels": st.one_of(st.integers(-(10**6), 0), st.integers(16385, 10**30), st.floats(1.0, 100.0)),
     "bounces": st.one_of(st.integers(-(10**6), -1), st.integers(33, 10**30), st.floats(0.0, 5.0)),
     "normal": st.one_of(st.just([0, 0, 0]), st.just([0.0, -0.0, 0.0]), st.just([1e-170, 0.0, 1e-200])),
