@@ -18,10 +18,10 @@ from .pruning import prune_weight
 from .sampling import Bands, Sampling, passes
 from .scene import Scene, Vec3
 from .scene_upload import SceneArrays, SphereBuffers
-from .sky_upload import sky_constants, sky_lights
+from .sky_upload import sky_uniforms
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
 
-SKY_UNIFORMS = ["uSkyFollow", "uSkyLight", "uSkyDusk", "uSkyGlow", "uSkyGlowA", "uSkySinDusk", "uSkyNight"]  # shaders/lib/sky.glsl
+SKY_UNIFORMS = ["uSkyFollow", "uSkyDim", "uSkyDuskHorizon", "uSkyGlowA", "uSkyLightDir", "uSkyGlowColor"]  # shaders/lib/sky.glsl
 ALL_UNIFORMS = [
     "uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution", "uRayOrigin", "uSkyZenith", "uSkyHorizon",
     "uSphereCount", "uPlaneCount", "uLightCount", "uMaxBounces", "uAmbient", "uPruneWeight",
@@ -41,7 +41,9 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
         geometry = (["uSphereGeom"] + ([] if config.naive_intersect else ["uSphereC"])) if config.spheres else []
         geometry = bvh if config.bvh and config.spheres else geometry
         return camera + geometry + (["uPlaneGeom"] if config.planes else [])
-    names = camera + ["uSkyZenith", "uSkyHorizon", "uJitter"]
+    follows = config.sky_lights and config.lights > 0  # HAS_SKY_LIGHTS
+    names = camera + ["uSkyZenith", "uJitter"]
+    names += ["uSkyHorizon"] if config.counts_are_uniforms or not follows else []  # else h' replaces it
     if config.counts_are_uniforms:
         names += ["uPlaneCount", "uLightCount", "uMaxBounces"] + ([] if config.bvh else ["uSphereCount"])
     if config.spheres or config.planes:
@@ -58,7 +60,7 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
     if config.lights:
         names += ["uLightPos", "uLightColor"]
         names += ["uLightRadius"] if config.area_lights else []
-        names += SKY_UNIFORMS if config.sky_lights else []
+        names += [n for n in SKY_UNIFORMS if config.counts_are_uniforms or n != "uSkyFollow"] if follows else []
     if config.indirect and (config.spheres or config.planes):
         names.append("uIndirect")
     if config.max_bounces > 0 and (config.spheres or config.planes):
@@ -134,8 +136,6 @@ class TracerProgram:
         self._vec3s("uSkyZenith", scene.sky.zenith)
         self._vec3s("uSkyHorizon", scene.sky.horizon)
         self._set("uSkyFollow", GL.glUniform1i, int(scene.sky.follow_lights))
-        for name, value in sky_constants(scene.sky).items():
-            self._reals(name, value, 3 if name == "uSkyDusk" else 1)
         self._set("uSphereCount", GL.glUniform1i, len(s))
         self._set("uPlaneCount", GL.glUniform1i, len(p))
         self._set("uLightCount", GL.glUniform1i, len(scene.lights))
@@ -176,8 +176,9 @@ class TracerProgram:
             self._reals("uPlaneUV", uv, 2)
         if lights:
             self._vec3s("uLightPos", np.array(lights, dtype=np.float64) - origin)
-            if self.config.sky_lights:
-                self._vec4s("uSkyLight", sky_lights(self.scene, lights))
+        if self.config.sky_lights:  # D, h' and the light directions: per frame, in float64
+            for name, value in sky_uniforms(self.scene, lights).items():
+                self._reals(name, value, 1 if name in ("uSkyDim", "uSkyGlowA") else 3)
 
     def draw(
         self,

@@ -1,7 +1,7 @@
 """The sky that follows the lights (docs/model.md, "The sky"): closed forms first, in the float64 reference
 and then in the shader, furnace properties in a uniform dynamic sky, the pruning bound, the scene keys.
 
-`closed_form` restates the model from the document, independently of raytracer/reference_sky.py.
+`closed_form` restates the model from the document, independently of raytracer/reference/sky.py.
 """
 
 from __future__ import annotations
