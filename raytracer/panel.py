@@ -27,11 +27,11 @@ from .shader_source import VIEWS
 CPU_RASTERISERS = ("llvmpipe", "softpipe", "swrast", "swiftshader", "lavapipe", "basic render")
 WIDTH = 380  # the panel's width in screen coordinates
 
-_COLOURS = {"color", "checker_color", "zenith", "horizon", "ambient"}  # edited with a colour picker
-_UNIT = {"reflectivity", "transparency"}  # in [0, 1]: a slider
+_COLOURS = {"color", "checker_color", "zenith", "horizon", "dusk", "ambient"}  # edited with a colour picker
+_UNIT = {"reflectivity", "transparency", "night"}  # in [0, 1]: a slider
 _SPEED = {"position": 0.02, "radius": 0.01, "ior": 0.005, "absorption": 0.01, "orbit_speed": 0.5,
-          "checker_size": 0.01, "orbit_center": 0.02}  # fmt: skip
-_MIN = {"radius": 1e-3, "ior": 1e-3, "checker_size": 1e-3, "absorption": 0.0}  # drag bounds (rules still apply)
+          "checker_size": 0.01, "orbit_center": 0.02, "glow_size": 0.2, "dusk_elevation": 0.2}  # fmt: skip
+_MIN = {"radius": 1e-3, "ior": 1e-3, "checker_size": 1e-3, "absorption": 0.0, "glow_size": 0.1, "dusk_elevation": 0.1}  # drag bounds (rules still apply)
 
 
 def available() -> bool:
