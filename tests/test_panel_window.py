@@ -14,7 +14,6 @@ import pytest
 from tests.test_window_e2e import SCENE, Session, headless, png
 
 pytestmark = [pytest.mark.window, pytest.mark.slow]
-imgui_bundle = pytest.importorskip("imgui_bundle")
 SIZE = (800, 520)
 # Where the panel's widgets are (screen pixels; Dear ImGui's default font and style, raytracer/panel.py)
 REFLECTIVITY_ROW = 401  # sphere 0's reflectivity slider, from x = 8 to 253

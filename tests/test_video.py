@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import imageio_ffmpeg
 import numpy as np
 import pytest
 from PIL import Image
@@ -12,8 +13,6 @@ from PIL import Image
 from raytracer.video import VideoWriter, default_fps, scale_as_shown
 from tests.test_cli_replay import SCENE, record_lines, run
 from tests.util import assert_one_line_error
-
-imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 
 
 def decode(path) -> tuple[dict, list[np.ndarray]]:
