@@ -24,14 +24,14 @@ from .picking import pick
 from .scene import Camera
 from .shader_source import VIEWS
 
-CPU_RASTERISERS = ("llvmpipe", "softpipe", "swrast", "swiftshader", "lavapipe", "basic render")
 WIDTH = 380  # the panel's width in screen coordinates
 
 _COLOURS = {"color", "checker_color", "zenith", "horizon", "dusk", "ambient"}  # edited with a colour picker
 _UNIT = {"reflectivity", "transparency", "night"}  # in [0, 1]: a slider
 _SPEED = {"position": 0.02, "radius": 0.01, "ior": 0.005, "absorption": 0.01, "orbit_speed": 0.5,
           "checker_size": 0.01, "orbit_center": 0.02, "glow_size": 0.2, "dusk_elevation": 0.2}  # fmt: skip
-_MIN = {"radius": 1e-3, "ior": 1e-3, "checker_size": 1e-3, "absorption": 0.0, "glow_size": 0.1, "dusk_elevation": 0.1}  # drag bounds (rules still apply)
+# drag bounds (the scene's rules still apply)
+_MIN = {"radius": 1e-3, "ior": 1e-3, "checker_size": 1e-3, "absorption": 0.0, "glow_size": 0.1, "dusk_elevation": 0.1}
 
 
 def available() -> bool:
@@ -42,11 +42,6 @@ def available() -> bool:
     return True
 
 
-def is_cpu_rasteriser(renderer_name: str) -> bool:
-    name = renderer_name.lower()
-    return any(n in name for n in CPU_RASTERISERS)
-
-
 class Panel:
     """The ImGui context, its GLFW backend (fed by raytracer/window.py's callbacks) and the panel."""
 
@@ -54,6 +49,8 @@ class Panel:
         from imgui_bundle import imgui, implot
         from imgui_bundle.python_backends.glfw_backend import GlfwRenderer
         from OpenGL import GL
+
+        from .gl_backends.base import is_software
 
         self.imgui, self.implot = imgui, implot
         self.window = window
@@ -64,7 +61,7 @@ class Panel:
         self.backend = GlfwRenderer(window.handle, attach_callbacks=False)
         self.visible = False
         self.gl_renderer = (GL.glGetString(GL.GL_RENDERER) or b"?").decode(errors="replace")
-        self.cpu = is_cpu_rasteriser(self.gl_renderer)
+        self.cpu = is_software(self.gl_renderer)  # the headless backends' own test
         self._pick_at: tuple[float, float] | None = None
         self._save_path = ""
         self._save_message = ""
