@@ -341,3 +341,54 @@ def test_time_flag_moves_the_glow(tmp_path):
         subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, timeout=120)
         out.append(np.load(path))
     assert np.abs(out[0] - out[1]).max() > 0.5
+
+
+def indirect_furnace():
+    """A plane under a uniform dynamic sky (zenith = horizon = dusk, glow 0) dimmed by a set light that
+    cannot light the plane from above: every cosine-distributed ray sees D * horizon, so L = rho D horizon."""
+    colour, rho = [0.9, 0.8, 0.6], np.array([0.7, 0.5, 0.3])
+    sky = {"zenith": colour, "horizon": colour, "dusk": colour, "glow": 0.0}
+    cam = {"position": [0.0, 1.0, 4.0], "yaw": -90.0, "pitch": -20.0, "fov": 60.0}
+    sc = parse_scene({
+        "sky": {**SKY, **sky}, "camera": cam, "light": [light_at(-5.0, color=[1, 1, 1])],
+        "plane": [{"position": [0, 0, 0], "color": list(rho)}],
+        "render": {"width": 20, "height": 14, "max_bounces": 0, "ambient": 0.0, "indirect": True},
+    })  # fmt: skip
+    uniform = closed_form(np.array([[0.0, 1.0, 0.0]]), sc)[0]
+    assert np.all(uniform < 0.5 * np.array(colour)), "the set light dims the sky"
+    ground = primary_rays(cam["position"], -90.0, -20.0, 60.0, 20, 14)[..., 1] < 0.0
+    assert ground.any() and (~ground).any()
+    return sc, rho * uniform, uniform, ground
+
+
+def test_indirect_light_sees_the_dynamic_sky():
+    sc, lit, uniform, ground = indirect_furnace()
+    image = render_reference(sc, seed=3)
+    np.testing.assert_allclose(image[ground], np.broadcast_to(lit, image[ground].shape), rtol=1e-13)
+    np.testing.assert_allclose(image[~ground], np.broadcast_to(uniform, image[~ground].shape), rtol=1e-13)
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("general", [False, True], ids=["specialised", "general"])
+def test_gpu_indirect_light_sees_the_dynamic_sky(render_gpu, general):
+    sc, lit, uniform, ground = indirect_furnace()
+    image = render_gpu(sc, seed=3, general=general)
+    np.testing.assert_allclose(image[ground], np.broadcast_to(lit, image[ground].shape), rtol=2e-6)
+    np.testing.assert_allclose(image[~ground], np.broadcast_to(uniform, image[~ground].shape), rtol=2e-6)
+
+
+@pytest.mark.gl
+def test_gpu_sky_uniforms_exist_only_where_the_sky_follows(gl):
+    from OpenGL import GL
+
+    from raytracer.renderer import GpuRenderer
+
+    lit = [light_at(10.0)]
+    for sc, general, present in ((scene(lit), False, True), (scene(lit, sky={"follow_lights": False}), False, False),
+                                 (scene(), False, False), (scene(lit, sky={"follow_lights": False}), True, True)):  # fmt: skip
+        r = GpuRenderer(sc, general=general)
+        try:
+            found = GL.glGetUniformLocation(r.active.program, "uSkyLightDir") >= 0
+        finally:
+            r.delete()
+        assert found == present, (sc.sky.follow_lights, len(sc.lights), general)
