@@ -35,11 +35,14 @@ ALL_UNIFORMS = [
 
 def _required_uniforms(config: ShaderConfig) -> list[str]:
     """The uniforms this configuration must have; any the compiler removed are reported."""
-    camera = ["uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution", "uRayOrigin"]
+    camera = ["uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution"]
+    camera += ["uRayOrigin"] if config.spheres or config.planes else []  # an empty scene only needs directions
     bvh = ["uBvhNodes", "uSphereFrame", "uFrameToBvh", "uBoxSlack"]
     if VIEWS[config.view] != "shaded":  # debug views need the geometry, the rest depends on the view
         geometry = (["uSphereGeom"] + ([] if config.naive_intersect else ["uSphereC"])) if config.spheres else []
         geometry = bvh if config.bvh and config.spheres else geometry
+        if not (config.spheres or config.planes):
+            return []  # nothing to hit: the view is one constant, the camera unused
         return camera + geometry + (["uPlaneGeom"] if config.planes else [])
     follows = config.sky_lights and config.lights > 0  # HAS_SKY_LIGHTS
     names = camera + ["uSkyZenith", "uJitter"]

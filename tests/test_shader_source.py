@@ -61,3 +61,22 @@ def test_default_scene_finds_every_uniform(gl, general, capsys):
     finally:
         r.delete()
     assert "not active" not in capsys.readouterr().err
+
+
+_SPHERE = "[[sphere]]\nposition = [0.0, 1.0, 0.0]\nradius = 1.0\n"
+_PLANE = "[[plane]]\nposition = [0.0, 0.0, 0.0]\n"
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("view", ["shaded", "normals"])
+@pytest.mark.parametrize("body", ["", _SPHERE, _PLANE], ids=["empty", "sphere", "plane"])
+def test_sparse_scenes_find_every_required_uniform(gl, tmp_path, body, view, capsys):
+    from raytracer.renderer import GpuRenderer
+
+    (tmp_path / "s.toml").write_text(body)
+    r = GpuRenderer(load_scene(tmp_path / "s.toml"), view=view)
+    try:
+        assert r.active.uniforms.missing == []
+    finally:
+        r.delete()
+    assert "not active" not in capsys.readouterr().err
