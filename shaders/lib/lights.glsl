@@ -30,7 +30,13 @@ rvec3 lightPoint(int l, rvec3 p) {
 rvec3 irradiance(rvec3 p, rvec3 nf, Spawn spawn) {
     rvec3 E = uAmbient;
 #if HAS_LIGHTS
-    for (int l = 0; l < LIGHT_COUNT; ++l) {
+    // do-while: llvmpipe runs the body of a loop that tests first once more, for no lane
+    // (docs/performance.md, "Optimisation log"); the general shader's count may be 0.
+    int l = 0;
+#if COUNTS_ARE_UNIFORMS
+    if (LIGHT_COUNT > 0)
+#endif
+    do {
         rvec3 toLight = lightPoint(l, p) - p;
         real dist = length(toLight);
         rvec3 wl = toLight / dist;
@@ -38,7 +44,7 @@ rvec3 irradiance(rvec3 p, rvec3 nf, Spawn spawn) {
         if (!(cosL > 0.0)) continue;  // also skips a light at p itself (0/0 = NaN), as the reference does
         gRayCount += 1.0;
         E += shadowTransmittance(p, wl, dist, spawn) * uLightColor[l] * cosL;
-    }
+    } while (++l < LIGHT_COUNT);
 #endif
     return E;
 }
