@@ -44,18 +44,19 @@ bool bvhTraverse(bool shadow, rvec3 ro, rvec3 rd, real dist, Spawn spawn, bool p
     // No spheres (the general shader on a sphere-less scene): no BVH is bound, and texels of 0 would
     // make node 0 its own child, overflowing the stack.
     if (SPHERE_COUNT > 0 && nodeHit(0, roB, invD, float(shadow ? dist : h.t))) stack[sp++] = 0;
-    while (sp > 0) {
+    if (sp > 0) do {  // do-while, as the light loop (lights.glsl): no extra pass of the body
         int node = stack[--sp];
         int first = int(texelFetch(uBvhNodes, 2 * node).w);
         int count = int(texelFetch(uBvhNodes, 2 * node + 1).w);
         if (count > 0) {
-            for (int k = 0; k < count; ++k) {
+            int k = 0;
+            do {
                 if (!shadow) {
                     closestSphere(first + k, ro, rd, spawn, primary, h);
                 } else if (!shadowSphere(first + k, ro, rd, dist, spawn, T)) {
                     return false;
                 }
-            }
+            } while (++k < count);
         } else {
             float tMax = float(shadow ? dist : h.t);
             bool left = nodeHit(first, roB, invD, tMax);
@@ -63,7 +64,7 @@ bool bvhTraverse(bool shadow, rvec3 ro, rvec3 rd, real dist, Spawn spawn, bool p
             if (right) stack[sp++] = first + 1;
             if (left) stack[sp++] = first;
         }
-    }
+    } while (sp > 0);
     return true;
 }
 
