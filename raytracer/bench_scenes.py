@@ -81,9 +81,15 @@ STAGE_PROBES = ("sky", "closest_hit", "occlusion", "tree", "tree")
 
 
 def probe_stages() -> list[tuple[str, Scene, str]]:
-    """Each profile stage with its probe, and the full-featured scene at 1200x800 with the tree walk."""
-    stages = [(label, scene, probe) for (label, scene), probe in zip(profile_stages(), STAGE_PROBES, strict=True)]
-    return stages + [("full-featured", with_size(full_featured(), 1200, 800), "tree")]
+    """Each profile stage with its probe, and the full-featured scene at 1200x800 with the tree walk;
+    the sky is the plain gradient, as the probes' (the light-following sky has its own measurement)."""
+    plain = [(label, plain_sky(scene)) for label, scene in profile_stages()]
+    stages = [(label, scene, probe) for (label, scene), probe in zip(plain, STAGE_PROBES, strict=True)]
+    return stages + [("full-featured", plain_sky(with_size(full_featured(), 1200, 800)), "tree")]
+
+
+def plain_sky(scene: Scene) -> Scene:
+    return replace(scene, sky=replace(scene.sky, follow_lights=False))
 
 
 def with_size(scene: Scene, width: int, height: int, max_bounces: int | None = None) -> Scene:

@@ -37,7 +37,7 @@ def test_every_stage_has_a_probe():
 
 
 def test_sky_probe_is_the_tracers_empty_scene(gl, render_gpu):
-    scene = bs.with_size(bs.profile_stages()[0][1], W, H)
+    scene = bs.with_size(bs.probe_stages()[0][1], W, H)
     probe = _probe_image("sky", scene)
     np.testing.assert_allclose(probe[..., :3], render_gpu(scene), atol=2e-6)
 
