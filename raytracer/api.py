@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from . import scene_rules as rules
-from .errors import GLEnvironmentError, RaytracerError, UserError, gl_failure
+from .errors import GLEnvironmentError, RaytracerError, UserError, gl_failure, path_argument
 from .scene import Camera, Scene
 
 __all__ = ["RENDERERS", "VIEWS", "Renderer", "render", "save_image", "to_srgb8"]
@@ -266,4 +266,4 @@ def save_image(img: np.ndarray, path: str | os.PathLike[str]) -> None:
     or .pfm; atomically (a reader sees the old file or the whole new one, never a part)."""
     from .image_io import write_image
 
-    write_image(path, _image("save_image", img), flag="save_image")
+    write_image(path_argument("save_image", path), _image("save_image", img), flag="save_image")

@@ -39,6 +39,16 @@ class GLEnvironmentError(RaytracerError, RuntimeError):
     exit_code = 1
 
 
+def path_argument(where: str, path: object, error: type[UserError] = UserError) -> object:
+    """`path` if it is a file path (str, bytes or os.PathLike), else `error` naming `where`: the API's
+    functions raise typed errors, not the TypeError that os and pathlib would."""
+    import os
+
+    if not isinstance(path, (str, bytes, os.PathLike)):
+        raise error(f"{where}: path: must be a file path (str or os.PathLike), got {type(path).__name__}")
+    return path
+
+
 def report(e: RaytracerError) -> int:
     """Print `e` as the one-line `error: ...` on stderr; returns its exit code."""
     import sys

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any, NoReturn, TypeVar
 
 from . import scene_rules as rules
-from .errors import SceneError, one_line
+from .errors import SceneError, one_line, path_argument
 from .scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
 from .scene_rules import (  # noqa: F401  (the limits, importable from here as before)
     MAX_BOUNCES,
@@ -177,7 +177,7 @@ def _read(path: str | os.PathLike[str], name: str) -> bytes:
 
 def load_scene(path: str | os.PathLike[str]) -> Scene:
     """Read and validate a scene file; any problem is a one-line SceneError."""
-    name = one_line(os.fsdecode(path))
+    name = one_line(os.fsdecode(path_argument("load_scene", path, SceneError)))
     raw = _read(path, name)
     try:
         text = raw.decode("utf-8")

@@ -15,7 +15,7 @@ from typing import Any
 
 import tomli_w
 
-from .errors import UserError
+from .errors import UserError, path_argument
 from .scene import Scene
 
 # Scene field -> the TOML array-of-tables name the loader reads.
@@ -64,4 +64,4 @@ def save_scene(scene: Scene, path: str | os.PathLike[str]) -> None:
     A path that cannot be written is a one-line UserError."""
     from .image_io import write_atomic
 
-    write_atomic(path, scene_to_toml(scene).encode("utf-8"), "save_scene")
+    write_atomic(path_argument("save_scene", path), scene_to_toml(scene).encode("utf-8"), "save_scene")
