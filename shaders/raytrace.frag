@@ -18,6 +18,7 @@
 out vec4 fragColor;
 
 void main() {
+    skyBegin();  // the sky's per-light values, once per fragment (lib/sky.glsl)
     seedRng(uvec2(gl_FragCoord.xy));
     rvec2 offset = uJitter ? rvec2(rand(), rand()) : rvec2(0.5);  // where in the pixel this sample goes
     rvec3 rd = primaryRay(floor(rvec2(gl_FragCoord.xy)) + offset);

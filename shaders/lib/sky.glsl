@@ -25,16 +25,32 @@ uniform real uSkyGlowA;                  // a of g(x) = (1 + a x)^(-3/2), x = |d
 uniform rvec3 uSkyLightDir[LIGHT_CAP];   // s_l, unit, from the light's orbit centre
 uniform rvec3 uSkyGlowColor[LIGHT_CAP];  // glow * color_l (0: a light without a direction)
 
+// Private copies, made once per fragment by skyBegin(): inside the ray loop llvmpipe reads a
+// uniform again at every sky evaluation, a private value it keeps (docs/performance.md).
+rvec3 gSkyDir[LIGHT_CAP];
+rvec3 gSkyGlow[LIGHT_CAP];
+real gSkyA;
+
+void skyBegin() {
+    for (int l = 0; l < LIGHT_COUNT; ++l) {
+        gSkyDir[l] = uSkyLightDir[l];
+        gSkyGlow[l] = uSkyGlowColor[l];
+    }
+    gSkyA = uSkyGlowA;
+}
+
 // D (h' + (zenith - h') max(d.y, 0)) + sum_l glow color_l g(|d - s_l|^2)
 rvec3 followingSky(rvec3 d) {
     rvec3 glow = rvec3(0.0);
     for (int l = 0; l < LIGHT_COUNT; ++l) {
-        rvec3 v = d - uSkyLightDir[l];
-        real q = 1.0 / (1.0 + uSkyGlowA * dot(v, v));
-        glow += uSkyGlowColor[l] * (q * sqrt(q));  // (1 + a x)^(-3/2)
+        rvec3 v = d - gSkyDir[l];
+        real q = 1.0 / (1.0 + gSkyA * dot(v, v));
+        glow += gSkyGlow[l] * (q * sqrt(q));  // (1 + a x)^(-3/2)
     }
     return uSkyDim * skyGradient(uSkyDuskHorizon, d) + glow;
 }
+#else
+void skyBegin() {}
 #endif
 
 rvec3 sky(rvec3 d) {
