@@ -60,10 +60,10 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
     if config.planes:
         names += ["uPlaneGeom", "uPlaneColor"]
         names += ["uPlaneChecker", "uPlaneTangent", "uPlaneBitangent", "uPlaneUV"] if config.checker else []
-    if config.lights:
+    if config.lights and (config.spheres or config.planes):  # lights with nothing to light: only the sky's
         names += ["uLightPos", "uLightColor"]
         names += ["uLightRadius"] if config.area_lights else []
-        names += [n for n in SKY_UNIFORMS if config.counts_are_uniforms or n != "uSkyFollow"] if follows else []
+    names += [n for n in SKY_UNIFORMS if config.counts_are_uniforms or n != "uSkyFollow"] if follows else []
     if config.indirect and (config.spheres or config.planes):
         names.append("uIndirect")
     if config.max_bounces > 0 and (config.spheres or config.planes):

@@ -392,3 +392,12 @@ def test_gpu_sky_uniforms_exist_only_where_the_sky_follows(gl):
         finally:
             r.delete()
         assert found == present, (sc.sky.follow_lights, len(sc.lights), general)
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("follow", [True, False], ids=["follow", "plain"])
+@pytest.mark.parametrize("general", [False, True], ids=["specialised", "general"])
+def test_lights_with_nothing_to_light_print_no_warning(render_gpu, capsys, follow, general):
+    """A sky-only view with lights: their shading uniforms are unused, which is no reason to print."""
+    render_gpu(scene([light_at(10.0)], sky={"follow_lights": follow}), general=general)
+    assert capsys.readouterr().err == ""
