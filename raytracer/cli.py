@@ -106,9 +106,15 @@ class RunOptions:
     fps: float | None
 
 
+def _prog() -> str:
+    """The command as the user typed it: main.py, raytracer (the console script) or python -m raytracer."""
+    name = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else ""
+    return "python -m raytracer" if name == "__main__.py" else name if name in ("main.py", "raytracer") else "main.py"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
-        prog="main.py",
+        prog=_prog(),
         description="Interactive GPU raytracer (fragment-shader ray tracing on a fullscreen quad).",
         epilog="keys in the window:\n" + help_text(),
         formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -154,3 +154,18 @@ def test_the_options_dataclass_holds_every_flag_and_is_frozen():
     assert (opts.spp, opts.camera_position, opts.seed) == (3, (-1.0, 2.0, 3.0), None)
     with pytest.raises(dataclasses.FrozenInstanceError):
         opts.spp = 4  # type: ignore[misc]
+
+
+@pytest.mark.parametrize(
+    "argv0,prog",
+    [("main.py", "main.py"), ("/usr/local/bin/raytracer", "raytracer"),
+     ("/site-packages/raytracer/__main__.py", "python -m raytracer")],
+)  # fmt: skip
+def test_usage_errors_name_the_command_as_typed(monkeypatch, capsys, argv0, prog):
+    from raytracer import cli
+
+    monkeypatch.setattr(sys, "argv", [argv0, "--width", "0"])
+    with pytest.raises(SystemExit) as e:
+        cli.parse_options()
+    assert e.value.code == 2
+    assert capsys.readouterr().err == f"{prog}: error: argument --width: must be in [1, 16384], got 0\n"
