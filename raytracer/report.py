@@ -26,11 +26,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .api import MAX_SEED
 from .compare import image_metrics
 from .errors import GLEnvironmentError, UserError, report
 from .gl_backends import add_gl_flags
 from .image_io import write_atomic
 from .scene import Scene
+from .scene_rules import MAX_BOUNCES
 
 COLUMNS = ("knob", "renderer", "precision", "max_bounces", "spp", "gpu_ms", "wall_ms", "rmse", "p99_abs", "flip")
 
@@ -59,6 +61,8 @@ def _with(scene: Scene, max_bounces: int) -> Scene:
     return replace(scene, render=replace(scene.render, max_bounces=max_bounces))
 
 
+REFERENCE_EXTRA_BOUNCES = 4  # the converged reference's bounces past the ladder's top (unpruned: the tree
+# doubles with every bounce through glass)
 REFERENCE_CHUNK = 16  # samples averaged in the float32 target before the float64 sum on the host
 CHECK_FRACTION = 4  # the check crop: the central 1/4 x 1/4 of the image
 CPU_BATCH_RAYS = 65536  # rays the CPU reference traces together in the check (reference.CHUNK)
@@ -329,11 +333,19 @@ def main(argv: list[str] | None = None) -> int:
 
         if args.width < 1 or args.height < 1 or args.max_spp < 1 or args.max_spp & (args.max_spp - 1):
             raise UserError("--width/--height must be >= 1 and --max-spp a power of two")
+        if args.reference_spp < 1 or args.frames < 1:
+            raise UserError("--reference-spp and --frames must be >= 1")
+        if not 0 <= args.seed <= MAX_SEED:
+            raise UserError(f"--seed must be in [0, {MAX_SEED}], got {args.seed}")
         scene = load_scene(args.scene).with_overrides(args.width, args.height)
         top = scene.render.max_bounces if args.max_bounces is None else args.max_bounces
+        if not 0 <= top <= MAX_BOUNCES - REFERENCE_EXTRA_BOUNCES:
+            raise UserError(f"--max-bounces (default: the scene's max_bounces) must be in [0, "
+                            f"{MAX_BOUNCES - REFERENCE_EXTRA_BOUNCES}]: the converged reference traces "
+                            f"{REFERENCE_EXTRA_BOUNCES} more, got {top}")  # fmt: skip
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        ref_bounces = top + 4  # the unpruned reference tree doubles with every bounce through glass
+        ref_bounces = top + REFERENCE_EXTRA_BOUNCES
         engine = "CPU reference" if args.cpu_reference else "shader (GLSL doubles)"
         converged = (f"float64 {engine}, unpruned, {args.reference_spp} jittered samples per pixel, "
                      f"max_bounces {ref_bounces}, {args.width}x{args.height}")  # fmt: skip

@@ -100,3 +100,22 @@ def test_cpu_converged_reference_option(tmp_path):
                        timeout=300)  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert "Converged reference: float64 CPU reference" in (out / "report.md").read_text()
+
+
+@pytest.mark.parametrize(
+    "flags,problem",
+    [(["--seed", "-5"], "--seed must be in [0, 4294967295], got -5"),
+     (["--frames", "0"], "--reference-spp and --frames must be >= 1"),
+     (["--reference-spp", "0"], "--reference-spp and --frames must be >= 1"),
+     (["--max-bounces", "-1"], "--max-bounces (default: the scene's max_bounces) must be in [0, 28]"),
+     (["--max-bounces", "29"], "the converged reference traces 4 more, got 29")],
+)  # fmt: skip
+def test_bad_flags_are_one_line_errors_before_anything_runs(tmp_path, capsys, flags, problem):
+    """No traceback (a negative seed reached the reference's ValueError), no report of NaN times, no folder."""
+    from raytracer import report
+
+    out = tmp_path / "rep"
+    assert report.main(["--scene", str(ROOT / "scenes" / "default.toml"), "--out", str(out), *flags]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and problem in err and err.count("\n") == 1, err
+    assert not out.exists()
