@@ -21,6 +21,11 @@ def _on_glfw_error(_code: int, description: bytes) -> None:
     _last_glfw_error[0] = description.decode(errors="replace")
 
 
+# glfw.terminate() destroys every window, so it runs only when the last of ours closes (a hidden
+# window of the `glfw` backend, e.g. two raytracer.Renderer, or one beside the interactive window).
+_open_windows = [0]
+
+
 def _why() -> str:
     return f" (GLFW: {_last_glfw_error[0]})" if _last_glfw_error[0] else ""
 
@@ -45,11 +50,13 @@ class Window:
             glfw.window_hint(glfw.CONTEXT_CREATION_API, glfw.EGL_CONTEXT_API)
         self.handle = glfw.create_window(width, height, title, None, None)
         if not self.handle:
-            glfw.terminate()
+            if not _open_windows[0]:
+                glfw.terminate()
             through = " through EGL" if platform.USE_EGL else ""
             raise GLEnvironmentError(
                 f"cannot create an OpenGL 3.3 core window context{through}; {install_hint('glfw')}" + _why()
             )
+        _open_windows[0] += 1
         glfw.make_context_current(self.handle)
         glfw.swap_interval(0)  # no vsync: the title shows what a frame really costs
         self.input = InputState()
@@ -164,5 +171,10 @@ class Window:
         return glfw.get_time()
 
     def close(self) -> None:
+        if self.handle is None:
+            return
         glfw.destroy_window(self.handle)
-        glfw.terminate()
+        self.handle = None
+        _open_windows[0] -= 1
+        if not _open_windows[0]:
+            glfw.terminate()

@@ -206,3 +206,27 @@ def test_gl_backend_flags_are_usage_errors_where_they_mean_nothing():
         cli._check_combinations(cli.parse_options(["--gl-backend", "osmesa"]))
     with pytest.raises(UserError, match="--gpu: chooses an EGL device for headless renders"):
         cli._check_combinations(cli.parse_options(["--gpu", "0"]))
+
+
+_TWO_GLFW = """
+import numpy as np, raytracer
+s = raytracer.Scene(spheres=(raytracer.Sphere((0, 1, 0), 1),), render=raytracer.Render(width=8, height=8))
+a, b = (raytracer.Renderer(s, gl_backend="glfw") for _ in range(2))
+before = b.render()
+a.close()  # GLFW is terminated only with the last window: b's context lives on
+assert np.array_equal(b.render(), before)
+b.close()
+c = raytracer.Renderer(s, gl_backend="glfw")  # and GLFW starts again after the last one closed
+assert np.array_equal(c.render(), before)
+c.close()
+"""
+
+
+@pytest.mark.gl
+@pytest.mark.window
+def test_closing_one_glfw_renderer_leaves_the_others_working(display):
+    env = {**{k: v for k, v in os.environ.items() if k not in ("WAYLAND_DISPLAY", "RAYTRACER_GL_BACKEND")},
+           "DISPLAY": display}  # fmt: skip
+    r = subprocess.run([sys.executable, "-c", _TWO_GLFW], cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=120)  # fmt: skip
+    assert r.returncode == 0 and r.stderr == "", r.stderr[-3000:]
