@@ -7,6 +7,7 @@ import ctypes
 import numpy as np
 from OpenGL import GL
 
+from .errors import GLEnvironmentError
 from .sampling import Bands
 
 _F32 = np.float32
@@ -86,7 +87,8 @@ class RenderTarget:
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
         if status != GL.GL_FRAMEBUFFER_COMPLETE:
             self.delete()
-            raise RuntimeError(f"float framebuffer {width}x{height} incomplete (status 0x{status:x})")
+            raise GLEnvironmentError(f"this OpenGL cannot render into a {width}x{height} RGBA32F framebuffer "
+                                     f"(status 0x{status:x})")  # fmt: skip
 
     def read(self, channels: int = 3) -> np.ndarray:
         """Float32 (H, W, channels), row 0 = top (GL rows run bottom-up: flipped once here).

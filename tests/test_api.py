@@ -192,3 +192,14 @@ def test_the_readmes_from_python_example_runs(tmp_path):
     assert Image.open(tmp_path / "turntable.png").size == (4 * 320, 200)
     glass = raytracer.load_scene(tmp_path / "glass.toml")
     assert glass.spheres[0].transparency == 0.9 and glass.spheres[1:] == raytracer.load_scene(DEFAULT).spheres[1:]
+
+
+@pytest.mark.gl
+def test_a_framebuffer_the_driver_refuses_is_a_gl_environment_error(monkeypatch, capfd):
+    from OpenGL import GL
+
+    with raytracer.Renderer(_scene()) as r:
+        monkeypatch.setattr(GL, "glCheckFramebufferStatus", lambda target: 0)  # as a driver without RGBA32F
+        with pytest.raises(GLEnvironmentError, match=r"cannot render into a 8x8 RGBA32F framebuffer \(status 0x0\)"):
+            r.render()
+    assert capfd.readouterr() == ("", "")
