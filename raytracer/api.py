@@ -19,6 +19,7 @@ auto) unless `gl_backend=` says otherwise; see docs/gpu.md.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 from typing import Any
@@ -26,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from . import scene_rules as rules
-from .errors import GLEnvironmentError, RaytracerError, UserError, gl_failure, path_argument
+from .errors import GLEnvironmentError, UserError, gl_failure, path_argument
 from .scene import Camera, Scene
 
 __all__ = ["RENDERERS", "VIEWS", "Renderer", "render", "save_image", "to_srgb8"]
@@ -88,11 +89,17 @@ def _frame(where: str, scene: Scene, camera: Any, time: Any, spp: Any, seed: Any
     return camera, time, spp, seed
 
 
-def _gl_error(e: BaseException) -> RaytracerError | None:
-    """A GL failure (a shader the driver rejects, a GL error such as out of memory, an OpenGL library
-    that did not load) as a typed error with the command line's text; None for anything else."""
-    message = gl_failure(e)
-    return GLEnvironmentError(message) if message is not None else None
+@contextlib.contextmanager
+def _typed_gl_errors():
+    """A GL failure inside (a shader the driver rejects, a GL error such as out of memory, an OpenGL
+    library that did not load) becomes a GLEnvironmentError with the command line's text."""
+    try:
+        yield
+    except Exception as e:
+        message = gl_failure(e)
+        if message is None:
+            raise
+        raise GLEnvironmentError(message) from None
 
 
 class Renderer:
@@ -136,14 +143,12 @@ class Renderer:
         try:
             from .renderer import GpuRenderer
 
-            self._gpu = GpuRenderer(self.scene, view=self.view)
-        except Exception as e:
+            with _typed_gl_errors():
+                self._gpu = GpuRenderer(self.scene, view=self.view)
+        except Exception:
             self._context.close()
             self._context = None
-            mapped = _gl_error(e)
-            if mapped is None:
-                raise
-            raise mapped from None
+            raise
 
     @property
     def info(self) -> dict | None:
@@ -160,7 +165,8 @@ class Renderer:
         new = _scene("Renderer.set_scene", scene, *self._overrides)
         if self._gpu is not None:
             self._context.make_current()
-            self._gpu.set_scene(new)
+            with _typed_gl_errors():
+                self._gpu.set_scene(new)
         self.scene = new
 
     def render(self, *, camera: Camera | None = None, time: float = 0.0, spp: int = 1, seed: int = 0) -> np.ndarray:
@@ -182,13 +188,8 @@ class Renderer:
 
         self._context.make_current()
         w, h = self.scene.render.width, self.scene.render.height
-        try:
+        with _typed_gl_errors():
             image = self._gpu.render(FlyCamera.from_scene(camera), self.scene.lights_at(time), w, h, spp=spp, seed=seed)
-        except Exception as e:
-            mapped = _gl_error(e)
-            if mapped is None:
-                raise
-            raise mapped from None
         return np.asarray(image, dtype=np.float32)
 
     def close(self) -> None:

@@ -203,3 +203,21 @@ def test_a_framebuffer_the_driver_refuses_is_a_gl_environment_error(monkeypatch,
         with pytest.raises(GLEnvironmentError, match=r"cannot render into a 8x8 RGBA32F framebuffer \(status 0x0\)"):
             r.render()
     assert capfd.readouterr() == ("", "")
+
+
+@pytest.mark.gl
+def test_a_shader_the_driver_rejects_on_set_scene_is_a_gl_environment_error(monkeypatch):
+    from raytracer import renderer
+    from raytracer.shader_source import ShaderCompileError
+
+    def rejected(*_):
+        raise ShaderCompileError("raytrace.frag failed to compile:\nlib/surface.glsl:3:1: error: driver says no")
+
+    glass = raytracer.Scene(spheres=(raytracer.Sphere((0, 0, 0), 1, transparency=1.0),), render=_scene().render)
+    with raytracer.Renderer(_scene()) as r:
+        before = r.render()
+        monkeypatch.setattr(renderer, "link_program", rejected)  # the glass scene needs a program of its own
+        with pytest.raises(GLEnvironmentError, match="driver says no"):
+            r.set_scene(glass)
+        monkeypatch.undo()
+        assert same_bits(r.render(), before)  # the renderer keeps its last scene
