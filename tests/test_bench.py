@@ -42,3 +42,12 @@ def test_unknown_suite_is_a_usage_error(capsys):
     with pytest.raises(SystemExit) as e:
         bench.main(["--suite", "nope"])
     assert e.value.code == 2 and "invalid choice" in capsys.readouterr().err
+
+
+def test_the_performance_tables_are_the_committed_data():
+    """docs/performance.md's tables are rendered from docs/data/*.json (python -m tests.perf_figures):
+    rendering them again changes nothing, so no table drifts from its measurement."""
+    from tests import perf_figures
+
+    text = perf_figures.DOC.read_text(encoding="utf-8")
+    assert perf_figures.render_tables(text) == text
