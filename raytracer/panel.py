@@ -78,10 +78,6 @@ class Panel:
     def wants_keyboard(self) -> bool:
         return self.visible and self.imgui.get_io().want_text_input
 
-    @property
-    def wants_mouse(self) -> bool:
-        return self.visible and self.imgui.get_io().want_capture_mouse
-
     def on_key(self, *args) -> None:
         if self.visible:
             self.backend.keyboard_callback(*args)

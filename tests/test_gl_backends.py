@@ -43,7 +43,7 @@ def test_hardware_devices_come_first_in_egls_order_and_software_last():
 def test_gpu_n_is_egls_own_numbering_and_a_missing_one_is_a_usage_error():
     devices = [fake(0, *SOFTWARE), fake(1, "EGL_EXT_device_drm")]
     assert [d.index for d in order(devices, gpu=0)] == [0]  # chosen by hand: even the software device
-    with pytest.raises(UserError, match=r"--gpu 2 .*2 device\(s\): EGL device 0 \(software\); EGL device 1"):
+    with pytest.raises(UserError, match=r"--gpu / RAYTRACER_EGL_DEVICE = 2: EGL lists 2 device\(s\): EGL device 0 \(software\); EGL device 1"):
         order(devices, gpu=2)
 
 

@@ -51,7 +51,7 @@ def order(devices: list[Device], gpu: int | None = None) -> list[Device]:
     if gpu is not None:
         if not 0 <= gpu < len(devices):
             listed = "; ".join(d.describe() for d in devices) or "none"
-            raise UserError(f"--gpu {gpu} (RAYTRACER_EGL_DEVICE): EGL lists {len(devices)} device(s): {listed}")
+            raise UserError(f"--gpu / RAYTRACER_EGL_DEVICE = {gpu}: EGL lists {len(devices)} device(s): {listed}")
         return [devices[gpu]]
     return sorted(devices, key=lambda d: d.software)  # sorted() is stable: EGL's order within each kind
 
