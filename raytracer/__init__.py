@@ -13,14 +13,30 @@ first GPU render asks for one.
 
 from . import platform as _platform  # noqa: F401  (must run before any OpenGL import)
 from . import resources  # noqa: F401  (resources.DEFAULT_SCENE: the bundled default scene)
+from .api import Renderer, render, save_image, to_srgb8
 from .errors import GLEnvironmentError, RaytracerError, SceneError, UserError
 from .scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
 from .scene_loader import load_scene, parse_scene
 from .scene_writer import save_scene, scene_to_dict
-from .api import Renderer, render, save_image, to_srgb8  # noqa: E402,I001  (after platform: api imports no GL)
 
 __all__ = [
-    "Camera", "GLEnvironmentError", "Light", "Plane", "RaytracerError", "Render", "Renderer", "Scene", "SceneError",
-    "Sky", "Sphere", "UserError", "load_scene", "parse_scene", "render", "save_image", "save_scene", "scene_to_dict",
+    "Camera",
+    "GLEnvironmentError",
+    "Light",
+    "Plane",
+    "RaytracerError",
+    "Render",
+    "Renderer",
+    "Scene",
+    "SceneError",
+    "Sky",
+    "Sphere",
+    "UserError",
+    "load_scene",
+    "parse_scene",
+    "render",
+    "save_image",
+    "save_scene",
+    "scene_to_dict",
     "to_srgb8",
-]  # fmt: skip
+]

@@ -56,8 +56,9 @@ def _choice(where: str, key: str, value: Any, allowed: tuple[str, ...]) -> str:
 def _scene(where: str, scene: Any, width: Any, height: Any, max_bounces: Any) -> Scene:
     """The scene with the [render] overrides (None: the scene's own), as --width/--height/--max-bounces."""
     if not isinstance(scene, Scene):
-        raise UserError(f"{where}: scene: must be a raytracer.Scene (raytracer.load_scene(path)), got "
-                        f"{type(scene).__name__}")  # fmt: skip
+        raise UserError(
+            f"{where}: scene: must be a raytracer.Scene (raytracer.load_scene(path)), got {type(scene).__name__}"
+        )
     if width is not None:
         width = _check(where, "width", rules.pixels, width)
     if height is not None:

@@ -305,8 +305,12 @@ def print_info(opts: RunOptions) -> None:
     from .gl_context import HeadlessContext
 
     with HeadlessContext(opts.gl_backend, opts.gpu) as ctx:
-        info = {**ctx.info(), "notes": list(ctx.notes), "hardware_listed": list(ctx.hardware_listed),
-                "egl_devices": egl_device_list()}
+        info = {
+            **ctx.info(),
+            "notes": list(ctx.notes),
+            "hardware_listed": list(ctx.hardware_listed),
+            "egl_devices": egl_device_list(),
+        }
         _warn_software(ctx.software_warning())
     print(json.dumps(info))
 

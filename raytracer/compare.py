@@ -103,11 +103,13 @@ def write_comparison(
     np.save(out / f"{name}-test.npy", np.asarray(test, dtype=np.float32))
     np.save(out / f"{name}-reference.npy", np.asarray(ref, dtype=np.float32))
     err = np.abs(t - r).max(axis=2)
-    sheet = _labelled([
-        ("GPU (test)", to_srgb8(np.nan_to_num(t))),
-        ("reference", to_srgb8(np.nan_to_num(r))),
-        (f"|error|, white >= {bound:g}", heat_map(err, bound)),
-    ])  # fmt: skip
+    sheet = _labelled(
+        [
+            ("GPU (test)", to_srgb8(np.nan_to_num(t))),
+            ("reference", to_srgb8(np.nan_to_num(r))),
+            (f"|error|, white >= {bound:g}", heat_map(err, bound)),
+        ]
+    )
     png = out / f"{name}-compare.png"
     sheet.save(png)
     return png

@@ -87,8 +87,9 @@ class RenderTarget:
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
         if status != GL.GL_FRAMEBUFFER_COMPLETE:
             self.delete()
-            raise GLEnvironmentError(f"this OpenGL cannot render into a {width}x{height} RGBA32F framebuffer "
-                                     f"(status 0x{status:x})")  # fmt: skip
+            raise GLEnvironmentError(
+                f"this OpenGL cannot render into a {width}x{height} RGBA32F framebuffer (status 0x{status:x})"
+            )
 
     def read(self, channels: int = 3) -> np.ndarray:
         """Float32 (H, W, channels), row 0 = top (GL rows run bottom-up: flipped once here).

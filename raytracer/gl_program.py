@@ -48,8 +48,7 @@ class Uniforms:
         self.locations = {name: GL.glGetUniformLocation(program, name) for name in names}
         self.missing = sorted(name for name in (names if required is None else required) if self.locations[name] < 0)
         if self.missing:
-            print(f"warning: {context}: uniforms not active in the shader: {', '.join(self.missing)}",
-                  file=sys.stderr)  # fmt: skip
+            print(f"warning: {context}: uniforms not active in the shader: {', '.join(self.missing)}", file=sys.stderr)
 
     def __getitem__(self, name: str) -> int:
         return self.locations[name]

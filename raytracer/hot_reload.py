@@ -63,8 +63,9 @@ class Reloader:
     `make_renderer(scene, view)` builds a renderer with fresh programs.
     """
 
-    def __init__(self, scene_path, shader_dir, load_scene: Callable, make_renderer: Callable,
-                 interval: float = INTERVAL) -> None:  # fmt: skip
+    def __init__(
+        self, scene_path, shader_dir, load_scene: Callable, make_renderer: Callable, interval: float = INTERVAL
+    ) -> None:
         self.scene = Watcher(scene_path)
         self.shaders = Watcher(shader_dir) if shader_dir is not None else None  # None: an installed package
         self.load_scene = load_scene

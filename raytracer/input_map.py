@@ -19,10 +19,12 @@ class Binding:
     help: str
 
 
+# fmt: off
 _VIEW_HELP = {
     "shaded": "the shaded image (default)", "normals": "surface normals", "id": "object id",
     "distance": "hit distance", "bounces": "bounce count", "fresnel": "Fresnel term",
-}  # fmt: skip
+}
+# fmt: on
 
 BINDINGS: tuple[Binding, ...] = (
     Binding(("W",), "forward", "move forward (horizontally, along the view)"),
@@ -49,10 +51,12 @@ MOUSE_HELP: tuple[tuple[str, str], ...] = (
 ACTIONS: frozenset[str] = frozenset(b.action for b in BINDINGS)
 
 # (forward, right, up) direction of each movement action
+# fmt: off
 _AXES = {
     "forward": (1, 0, 0), "back": (-1, 0, 0), "right": (0, 1, 0), "left": (0, -1, 0),
     "up": (0, 0, 1), "down": (0, 0, -1),
-}  # fmt: skip
+}
+# fmt: on
 _ACTION_OF_KEY = {key: b.action for b in BINDINGS for key in b.keys}
 
 
@@ -112,10 +116,12 @@ def movement(held_actions: set[str]) -> tuple[int, int, int]:
     return (total[0], total[1], total[2])
 
 
+# fmt: off
 _LABELS = {
     "LEFT_SHIFT": "Shift", "RIGHT_SHIFT": "Shift", "SPACE": "Space", "ESCAPE": "Esc",
     "EQUAL": "+", "KP_ADD": "+", "MINUS": "-", "KP_SUBTRACT": "-", "TAB": "Tab",
-}  # fmt: skip
+}
+# fmt: on
 
 
 def _key_label(name: str) -> str:

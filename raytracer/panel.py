@@ -28,8 +28,17 @@ WIDTH = 380  # the panel's width in screen coordinates
 
 _COLOURS = {"color", "checker_color", "zenith", "horizon", "dusk", "ambient"}  # edited with a colour picker
 _UNIT = {"reflectivity", "transparency", "night"}  # in [0, 1]: a slider
-_SPEED = {"position": 0.02, "radius": 0.01, "ior": 0.005, "absorption": 0.01, "orbit_speed": 0.5,
-          "checker_size": 0.01, "orbit_center": 0.02, "glow_size": 0.2, "dusk_elevation": 0.2}  # fmt: skip
+_SPEED = {
+    "position": 0.02,
+    "radius": 0.01,
+    "ior": 0.005,
+    "absorption": 0.01,
+    "orbit_speed": 0.5,
+    "checker_size": 0.01,
+    "orbit_center": 0.02,
+    "glow_size": 0.2,
+    "dusk_elevation": 0.2,
+}
 # drag bounds (the scene's rules still apply)
 _MIN = {"radius": 1e-3, "ior": 1e-3, "checker_size": 1e-3, "absorption": 0.0, "glow_size": 0.1, "dusk_elevation": 0.1}
 
@@ -165,8 +174,11 @@ class Panel:
         control, editor = app.panel, app.panel.editor
         name = editor.path.name if editor.path is not None else "(no file)"
         imgui.text(f"{name}{' - unsaved edits' if editor.dirty else ''}")
-        for line, colour in ((editor.notice, (1.0, 0.8, 0.3)), (editor.error, (1.0, 0.35, 0.3)),
-                             (control.status, (0.6, 0.8, 1.0))):  # fmt: skip
+        for line, colour in (
+            (editor.notice, (1.0, 0.8, 0.3)),
+            (editor.error, (1.0, 0.35, 0.3)),
+            (control.status, (0.6, 0.8, 1.0)),
+        ):
             if line:
                 imgui.push_text_wrap_pos(WIDTH - 10)
                 imgui.text_colored(imgui.ImVec4(*colour, 1.0), line)
@@ -242,14 +254,14 @@ class Panel:
             if name in _UNIT:
                 changed, new = imgui.slider_float(label, value, 0.0, 1.0)
             else:
-                changed, new = imgui.drag_float(label, value, _SPEED.get(name, 0.01), _MIN.get(name, 0.0), 0.0,
-                                                "%.4g")  # fmt: skip
+                changed, new = imgui.drag_float(label, value, _SPEED.get(name, 0.01), _MIN.get(name, 0.0), 0.0, "%.4g")
         elif isinstance(value, tuple) and len(value) == 3:
             if name in _COLOURS or name.endswith("color"):
                 changed, new = imgui.color_edit3(label, list(value), imgui.ColorEditFlags_.float)
             else:
-                changed, new = imgui.drag_float3(label, list(value), _SPEED.get(name, 0.01), _MIN.get(name, 0.0),
-                                                 0.0, "%.4g")  # fmt: skip
+                changed, new = imgui.drag_float3(
+                    label, list(value), _SPEED.get(name, 0.01), _MIN.get(name, 0.0), 0.0, "%.4g"
+                )
         else:
             imgui.text(f"{name}: {value}")
         if changed and new != value:
@@ -298,8 +310,10 @@ class Panel:
         if self._curves is None or self._curves[0] != ior:
             self._curves = (ior, fresnel_curves(ior))
         c = self._curves[1]
-        imgui.text(f"sphere {index}, ior {ior:.4g}" + (f": critical angle {c.critical_angle:.2f} deg (11)"
-                                                     if c.critical_angle is not None else ""))  # fmt: skip
+        imgui.text(
+            f"sphere {index}, ior {ior:.4g}"
+            + (f": critical angle {c.critical_angle:.2f} deg (11)" if c.critical_angle is not None else "")
+        )
         if implot.begin_plot("##fresnel", imgui.ImVec2(-1, 300)):
             implot.setup_axes("incidence (deg)", "R")
             implot.setup_axes_limits(0.0, 90.0, 0.0, 1.02, implot.Cond_.always)
@@ -310,7 +324,7 @@ class Panel:
                 ("Schlick, outside", c.schlick_outside),
                 ("Schlick, inside", c.schlick_inside),
             ):
-                implot.plot_line(label, c.angle, np.ascontiguousarray(ys, dtype=np.float64))  # fmt: skip
+                implot.plot_line(label, c.angle, np.ascontiguousarray(ys, dtype=np.float64))
             if c.critical_angle is not None:
                 implot.plot_inf_lines("critical angle (11)", np.array([c.critical_angle]))
             implot.end_plot()

@@ -41,8 +41,15 @@ RendererFactory = Callable[..., Any]  # (scene, view, *, double, general) -> ren
 
 
 class PanelControl:
-    def __init__(self, editor: SceneEditor, make_renderer: RendererFactory | None = None,
-                 double: bool = False, general: bool = False, ui: Any = None, hint: bool = True) -> None:  # fmt: skip
+    def __init__(
+        self,
+        editor: SceneEditor,
+        make_renderer: RendererFactory | None = None,
+        double: bool = False,
+        general: bool = False,
+        ui: Any = None,
+        hint: bool = True,
+    ) -> None:
         self.editor = editor
         self.make_renderer = make_renderer
         self.double, self.general = double, general  # the renderer's switches as the panel shows them
@@ -79,15 +86,23 @@ class PanelControl:
 
     def status_values(self, app: Any) -> dict:
         """What the panel's status shows."""
-        return {"frame_ms": 1000.0 * app.frame_dt, "samples": app.progressive.samples,
-                "render_size": app.render_size, "mrays": self.mrays, "nonfinite": app.nan.total,
-                "nan_checks": app.nan.checks}  # fmt: skip
+        return {
+            "frame_ms": 1000.0 * app.frame_dt,
+            "samples": app.progressive.samples,
+            "render_size": app.render_size,
+            "mrays": self.mrays,
+            "nonfinite": app.nan.total,
+            "nan_checks": app.nan.checks,
+        }
 
     def log_fields(self) -> dict:
         """--log-state's panel fields."""
         sel = self.editor.selection
-        return {"panel": self.shown, "selected": f"{sel.kind}[{sel.index}]" if sel.kind else None,
-                "edited": self.editor.dirty}  # fmt: skip
+        return {
+            "panel": self.shown,
+            "selected": f"{sel.kind}[{sel.index}]" if sel.kind else None,
+            "edited": self.editor.dirty,
+        }
 
     def keeps_edits_over(self, scene: Scene) -> bool:
         """Hot reload found `scene` in the file: with unsaved edits they stay (True, and the editor's
@@ -151,8 +166,11 @@ class PanelControl:
         elif name == "motion_frame_ms":
             host.progressive.motion_frame_ms = float(value) if value > 0 else None
         elif name in ("double", "general_shader"):
-            self._switch(host, double=value if name == "double" else self.double,
-                         general=value if name == "general_shader" else self.general)  # fmt: skip
+            self._switch(
+                host,
+                double=value if name == "double" else self.double,
+                general=value if name == "general_shader" else self.general,
+            )
 
     def _switch(self, host: PanelHost, double: bool, general: bool) -> None:
         if (double, general) == (self.double, self.general) or self.make_renderer is None:

@@ -49,6 +49,7 @@ def _int_in(lo: int, hi: int):
 
 
 # Application settings the panel changes; each with its check and how a message names it.
+# fmt: off
 SETTINGS: dict[str, tuple[Any, str]] = {
     "view": (lambda v: v in VIEWS, f"one of {', '.join(VIEWS)}"),
     "paused": (lambda v: isinstance(v, bool), "true or false"),
@@ -58,7 +59,8 @@ SETTINGS: dict[str, tuple[Any, str]] = {
                         and 0 <= v <= 1000, "milliseconds in [0, 1000] (0: always full resolution)"),
     "double": (lambda v: isinstance(v, bool), "true or false"),
     "general_shader": (lambda v: isinstance(v, bool), "true or false"),
-}  # fmt: skip
+}
+# fmt: on
 
 
 def parse_key(key: str) -> tuple[str, int | None, str]:

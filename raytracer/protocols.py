@@ -58,7 +58,12 @@ class FrameRenderer(Protocol):
     """What the application asks of the renderer (renderer.GpuRenderer)."""
 
     def draw(
-        self, camera: FlyCamera, lights: tuple[Vec3, ...], target: Target, sampling: Sampling, bands: Bands | None = None
+        self,
+        camera: FlyCamera,
+        lights: tuple[Vec3, ...],
+        target: Target,
+        sampling: Sampling,
+        bands: Bands | None = None,
     ) -> None: ...
     def present(self, target: Target, width: int, height: int) -> None: ...
     def new_target(self, width: int, height: int) -> Target: ...

@@ -19,8 +19,9 @@ def sky_bound(scene: Scene) -> float:
     s = scene.sky
     if not s.follow_lights:
         return max(*s.zenith, *s.horizon)
-    return max(max(s.zenith[c], s.horizon[c], s.dusk[c]) + s.glow * sum(o.color[c] for o in scene.lights)
-               for c in range(3))  # fmt: skip
+    return max(
+        max(s.zenith[c], s.horizon[c], s.dusk[c]) + s.glow * sum(o.color[c] for o in scene.lights) for c in range(3)
+    )
 
 
 def radiance_bound(scene: Scene) -> float:

@@ -139,8 +139,7 @@ def check_window(width: int, height: int) -> tuple[slice, slice]:
     return slice(y0, y0 + ch), slice(x0, x0 + cw)
 
 
-def check_reference(scene: Scene, converged: np.ndarray, spp: int, max_bounces: int, seed: int,
-                    progress=None) -> dict:  # fmt: skip
+def check_reference(scene: Scene, converged: np.ndarray, spp: int, max_bounces: int, seed: int, progress=None) -> dict:
     """The converged image against the float64 CPU reference on the check crop.
 
     exact_max_abs: the float64 shader's single unjittered sample against the CPU's at the same pixel
@@ -186,20 +185,26 @@ def validate(check: dict, rows: list[dict], reference: np.ndarray) -> str:
     report's errors then measure the ladder, not the reference)."""
     exact, rmse = check["exact_max_abs"], check["crop_rmse"]
     if exact is not None and not exact <= 1e-4:
-        raise ReferenceCheckError(f"converged reference: the float64 shader differs from the CPU reference by "
-                                  f"{exact:.3g} at the check crop's pixel centres (allowed 1e-4)")  # fmt: skip
+        raise ReferenceCheckError(
+            f"converged reference: the float64 shader differs from the CPU reference by "
+            f"{exact:.3g} at the check crop's pixel centres (allowed 1e-4)"
+        )
     smallest = min(r["crop_rmse"] for r in rows)
     if not rmse < smallest:
-        raise ReferenceCheckError(f"converged reference: on the check crop it differs from an independent CPU "
-                                  f"estimate by rmse {rmse:.3g}, not below the smallest ladder rmse "
-                                  f"{smallest:.3g} there; raise --reference-spp or use --cpu-reference")  # fmt: skip
+        raise ReferenceCheckError(
+            f"converged reference: on the check crop it differs from an independent CPU "
+            f"estimate by rmse {rmse:.3g}, not below the smallest ladder rmse "
+            f"{smallest:.3g} there; raise --reference-spp or use --cpu-reference"
+        )
     rows_, cols = check["window"]
     where = f"pixels [{cols.start}, {cols.stop}) x [{rows_.start}, {rows_.stop})"
     text = f"checked against the float64 CPU reference on {where}: "
     if exact is not None:
         text += f"one unjittered sample agrees to {exact:.2g} (max abs), and "
-    return text + (f"an independent CPU estimate with as many samples differs by rmse {rmse:.2g}, "
-                   f"{smallest / rmse:.1f}x below the smallest ladder rmse on that crop ({smallest:.2g})")  # fmt: skip
+    return text + (
+        f"an independent CPU estimate with as many samples differs by rmse {rmse:.2g}, "
+        f"{smallest / rmse:.1f}x below the smallest ladder rmse on that crop ({smallest:.2g})"
+    )
 
 
 def _gpu(scene: Scene, setting: Setting, frames: int, seed: int) -> tuple[np.ndarray, float, float]:
@@ -237,8 +242,15 @@ def _cpu(scene: Scene, setting: Setting, seed: int) -> tuple[np.ndarray, float]:
     return image, (time.perf_counter() - t0) * 1e3
 
 
-def measure(scene: Scene, settings: list[Setting], reference: np.ndarray, frames: int, seed: int,
-            progress=None, window: tuple[slice, slice] | None = None) -> list[dict]:  # fmt: skip
+def measure(
+    scene: Scene,
+    settings: list[Setting],
+    reference: np.ndarray,
+    frames: int,
+    seed: int,
+    progress=None,
+    window: tuple[slice, slice] | None = None,
+) -> list[dict]:
     """One row per setting; with `window`, each row also carries its rmse on that crop (crop_rmse)."""
     rows = []
     for setting in settings:
@@ -248,8 +260,16 @@ def measure(scene: Scene, settings: list[Setting], reference: np.ndarray, frames
             image, wall_ms = _cpu(scene, setting, seed + 1)
             gpu_ms = float("nan")
         m = image_metrics(image, reference)
-        rows.append({**setting.__dict__, "gpu_ms": gpu_ms, "wall_ms": wall_ms, "rmse": m["rmse"],
-                     "p99_abs": m["p99_abs"], "flip": m["flip"]})  # fmt: skip
+        rows.append(
+            {
+                **setting.__dict__,
+                "gpu_ms": gpu_ms,
+                "wall_ms": wall_ms,
+                "rmse": m["rmse"],
+                "p99_abs": m["p99_abs"],
+                "flip": m["flip"],
+            }
+        )
         if window is not None:
             rows[-1]["crop_rmse"] = float(np.sqrt(np.mean((image[window] - reference[window]) ** 2)))
         if progress is not None:
@@ -269,13 +289,24 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 def write_markdown(path: Path, rows: list[dict], title: str, converged: str, gl: dict | None = None) -> None:
     """report.md: the table, what each column means, and the OpenGL context the GPU rows ran on."""
     context = [f"OpenGL: {', '.join(f'{k} {v}' for k, v in gl.items())}.", ""] if gl else []
-    lines = [f"# Error against run time: {title}", "", f"Converged reference: {converged}.", "", *context,
-             "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]  # fmt: skip
+    lines = [
+        f"# Error against run time: {title}",
+        "",
+        f"Converged reference: {converged}.",
+        "",
+        *context,
+        "| " + " | ".join(COLUMNS) + " |",
+        "|" + "---|" * len(COLUMNS),
+    ]
     for r in rows:
         lines.append("| " + " | ".join(f"{r[k]:.3g}" if isinstance(r[k], float) else str(r[k]) for k in COLUMNS) + " |")
-    lines += ["", "gpu_ms: median GL_TIME_ELAPSED of one whole image; wall_ms: median wall time of drawing it",
-              "with glFinish (on Mesa's llvmpipe the query misses the rasteriser threads, so wall_ms is the cost).",
-              "rmse and p99_abs in linear radiance; flip: mean LDR-FLIP of the sRGB images.", ""]  # fmt: skip
+    lines += [
+        "",
+        "gpu_ms: median GL_TIME_ELAPSED of one whole image; wall_ms: median wall time of drawing it",
+        "with glFinish (on Mesa's llvmpipe the query misses the rasteriser threads, so wall_ms is the cost).",
+        "rmse and p99_abs in linear radiance; flip: mean LDR-FLIP of the sRGB images.",
+        "",
+    ]
     write_atomic(path, "\n".join(lines).encode(), "--out")
 
 
@@ -310,8 +341,9 @@ def plot(path: Path, rows: list[dict], title: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m raytracer.report", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p = argparse.ArgumentParser(
+        prog="python -m raytracer.report", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--scene", required=True)
     p.add_argument("--out", required=True, help="folder for report.csv, report.md and error_vs_time.png")
     p.add_argument("--width", type=int, default=320)
@@ -322,8 +354,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--frames", type=int, default=5, help="timed repeats per GPU setting (median)")
     p.add_argument("--seed", type=int, default=0)
     add_gl_flags(p)
-    p.add_argument("--cpu-reference", action="store_true",
-                   help="converged reference from the float64 CPU reference over the whole image (slow)")
+    p.add_argument(
+        "--cpu-reference",
+        action="store_true",
+        help="converged reference from the float64 CPU reference over the whole image (slow)",
+    )
     args = p.parse_args(argv)
     try:
         from tqdm import tqdm
@@ -340,29 +375,37 @@ def main(argv: list[str] | None = None) -> int:
         scene = load_scene(args.scene).with_overrides(args.width, args.height)
         top = scene.render.max_bounces if args.max_bounces is None else args.max_bounces
         if not 0 <= top <= MAX_BOUNCES - REFERENCE_EXTRA_BOUNCES:
-            raise UserError(f"--max-bounces (default: the scene's max_bounces) must be in [0, "
-                            f"{MAX_BOUNCES - REFERENCE_EXTRA_BOUNCES}]: the converged reference traces "
-                            f"{REFERENCE_EXTRA_BOUNCES} more, got {top}")  # fmt: skip
+            raise UserError(
+                f"--max-bounces (default: the scene's max_bounces) must be in [0, "
+                f"{MAX_BOUNCES - REFERENCE_EXTRA_BOUNCES}]: the converged reference traces "
+                f"{REFERENCE_EXTRA_BOUNCES} more, got {top}"
+            )
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         ref_bounces = top + REFERENCE_EXTRA_BOUNCES
         engine = "CPU reference" if args.cpu_reference else "shader (GLSL doubles)"
-        converged = (f"float64 {engine}, unpruned, {args.reference_spp} jittered samples per pixel, "
-                     f"max_bounces {ref_bounces}, {args.width}x{args.height}")  # fmt: skip
+        converged = (
+            f"float64 {engine}, unpruned, {args.reference_spp} jittered samples per pixel, "
+            f"max_bounces {ref_bounces}, {args.width}x{args.height}"
+        )
         settings = ladder(scene, top, args.max_spp, args.reference_spp // 4)
-        with HeadlessContext(args.gl_backend, args.gpu) as ctx, tqdm(total=len(settings), desc="report",
-                                                                     unit="setting", file=sys.stderr) as bar:
+        with (
+            HeadlessContext(args.gl_backend, args.gpu) as ctx,
+            tqdm(total=len(settings), desc="report", unit="setting", file=sys.stderr) as bar,
+        ):
             gl = ctx.info()
             if warning := ctx.software_warning():  # a GPU listed, llvmpipe drawing
                 print(warning, file=sys.stderr)
-            with tqdm(total=args.reference_spp, desc="converged reference", unit="spp", leave=False,
-                      file=sys.stderr) as inner:  # fmt: skip
+            with tqdm(
+                total=args.reference_spp, desc="converged reference", unit="spp", leave=False, file=sys.stderr
+            ) as inner:
                 build = cpu_converged_reference if args.cpu_reference else converged_reference
                 reference = build(scene, args.reference_spp, ref_bounces, args.seed, progress=inner)
             check = None
             if not args.cpu_reference:
-                with tqdm(total=args.reference_spp, desc="check on a crop (CPU)", unit="spp", leave=False,
-                          file=sys.stderr) as inner:  # fmt: skip
+                with tqdm(
+                    total=args.reference_spp, desc="check on a crop (CPU)", unit="spp", leave=False, file=sys.stderr
+                ) as inner:
                     check = check_reference(scene, reference, args.reference_spp, ref_bounces, args.seed, inner)
             window = None if check is None else check["window"]
             rows = measure(scene, settings, reference, args.frames, args.seed, progress=bar, window=window)

@@ -159,20 +159,33 @@ class Scene:
 
 
 # Each field's rule (raytracer/scene_rules.py); the loader's TOML keys are these field names.
-_CAMERA_RULES: dict[str, rules.Rule] = {"position": rules.vec3, "yaw": rules.number, "pitch": rules.number, "fov": rules.fov}
-_RENDER_RULES: dict[str, rules.Rule] = {"width": rules.pixels, "height": rules.pixels, "max_bounces": rules.bounces,
-             "ambient": rules.scalar_or_colour, "indirect": rules.boolean}
-_SKY_RULES: dict[str, rules.Rule] = {"zenith": rules.colour, "horizon": rules.colour, "follow_lights": rules.boolean,
-             "glow": rules.nonnegative, "glow_size": rules.glow_size, "dusk": rules.colour,
-             "dusk_elevation": rules.dusk_elevation, "night": rules.unit}
-_SPHERE_RULES: dict[str, rules.Rule] = {"position": rules.vec3, "radius": rules.positive, "color": rules.colour, "reflectivity": rules.unit,
-             "transparency": rules.unit, "absorption": rules.scalar_or_colour, "ior": rules.positive}
-_PLANE_RULES: dict[str, rules.Rule] = {"position": rules.vec3, "normal": rules.nonzero_vec3, "color": rules.colour, "reflectivity": rules.unit,
-             "checker_color": rules.optional(rules.colour), "checker_size": rules.positive}
-_LIGHT_RULES: dict[str, rules.Rule] = {"position": rules.vec3, "color": rules.colour, "orbit_speed": rules.number, "orbit_center": rules.vec3,
-             "radius": rules.nonnegative}
+# fmt: off
+_CAMERA_RULES: dict[str, rules.Rule] = {
+    "position": rules.vec3, "yaw": rules.number, "pitch": rules.number, "fov": rules.fov,
+}
+_RENDER_RULES: dict[str, rules.Rule] = {
+    "width": rules.pixels, "height": rules.pixels, "max_bounces": rules.bounces,
+    "ambient": rules.scalar_or_colour, "indirect": rules.boolean,
+}
+_SKY_RULES: dict[str, rules.Rule] = {
+    "zenith": rules.colour, "horizon": rules.colour, "follow_lights": rules.boolean, "glow": rules.nonnegative,
+    "glow_size": rules.glow_size, "dusk": rules.colour, "dusk_elevation": rules.dusk_elevation, "night": rules.unit,
+}
+_SPHERE_RULES: dict[str, rules.Rule] = {
+    "position": rules.vec3, "radius": rules.positive, "color": rules.colour, "reflectivity": rules.unit,
+    "transparency": rules.unit, "absorption": rules.scalar_or_colour, "ior": rules.positive,
+}
+_PLANE_RULES: dict[str, rules.Rule] = {
+    "position": rules.vec3, "normal": rules.nonzero_vec3, "color": rules.colour, "reflectivity": rules.unit,
+    "checker_color": rules.optional(rules.colour), "checker_size": rules.positive,
+}
+_LIGHT_RULES: dict[str, rules.Rule] = {
+    "position": rules.vec3, "color": rules.colour, "orbit_speed": rules.number, "orbit_center": rules.vec3,
+    "radius": rules.nonnegative,
+}
 _SCENE_RULES: dict[str, rules.Rule] = {
     "camera": rules.instance(Camera), "render": rules.instance(Render), "sky": rules.instance(Sky),
     "spheres": rules.objects(Sphere, rules.MAX_SPHERES), "planes": rules.objects(Plane, rules.MAX_PLANES),
     "lights": rules.objects(Light, rules.MAX_LIGHTS), "source": rules.text,
-}  # fmt: skip
+}
+# fmt: on

@@ -35,6 +35,7 @@ from .scene_rules import (  # noqa: F401  (the limits, importable from here as b
 # slowest 16 MiB document (one long array of "1,") takes ~20 s: slow, but never a hang.
 MAX_SCENE_BYTES = 16 * 2**20
 
+
 class _Table:
     """One TOML table being read: builds its dataclass, naming the file and key in every message."""
 

@@ -59,8 +59,9 @@ def _fmt(x: float) -> str:
 
 def _is_array(value: Any) -> bool:
     """A TOML array, a tuple, or anything array-like with a length (a numpy vector)."""
-    return isinstance(value, (list, tuple)) or (hasattr(value, "__len__") and hasattr(value, "__getitem__")
-                                                 and not isinstance(value, (str, bytes, dict)))  # fmt: skip
+    return isinstance(value, (list, tuple)) or (
+        hasattr(value, "__len__") and hasattr(value, "__getitem__") and not isinstance(value, (str, bytes, dict))
+    )
 
 
 def _describe(value: Any) -> str:
@@ -126,6 +127,7 @@ def scalar_or_colour(key: str, value: Any) -> tuple[float, float, float]:
 
 def in_range(lo: float, hi: float, lo_open: bool = False, hi_open: bool = False) -> Rule:
     """The rule: a number in [lo, hi] (either end open on request)."""
+
     def rule(key: str, value: Any) -> float:
         v = number(key, value)
         if (v <= lo if lo_open else v < lo) or (v >= hi if hi_open else v > hi):
@@ -138,6 +140,7 @@ def in_range(lo: float, hi: float, lo_open: bool = False, hi_open: bool = False)
 
 def int_range(lo: int, hi: int) -> Rule:
     """The rule: an integer in [lo, hi]."""
+
     def rule(key: str, value: Any) -> int:
         v = integer(key, value)
         if not lo <= v <= hi:
@@ -198,6 +201,7 @@ def objects(cls: type, limit: int) -> Rule:
 
 def instance(cls: type) -> Rule:
     """The rule: an instance of `cls` (a Scene's camera, render and sky)."""
+
     def rule(key: str, value: Any) -> Any:
         if not isinstance(value, cls):
             raise Invalid(key, f"must be a {cls.__name__}, got {kind(value)}")

@@ -47,11 +47,14 @@ class SphereBuffers:
         order = self.bvh.order
         self.centres, self.radii = arrays.sphere_centres[order], arrays.sphere_radii[order]
         sp = [scene.spheres[i] for i in order]
-        material = np.stack([
-            np.array([(*o.color, o.reflectivity) for o in sp]),
-            np.array([(*o.absorption, o.ior) for o in sp]),
-            np.column_stack([[o.transparency for o in sp], order, np.zeros((len(sp), 2))]),
-        ], axis=1)  # fmt: skip
+        material = np.stack(
+            [
+                np.array([(*o.color, o.reflectivity) for o in sp]),
+                np.array([(*o.absorption, o.ior) for o in sp]),
+                np.column_stack([[o.transparency for o in sp], order, np.zeros((len(sp), 2))]),
+            ],
+            axis=1,
+        )
         self.nodes = BufferTexture(self.bvh.texels())
         self.material = BufferTexture(material)
         self.frame = BufferTexture(np.zeros((2 * len(sp), 4)), dynamic=True)

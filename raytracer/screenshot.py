@@ -122,8 +122,9 @@ class FrameOutput:
     def request_screenshot(self) -> None:
         self.screenshot_wanted = True
 
-    def take_screenshot(self, image: np.ndarray, state: dict[str, Any], flags: tuple[str, ...] | None = None,
-                        scene=None) -> None:  # fmt: skip
+    def take_screenshot(
+        self, image: np.ndarray, state: dict[str, Any], flags: tuple[str, ...] | None = None, scene=None
+    ) -> None:
         """Save the requested screenshot; a failure is reported on stderr and the window goes on.
         `flags` and `scene` (an edited scene to save beside it) replace the command line's when given."""
         self.screenshot_wanted = False

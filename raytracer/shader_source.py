@@ -39,11 +39,11 @@ class Source:
         for line in log.splitlines():
             m = _MESA_LOCATION.match(line)
             if m:
-                line = f"{name(m[1])}:{m[2]}:{m[3]}{line[m.end():]}"
+                line = f"{name(m[1])}:{m[2]}:{m[3]}{line[m.end() :]}"
             else:
                 m = _NVIDIA_LOCATION.match(line)
                 if m:
-                    line = f"{name(m[1])}:{m[2]}{line[m.end():]}"
+                    line = f"{name(m[1])}:{m[2]}{line[m.end() :]}"
             out.append(line)
         return "\n".join(out)
 
@@ -158,13 +158,24 @@ class ShaderConfig:
         from .scene_loader import MAX_BOUNCES, MAX_LIGHTS, MAX_PLANES, MAX_SPHERES
 
         spheres = MAX_SPHERES if not double else MAX_ARRAY_SPHERES
-        return cls(spheres, MAX_PLANES, MAX_LIGHTS, MAX_BOUNCES, counts_are_uniforms=True,
-                   naive_intersect=naive_intersect, view=view, double=double, bvh=not double)  # fmt: skip
+        return cls(
+            spheres,
+            MAX_PLANES,
+            MAX_LIGHTS,
+            MAX_BOUNCES,
+            counts_are_uniforms=True,
+            naive_intersect=naive_intersect,
+            view=view,
+            double=double,
+            bvh=not double,
+        )
 
     def defines(self) -> dict[str, int]:
+        # fmt: off
         counts = {
             "SPHERE": self.spheres, "PLANE": self.planes, "LIGHT": self.lights,
-        }  # fmt: skip
+        }
+        # fmt: on
         d: dict[str, int] = {"COUNTS_ARE_UNIFORMS": int(self.counts_are_uniforms)}
         for key, n in counts.items():
             d[f"{key}_CAP"] = max(n, 1)  # GLSL arrays cannot be empty

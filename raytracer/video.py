@@ -52,8 +52,10 @@ def one_size(sizes: Iterable[tuple[int, int]], source: str) -> tuple[int, int]:
         raise UserError(f"{one_line(source)}: --video: the replay draws no frame")
     if len(distinct) > 1:
         (w0, h0), (w1, h1) = distinct[:2]
-        raise UserError(f"{one_line(source)}: --video: the recording changes the window size ({w0}x{h0} to "
-                        f"{w1}x{h1}); give --width and --height to render every frame at one size")  # fmt: skip
+        raise UserError(
+            f"{one_line(source)}: --video: the recording changes the window size ({w0}x{h0} to "
+            f"{w1}x{h1}); give --width and --height to render every frame at one size"
+        )
     return distinct[0]
 
 
@@ -91,8 +93,9 @@ def scale_as_shown(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 class VideoWriter:
     """Frames in, one MP4 out: `write(image)` per frame, then `finish()` (rename) or `abort()` (delete)."""
 
-    def __init__(self, path: Path, size: tuple[int, int], fps: float, total: int | None = None,
-                 progress: bool = True) -> None:  # fmt: skip
+    def __init__(
+        self, path: Path, size: tuple[int, int], fps: float, total: int | None = None, progress: bool = True
+    ) -> None:
         import imageio_ffmpeg
 
         self.path, self.size, self.fps = path, size, fps
@@ -104,10 +107,17 @@ class VideoWriter:
         self._tmp: Path | None = Path(tmp)
         w, h = size
         self._writer = imageio_ffmpeg.write_frames(
-            str(self._tmp), size, fps=fps, codec="libx264", pix_fmt_in="rgb24",
-            pix_fmt_out="yuv420p" if w % 2 == 0 and h % 2 == 0 else "yuv444p", quality=None, macro_block_size=1,
-            output_params=["-crf", str(CRF), "-movflags", "+faststart"], ffmpeg_log_level="error",
-        )  # fmt: skip
+            str(self._tmp),
+            size,
+            fps=fps,
+            codec="libx264",
+            pix_fmt_in="rgb24",
+            pix_fmt_out="yuv420p" if w % 2 == 0 and h % 2 == 0 else "yuv444p",
+            quality=None,
+            macro_block_size=1,
+            output_params=["-crf", str(CRF), "-movflags", "+faststart"],
+            ffmpeg_log_level="error",
+        )
         self._started = False
         self._bar = None
         if progress:

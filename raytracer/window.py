@@ -141,8 +141,9 @@ class Window:
             print("warning: fullscreen: no monitor found", file=sys.stderr)
             return
         self._windowed = (*glfw.get_window_pos(self.handle), *glfw.get_window_size(self.handle))
-        glfw.set_window_monitor(self.handle, monitor, 0, 0, mode.size.width, mode.size.height,
-                                mode.refresh_rate or glfw.DONT_CARE)  # fmt: skip
+        glfw.set_window_monitor(
+            self.handle, monitor, 0, 0, mode.size.width, mode.size.height, mode.refresh_rate or glfw.DONT_CARE
+        )
 
     def framebuffer_size(self) -> tuple[int, int]:
         """Size in pixels (not screen coordinates): what the viewport and the aspect must use."""

@@ -83,8 +83,9 @@ def time_draws(scene, cams) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.api_turntable", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p = argparse.ArgumentParser(
+        prog="python -m tests.api_turntable", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--rounds", type=int, default=7)
     p.add_argument("--scene", default=str(DEFAULT_SCENE))
     p.add_argument("--json", metavar="PATH")
@@ -102,12 +103,22 @@ def main(argv: list[str] | None = None) -> int:
     med = {k: statistics.median(v) for k, v in times.items() if v}
     with raytracer.Renderer(scene, width=8, height=8) as r:
         info = r.info
-    result = {"frames": FRAMES, "width": WIDTH, "height": HEIGHT, "rounds": args.rounds,
-              **{f"{k}_s": round(v, 4) for k, v in med.items()},
-              "renderer_over_draws": round(med["renderer"] / med["draws"], 3),
-              "renderer_over_draws_per_round": round(statistics.median(  # each round's pair ran back to back
-                  r / d for r, d in zip(times["renderer"], times["draws"], strict=True)), 3),
-              "one_shot_over_draws": round(med["one-shot"] / med["draws"], 3), **info}  # fmt: skip
+    result = {
+        "frames": FRAMES,
+        "width": WIDTH,
+        "height": HEIGHT,
+        "rounds": args.rounds,
+        **{f"{k}_s": round(v, 4) for k, v in med.items()},
+        "renderer_over_draws": round(med["renderer"] / med["draws"], 3),
+        "renderer_over_draws_per_round": round(
+            statistics.median(  # each round's pair ran back to back
+                r / d for r, d in zip(times["renderer"], times["draws"], strict=True)
+            ),
+            3,
+        ),
+        "one_shot_over_draws": round(med["one-shot"] / med["draws"], 3),
+        **info,
+    }
     print(json.dumps(result, indent=1))
     if args.json:
         from raytracer.image_io import write_atomic

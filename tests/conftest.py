@@ -46,8 +46,9 @@ def render_gpu(gl):
         r = GpuRenderer(scene, general=general, naive_intersect=naive, prune=prune)
         renderers.append(r)
         cam = FlyCamera.from_scene(scene.camera)
-        image = r.render(cam, scene.lights_at(time), scene.render.width, scene.render.height, spp=spp, seed=seed,
-                         jitter=jitter)
+        image = r.render(
+            cam, scene.lights_at(time), scene.render.width, scene.render.height, spp=spp, seed=seed, jitter=jitter
+        )
         assert np.isfinite(image).all(), "a render produced NaN or Inf"  # checked for every test render
         return image
 

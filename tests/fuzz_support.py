@@ -18,9 +18,11 @@ from typing import Any
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
-_COMMON = {"deadline": None, "print_blob": True,
-           "suppress_health_check": [HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
-                                     HealthCheck.data_too_large]}  # fmt: skip
+_COMMON = {
+    "deadline": None,
+    "print_blob": True,
+    "suppress_health_check": [HealthCheck.function_scoped_fixture, HealthCheck.too_slow, HealthCheck.data_too_large],
+}
 settings.register_profile("ci", derandomize=True, database=None, max_examples=50, **_COMMON)
 settings.register_profile("dev", max_examples=500, **_COMMON)
 settings.register_profile("thorough", max_examples=5000, **_COMMON)
@@ -73,55 +75,120 @@ def _table(required: dict, optional: dict) -> st.SearchStrategy[dict]:
 
 
 def sphere() -> st.SearchStrategy[dict]:
-    return _table({"position": vec3(COORD), "radius": RADIUS},
-                  {"color": COLOUR, "reflectivity": UNIT, "transparency": UNIT,
-                   "absorption": scalar_or_colour(), "ior": IOR})  # fmt: skip
+    return _table(
+        {"position": vec3(COORD), "radius": RADIUS},
+        {"color": COLOUR, "reflectivity": UNIT, "transparency": UNIT, "absorption": scalar_or_colour(), "ior": IOR},
+    )
 
 
 def plane() -> st.SearchStrategy[dict]:
-    return _table({"position": vec3(COORD)},
-                  {"normal": NORMAL, "color": COLOUR, "reflectivity": UNIT, "checker_color": COLOUR,
-                   "checker_size": log_uniform(1e-3, 1e3)})  # fmt: skip
+    return _table(
+        {"position": vec3(COORD)},
+        {
+            "normal": NORMAL,
+            "color": COLOUR,
+            "reflectivity": UNIT,
+            "checker_color": COLOUR,
+            "checker_size": log_uniform(1e-3, 1e3),
+        },
+    )
 
 
 def light() -> st.SearchStrategy[dict]:
-    return _table({"position": vec3(COORD)},
-                  {"color": COLOUR, "orbit_speed": st.floats(-1e4, 1e4), "orbit_center": vec3(COORD),
-                   "radius": st.one_of(st.just(0.0), log_uniform(1e-3, 10))})  # fmt: skip
+    return _table(
+        {"position": vec3(COORD)},
+        {
+            "color": COLOUR,
+            "orbit_speed": st.floats(-1e4, 1e4),
+            "orbit_center": vec3(COORD),
+            "radius": st.one_of(st.just(0.0), log_uniform(1e-3, 10)),
+        },
+    )
 
 
-def scene_dicts(max_spheres: int = 6, max_planes: int = 3, max_lights: int = 4,
-                max_pixels: int = 16384, max_bounces: int = 32) -> st.SearchStrategy[dict]:  # fmt: skip
+def scene_dicts(
+    max_spheres: int = 6, max_planes: int = 3, max_lights: int = 4, max_pixels: int = 16384, max_bounces: int = 32
+) -> st.SearchStrategy[dict]:
     """Scene documents (as tomllib would return them) that the loader must accept."""
-    camera = _table({}, {"position": vec3(COORD), "yaw": st.floats(-1e4, 1e4), "pitch": st.floats(-200, 200),
-                         "fov": st.one_of(st.floats(1, 170), st.sampled_from([1e-6, 179.999]))})  # fmt: skip
-    render = _table({}, {"width": st.integers(1, max_pixels), "height": st.integers(1, max_pixels),
-                         "max_bounces": st.integers(0, max_bounces), "ambient": scalar_or_colour(),
-                         "indirect": st.booleans()})  # fmt: skip
-    sky = _table({}, {"zenith": COLOUR, "horizon": COLOUR, "follow_lights": st.booleans(),
-                      "glow": st.one_of(st.just(0.0), log_uniform(1e-6, 1e3)), "glow_size": st.floats(0.1, 180),
-                      "dusk": COLOUR, "dusk_elevation": st.floats(0, 90, exclude_min=True), "night": UNIT})  # fmt: skip
-    return _table({}, {"camera": camera, "render": render, "sky": sky,
-                       "sphere": st.lists(sphere(), max_size=max_spheres),
-                       "plane": st.lists(plane(), max_size=max_planes),
-                       "light": st.lists(light(), max_size=max_lights)})  # fmt: skip
+    camera = _table(
+        {},
+        {
+            "position": vec3(COORD),
+            "yaw": st.floats(-1e4, 1e4),
+            "pitch": st.floats(-200, 200),
+            "fov": st.one_of(st.floats(1, 170), st.sampled_from([1e-6, 179.999])),
+        },
+    )
+    render = _table(
+        {},
+        {
+            "width": st.integers(1, max_pixels),
+            "height": st.integers(1, max_pixels),
+            "max_bounces": st.integers(0, max_bounces),
+            "ambient": scalar_or_colour(),
+            "indirect": st.booleans(),
+        },
+    )
+    sky = _table(
+        {},
+        {
+            "zenith": COLOUR,
+            "horizon": COLOUR,
+            "follow_lights": st.booleans(),
+            "glow": st.one_of(st.just(0.0), log_uniform(1e-6, 1e3)),
+            "glow_size": st.floats(0.1, 180),
+            "dusk": COLOUR,
+            "dusk_elevation": st.floats(0, 90, exclude_min=True),
+            "night": UNIT,
+        },
+    )
+    return _table(
+        {},
+        {
+            "camera": camera,
+            "render": render,
+            "sky": sky,
+            "sphere": st.lists(sphere(), max_size=max_spheres),
+            "plane": st.lists(plane(), max_size=max_planes),
+            "light": st.lists(light(), max_size=max_lights),
+        },
+    )
 
 
 # What each key holds, for the tests that break one key at a time.  test_fuzz_scenes checks that
 # this lists exactly the loader's keys, so a new key fails loudly until it is added here.
 KINDS = {
     "camera": {"position": "vec", "yaw": "num", "pitch": "num", "fov": "fov"},
-    "render": {"width": "pixels", "height": "pixels", "max_bounces": "bounces", "ambient": "soc",
-               "indirect": "bool"},
-    "sky": {"zenith": "colour", "horizon": "colour", "follow_lights": "bool", "glow": "nonneg",
-            "glow_size": "glow_size", "dusk": "colour", "dusk_elevation": "dusk_elevation", "night": "unit"},
-    "sphere": {"position": "vec", "radius": "pos", "color": "colour", "reflectivity": "unit",
-               "transparency": "unit", "absorption": "soc", "ior": "pos"},
-    "plane": {"position": "vec", "normal": "normal", "color": "colour", "reflectivity": "unit",
-              "checker_color": "colour", "checker_size": "pos"},
-    "light": {"position": "vec", "color": "colour", "orbit_speed": "num", "orbit_center": "vec",
-              "radius": "nonneg"},
-}  # fmt: skip
+    "render": {"width": "pixels", "height": "pixels", "max_bounces": "bounces", "ambient": "soc", "indirect": "bool"},
+    "sky": {
+        "zenith": "colour",
+        "horizon": "colour",
+        "follow_lights": "bool",
+        "glow": "nonneg",
+        "glow_size": "glow_size",
+        "dusk": "colour",
+        "dusk_elevation": "dusk_elevation",
+        "night": "unit",
+    },
+    "sphere": {
+        "position": "vec",
+        "radius": "pos",
+        "color": "colour",
+        "reflectivity": "unit",
+        "transparency": "unit",
+        "absorption": "soc",
+        "ior": "pos",
+    },
+    "plane": {
+        "position": "vec",
+        "normal": "normal",
+        "color": "colour",
+        "reflectivity": "unit",
+        "checker_color": "colour",
+        "checker_size": "pos",
+    },
+    "light": {"position": "vec", "color": "colour", "orbit_speed": "num", "orbit_center": "vec", "radius": "nonneg"},
+}
 REQUIRED = {"sphere": ("position", "radius"), "plane": ("position",), "light": ("position",)}
 ARRAYS = ("sphere", "plane", "light")
 

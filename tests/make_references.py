@@ -204,8 +204,10 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         ctx.close()
     s = rows[0].case.load().render
-    print(f"{s.width}x{s.height} pixels; GPU ({renderer_name}) = median of {args.frames} frames (draw + glFinish), "
-          f"reference = one render_reference call.\n")  # fmt: skip
+    print(
+        f"{s.width}x{s.height} pixels; GPU ({renderer_name}) = median of {args.frames} frames (draw + glFinish), "
+        f"reference = one render_reference call.\n"
+    )
     print(table(rows))
     return 0
 

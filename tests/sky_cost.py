@@ -66,8 +66,10 @@ def main(argv: list[str] | None = None) -> int:
             r.delete()
         ctx.close()
     off, on = (times[n] for n in names)
-    print(f"default scene {args.width}x{args.height}, t = {args.time:g} s, {args.rounds} interleaved rounds "
-          f"(draw + glFinish, ms):")  # fmt: skip
+    print(
+        f"default scene {args.width}x{args.height}, t = {args.time:g} s, {args.rounds} interleaved rounds "
+        f"(draw + glFinish, ms):"
+    )
     for k, what in enumerate(("wall", "CPU")):
         medians = "  ".join(f"{n}: {statistics.median(t[k] for t in times[n]):7.1f}" for n in names)
         ratio = statistics.median(b[k] / a[k] for a, b in zip(off, on, strict=True))

@@ -54,12 +54,26 @@ from tests.xvfb import start_xvfb, xdotool  # noqa: E402
 # renderer that really degrades (more work per frame) moves the fast end as well.
 FAST_QUANTILE = 0.02
 KINDS = ("texture", "framebuffer", "buffer", "vertex_array", "program", "shader")
-_GEN = {"glGenTextures": "texture", "glGenFramebuffers": "framebuffer", "glGenBuffers": "buffer",
-        "glGenVertexArrays": "vertex_array"}  # fmt: skip
-_DELETE = {"glDeleteTextures": "texture", "glDeleteFramebuffers": "framebuffer", "glDeleteBuffers": "buffer",
-           "glDeleteVertexArrays": "vertex_array"}  # fmt: skip
-_IS = {"texture": "glIsTexture", "framebuffer": "glIsFramebuffer", "buffer": "glIsBuffer",
-       "vertex_array": "glIsVertexArray", "program": "glIsProgram", "shader": "glIsShader"}  # fmt: skip
+_GEN = {
+    "glGenTextures": "texture",
+    "glGenFramebuffers": "framebuffer",
+    "glGenBuffers": "buffer",
+    "glGenVertexArrays": "vertex_array",
+}
+_DELETE = {
+    "glDeleteTextures": "texture",
+    "glDeleteFramebuffers": "framebuffer",
+    "glDeleteBuffers": "buffer",
+    "glDeleteVertexArrays": "vertex_array",
+}
+_IS = {
+    "texture": "glIsTexture",
+    "framebuffer": "glIsFramebuffer",
+    "buffer": "glIsBuffer",
+    "vertex_array": "glIsVertexArray",
+    "program": "glIsProgram",
+    "shader": "glIsShader",
+}
 
 
 def _quantile(values, q: float) -> float:
@@ -145,8 +159,10 @@ class GLCounter:
                 return _orig(n, ids)
 
             wrap(name, delete)
-        for create, delete_name, kind in (("glCreateProgram", "glDeleteProgram", "program"),
-                                          ("glCreateShader", "glDeleteShader", "shader")):  # fmt: skip
+        for create, delete_name, kind in (
+            ("glCreateProgram", "glDeleteProgram", "program"),
+            ("glCreateShader", "glDeleteShader", "shader"),
+        ):
             orig_c, orig_d = getattr(GL, create), getattr(GL, delete_name)
 
             def make(*args, _orig=orig_c, _kind=kind):
@@ -218,8 +234,13 @@ class HeadlessReport:
     def gl_growth(self) -> dict[str, int]:
         a, b = self.samples[0], self.samples[-1]
         grown = {k: b.live[k] - a.live[k] for k in KINDS if b.live[k] != a.live[k]}
-        grown.update({f"driver {k}": b.driver_live[k] - a.driver_live[k] for k in KINDS
-                      if b.driver_live.get(k) != a.driver_live.get(k)})  # fmt: skip
+        grown.update(
+            {
+                f"driver {k}": b.driver_live[k] - a.driver_live[k]
+                for k in KINDS
+                if b.driver_live.get(k) != a.driver_live.get(k)
+            }
+        )
         return grown
 
     def summary(self) -> str:
@@ -229,21 +250,23 @@ class HeadlessReport:
         driver = ", ".join(f"{k} {a.driver_live[k]}->{b.driver_live[k]}" for k in KINDS)
         wall, fast = self.tenths(), self.tenths(FAST_QUANTILE)
         busy = [o for _, o in self.blocks] or [0.0]
-        return "\n".join([
-            f"headless soak: {self.frames} frames at {self.width}x{self.height} in {self.seconds:.1f} s",
-            f"  RSS MiB: {start:.1f} after warm-up, {end:.1f} at the end, {peak:.1f} max "
-            f"(growth {end - start:+.2f})",
-            f"  RSS MiB by sample: {' '.join(f'{x.rss_kib / 1024:.1f}' for x in self.samples)}",
-            f"  live GL objects (calls): {live}",
-            f"  live GL objects (driver glIs*): {driver}",
-            f"  frame time ms, median of each tenth: {' '.join(f'{x:.2f}' for x in wall)} "
-            f"(mean {statistics.fmean(self.frame_ms):.3f})",
-            f"  frame time ms, {FAST_QUANTILE:.0%} quantile of each tenth: {' '.join(f'{x:.2f}' for x in fast)} "
-            f"(last/first {fast[-1] / fast[0]:.3f})",
-            f"  other processes' CPU use (cores) while it ran: mean {statistics.fmean(busy):.2f}, "
-            f"max {max(busy):.2f}",
-            f"  non-finite frames: {self.nonfinite_frames} of {len(self.samples)} checked",
-        ])  # fmt: skip
+        return "\n".join(
+            [
+                f"headless soak: {self.frames} frames at {self.width}x{self.height} in {self.seconds:.1f} s",
+                f"  RSS MiB: {start:.1f} after warm-up, {end:.1f} at the end, {peak:.1f} max "
+                f"(growth {end - start:+.2f})",
+                f"  RSS MiB by sample: {' '.join(f'{x.rss_kib / 1024:.1f}' for x in self.samples)}",
+                f"  live GL objects (calls): {live}",
+                f"  live GL objects (driver glIs*): {driver}",
+                f"  frame time ms, median of each tenth: {' '.join(f'{x:.2f}' for x in wall)} "
+                f"(mean {statistics.fmean(self.frame_ms):.3f})",
+                f"  frame time ms, {FAST_QUANTILE:.0%} quantile of each tenth: {' '.join(f'{x:.2f}' for x in fast)} "
+                f"(last/first {fast[-1] / fast[0]:.3f})",
+                f"  other processes' CPU use (cores) while it ran: mean {statistics.fmean(busy):.2f}, "
+                f"max {max(busy):.2f}",
+                f"  non-finite frames: {self.nonfinite_frames} of {len(self.samples)} checked",
+            ]
+        )
 
 
 def _tenths(values: list[float], q: float) -> list[float]:
@@ -251,9 +274,16 @@ def _tenths(values: list[float], q: float) -> list[float]:
     return [_quantile(values[i * n : (i + 1) * n], q) for i in range(min(10, len(values)))]
 
 
-def soak_headless(frames: int, width: int = 64, height: int = 48, scene_path: str | Path | None = None,
-                  samples: int = 20, resize_every: int = 1000, warmup: int = 100,
-                  period: int = 100) -> HeadlessReport:  # fmt: skip
+def soak_headless(
+    frames: int,
+    width: int = 64,
+    height: int = 48,
+    scene_path: str | Path | None = None,
+    samples: int = 20,
+    resize_every: int = 1000,
+    warmup: int = 100,
+    period: int = 100,
+) -> HeadlessReport:
     """Draw `frames` frames with one GpuRenderer; needs a current GL context (see main()).
 
     The camera sways and the lights orbit with a period of `period` frames, so that every tenth
@@ -294,8 +324,9 @@ def soak_headless(frames: int, width: int = 64, height: int = 48, scene_path: st
         def sample(frame: int, t0: float) -> None:
             image = target.read()
             report.nonfinite_frames += int(not np.isfinite(image).all())
-            report.samples.append(Sample(frame, time.perf_counter() - t0, rss_kib(), counter.live(),
-                                         counter.driver_live()))  # fmt: skip
+            report.samples.append(
+                Sample(frame, time.perf_counter() - t0, rss_kib(), counter.live(), counter.driver_live())
+            )
 
         def frame(i: int) -> None:
             nonlocal target
@@ -384,8 +415,14 @@ def _window_child(stats_path: str, cli_args: list[str]) -> int:
     ours = ("self", *os.environ.get("SOAK_OTHER_PIDS", "").split())  # Xvfb and the parent: part of the run
 
     def write(final: bool = False) -> None:
-        line = {"t": time.monotonic() - t0, "frames": frames[0], "live": counter.live(), "final": final,
-                "busy": machine_busy_s(), "ours": sum(process_cpu_s(p) for p in ours)}  # fmt: skip
+        line = {
+            "t": time.monotonic() - t0,
+            "frames": frames[0],
+            "live": counter.live(),
+            "final": final,
+            "busy": machine_busy_s(),
+            "ours": sum(process_cpu_s(p) for p in ours),
+        }
         with open(stats_path, "a") as f:
             f.write(json.dumps(line) + "\n")
 
@@ -411,8 +448,19 @@ def soak_window(seconds: float, width: int = 320, height: int = 200, extra: list
     stats = Path(f"/tmp/raytracer-soak-{os.getpid()}.jsonl")
     stats.unlink(missing_ok=True)
     env = {**os.environ, "DISPLAY": display, "SOAK_OTHER_PIDS": f"{server.pid} {os.getpid()}"}
-    cmd = [sys.executable, "-m", "tests.soak", "--window-child", str(stats), "--",
-           "--width", str(width), "--height", str(height), *(extra or [])]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "tests.soak",
+        "--window-child",
+        str(stats),
+        "--",
+        "--width",
+        str(width),
+        "--height",
+        str(height),
+        *(extra or []),
+    ]
     child = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     samples: list[dict] = []
     try:
@@ -442,12 +490,20 @@ def soak_window(seconds: float, width: int = 320, height: int = 200, extra: list
     stderr = child.stderr.read()
     lines = [json.loads(line) for line in stats.read_text().splitlines()] if stats.exists() else []
     stats.unlink(missing_ok=True)
-    return {"seconds": seconds, "width": width, "height": height, "rc": rc, "stderr": stderr,
-            "samples": samples, "gl": lines}  # fmt: skip
+    return {
+        "seconds": seconds,
+        "width": width,
+        "height": height,
+        "rc": rc,
+        "stderr": stderr,
+        "samples": samples,
+        "gl": lines,
+    }
 
 
-def window_summary(result: dict, max_rss_growth_mib: float, max_slowdown: float,
-                   warmup_s: float = 5.0) -> tuple[str, list[str]]:  # fmt: skip
+def window_summary(
+    result: dict, max_rss_growth_mib: float, max_slowdown: float, warmup_s: float = 5.0
+) -> tuple[str, list[str]]:
     """RSS from the parent's samples, frames and GL objects from the child's, both after `warmup_s`."""
     samples = [s for s in result["samples"] if s["rss_kib"]]
     warm = [s for s in samples if s["t"] >= warmup_s] or samples[-1:]  # the first seconds compile shaders
@@ -455,27 +511,34 @@ def window_summary(result: dict, max_rss_growth_mib: float, max_slowdown: float,
     running = [g for g in result["gl"] if not g["final"]]
     steady = [g for g in running if g["t"] >= warmup_s] or running[-1:]
     final = next((g for g in result["gl"] if g["final"]), {"live": {}, "frames": 0})
-    blocks = [(1000.0 * (b["t"] - a["t"]) / (b["frames"] - a["frames"]),
-               max(0.0, (b["busy"] - a["busy"]) - (b["ours"] - a["ours"])) / (b["t"] - a["t"]))
-              for a, b in zip(steady, steady[1:], strict=False) if b["frames"] > a["frames"]]  # fmt: skip
+    blocks = [
+        (
+            1000.0 * (b["t"] - a["t"]) / (b["frames"] - a["frames"]),
+            max(0.0, (b["busy"] - a["busy"]) - (b["ours"] - a["ours"])) / (b["t"] - a["t"]),
+        )
+        for a, b in zip(steady, steady[1:], strict=False)
+        if b["frames"] > a["frames"]
+    ]
     ms = [m for m, _ in blocks]
     tenths, fast = _tenths(ms, 0.5), _tenths(ms, 0.0)  # a second's mean already smooths single frames
     ratio = fast[-1] / fast[0] if ms else float("nan")
     busy = [o for _, o in blocks] or [0.0]
     gl_first, gl_last = (steady[0]["live"], steady[-1]["live"]) if steady else ({}, {})
-    text = "\n".join([
-        f"window soak: {result['seconds']:.0f} s at {result['width']}x{result['height']} under Xvfb, "
-        f"{final['frames']} frames, exit {result['rc']}",
-        f"  child RSS MiB (after {warmup_s:.0f} s): start {rss[0]:.1f}, end {rss[-1]:.1f}, max {max(rss):.1f} "
-        f"(growth {rss[-1] - rss[0]:+.2f})",
-        f"  RSS MiB every 10 s: {' '.join(f'{x:.1f}' for x in rss[::10])}",
-        f"  live GL objects at {warmup_s:.0f} s: {gl_first}",
-        f"  live GL objects at the end: {gl_last}; after close: {final['live']}",
-        f"  frame time ms (per second), median of each tenth: {' '.join(f'{x:.2f}' for x in tenths)}",
-        f"  frame time ms (per second), fastest second of each tenth: {' '.join(f'{x:.2f}' for x in fast)} "
-        f"(last/first {ratio:.3f})",
-        f"  other processes' CPU use (cores) while it ran: mean {statistics.fmean(busy):.2f}, max {max(busy):.2f}",
-    ])  # fmt: skip
+    text = "\n".join(
+        [
+            f"window soak: {result['seconds']:.0f} s at {result['width']}x{result['height']} under Xvfb, "
+            f"{final['frames']} frames, exit {result['rc']}",
+            f"  child RSS MiB (after {warmup_s:.0f} s): start {rss[0]:.1f}, end {rss[-1]:.1f}, max {max(rss):.1f} "
+            f"(growth {rss[-1] - rss[0]:+.2f})",
+            f"  RSS MiB every 10 s: {' '.join(f'{x:.1f}' for x in rss[::10])}",
+            f"  live GL objects at {warmup_s:.0f} s: {gl_first}",
+            f"  live GL objects at the end: {gl_last}; after close: {final['live']}",
+            f"  frame time ms (per second), median of each tenth: {' '.join(f'{x:.2f}' for x in tenths)}",
+            f"  frame time ms (per second), fastest second of each tenth: {' '.join(f'{x:.2f}' for x in fast)} "
+            f"(last/first {ratio:.3f})",
+            f"  other processes' CPU use (cores) while it ran: mean {statistics.fmean(busy):.2f}, max {max(busy):.2f}",
+        ]
+    )
     final = final["live"]
     failures = []
     if result["rc"] != 0:
@@ -516,8 +579,14 @@ def main(argv: list[str] | None = None) -> int:
         from raytracer.gl_context import HeadlessContext
 
         with HeadlessContext():
-            report = soak_headless(args.frames, args.width or 64, args.height or 48, args.scene,
-                                   samples=args.samples, resize_every=args.resize_every)  # fmt: skip
+            report = soak_headless(
+                args.frames,
+                args.width or 64,
+                args.height or 48,
+                args.scene,
+                samples=args.samples,
+                resize_every=args.resize_every,
+            )
         print(report.summary(), flush=True)
         failures += headless_failures(report, args.max_rss_growth_mib, args.max_slowdown)
     if args.window_seconds:

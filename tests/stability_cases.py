@@ -23,8 +23,13 @@ PLANE = {"position": [0, 0, 0], "color": [0.8, 0.8, 0.8]}
 
 
 def make(camera, spheres=(), planes=(), lights=(LIGHT,), bounces=5, ambient=0.1, width=W, height=H, sky=None):
-    data = {"camera": camera, "render": {"width": width, "height": height, "max_bounces": bounces, "ambient": ambient},
-            "sphere": list(spheres), "plane": list(planes), "light": list(lights)}  # fmt: skip
+    data = {
+        "camera": camera,
+        "render": {"width": width, "height": height, "max_bounces": bounces, "ambient": ambient},
+        "sphere": list(spheres),
+        "plane": list(planes),
+        "light": list(lights),
+    }
     if sky:
         data["sky"] = sky
     return parse_scene(data, "stability")
@@ -42,15 +47,19 @@ def shifted(scene: Scene, offset) -> Scene:
         camera=replace(scene.camera, position=move(scene.camera.position)),
         spheres=tuple(replace(s, position=move(s.position)) for s in scene.spheres),
         planes=tuple(replace(p, position=move(p.position)) for p in scene.planes),
-        lights=tuple(replace(light, position=move(light.position), orbit_center=move(light.orbit_center))
-                     for light in scene.lights),  # fmt: skip
+        lights=tuple(
+            replace(light, position=move(light.position), orbit_center=move(light.orbit_center))
+            for light in scene.lights
+        ),
     )
 
 
 def _glass_row():
     iors = (0.25, 0.5, 1.0, 1.33, 2.0, 4.0)
-    return [{"position": [2.2 * (k - 2.5), 1.0, 0.0], "radius": 1.0, "transparency": 1.0, "ior": ior,
-             "absorption": 0.1} for k, ior in enumerate(iors)]  # fmt: skip
+    return [
+        {"position": [2.2 * (k - 2.5), 1.0, 0.0], "radius": 1.0, "transparency": 1.0, "ior": ior, "absorption": 0.1}
+        for k, ior in enumerate(iors)
+    ]
 
 
 def _overlapping(count=40, seed=7):
@@ -58,19 +67,30 @@ def _overlapping(count=40, seed=7):
     out = []
     for k in range(count):
         c = rng.uniform([-2, 0.2, -2], [2, 2.2, 1])
-        out.append({"position": list(map(float, c)), "radius": float(rng.uniform(0.2, 0.9)),
-                    "color": list(map(float, rng.uniform(0.1, 0.9, 3))),
-                    "transparency": [0.0, 1.0, 0.5][k % 3], "reflectivity": [0.0, 0.0, 0.3][k % 3],
-                    "absorption": 0.3, "ior": 1.2 + 0.1 * (k % 4)})  # fmt: skip
+        out.append(
+            {
+                "position": list(map(float, c)),
+                "radius": float(rng.uniform(0.2, 0.9)),
+                "color": list(map(float, rng.uniform(0.1, 0.9, 3))),
+                "transparency": [0.0, 1.0, 0.5][k % 3],
+                "reflectivity": [0.0, 0.0, 0.3][k % 3],
+                "absorption": 0.3,
+                "ior": 1.2 + 0.1 * (k % 4),
+            }
+        )
     return out
 
 
 DEFAULT_CAM = {"position": [0.0, 1.6, 6.0], "pitch": -8.0}
-BASE = make(DEFAULT_CAM, spheres=[
-    {"position": [0, 1, 0], "radius": 1, "color": [0.85, 0.2, 0.15]},
-    {"position": [2.4, 1, -0.6], "radius": 1, "reflectivity": 0.95},
-    {"position": [-2.3, 1, 0.4], "radius": 1, "transparency": 1, "absorption": [0.6, 0.08, 0.5]},
-], planes=[PLANE])  # fmt: skip
+BASE = make(
+    DEFAULT_CAM,
+    spheres=[
+        {"position": [0, 1, 0], "radius": 1, "color": [0.85, 0.2, 0.15]},
+        {"position": [2.4, 1, -0.6], "radius": 1, "reflectivity": 0.95},
+        {"position": [-2.3, 1, 0.4], "radius": 1, "transparency": 1, "absorption": [0.6, 0.08, 0.5]},
+    ],
+    planes=[PLANE],
+)
 
 GRAZE = 1e-5  # light elevation above the plane, radians
 
@@ -84,63 +104,144 @@ class Case:
 
 
 CASES: tuple[Case, ...] = (
-    Case("small far sphere", make({"position": [0, 0, 0], "fov": 0.02},
-         spheres=[{"position": [0, 0, -1e4], "radius": 1.0, "color": [0.9, 0.6, 0.2]}],
-         lights=[{"position": [0, 1e4, 0]}]),
-         "b^2 and c agree to ~8 digits: the textbook discriminant b^2 - c cancels"),
-    Case("huge ground sphere r=1e5", make({"position": [0, 1, 5], "pitch": -12},
-         spheres=[{"position": [0, -1e5, 0], "radius": 1e5, "color": [0.6, 0.7, 0.5]},
-                  {"position": [0, 0.5, 0], "radius": 0.5, "reflectivity": 0.8}]),
-         "c = |f|^2 - r^2 is a small difference of two numbers near 1e10"),
-    Case("radius 1e6 sphere", make({"position": [0, 2, 5], "pitch": -15},
-         spheres=[{"position": [0, -1e6, 0], "radius": 1e6, "color": [0.7, 0.6, 0.5]}]),
-         "as above, a million-unit sphere"),
-    Case("radius 1e-6 sphere", make({"position": [0, 0, 1e-5], "fov": 20.0},
-         spheres=[{"position": [0, 0, 0], "radius": 1e-6, "color": [0.2, 0.7, 0.9]}]),
-         "a micro-sphere close to the camera"),
-    Case("light grazing a plane (1e-5 rad)", make({"position": [0, 2, 4], "pitch": -35},
-         planes=[{"position": [0, 0, 0], "color": [0.9, 0.9, 0.9]}],
-         lights=[{"position": [1e3, 1e3 * math.tan(GRAZE), 0], "color": [1e4, 1e4, 1e4]}], ambient=0.0),
-         "the shadow ray leaves at 1e-5 rad: any re-hit of the plane is acne", naive=""),
-    Case("nested spheres", make({"position": [0, 1.2, 5], "pitch": -5}, spheres=[
-         {"position": [0, 1.2, 0], "radius": 1.5, "transparency": 1.0, "ior": 1.5, "absorption": 0.2},
-         {"position": [0, 1.2, 0], "radius": 0.8, "transparency": 1.0, "ior": 1.33},
-         {"position": [0.3, 1.2, 0], "radius": 0.3, "color": [0.9, 0.2, 0.2]},
-         {"position": [-0.9, 1.5, 0.6], "radius": 0.25, "transparency": 1.0, "ior": 0.67}],
-         planes=[PLANE], bounces=8),
-         "rays spawned inside nested glass must not re-hit their own surface", naive=""),
-    Case("far from origin (1e5)", shifted(BASE, (1e5, 0.0, 1e5)),
-         "float32 coordinates near 1e5 are 0.008 apart", naive="rebase"),
-    Case("ior 0.25 .. 4, grazing and TIR", make({"position": [0, 1.5, 9], "pitch": -5, "fov": 70},
-         spheres=_glass_row(), planes=[PLANE], bounces=8),
-         "Fresnel at and past the critical angle, eta < 1 and > 1", naive=""),
-    Case("camera inside glass", make({"position": [0, 1, 0], "pitch": -20, "fov": 90},
-         spheres=[{"position": [0, 1, 0], "radius": 2.0, "transparency": 1.0, "ior": 1.5, "absorption": 0.3}],
-         planes=[PLANE]),
-         "primary rays start inside a sphere: only the far root is valid", naive=""),
-    Case("camera on a plane", make({"position": [0, 0, 4], "pitch": 10},
-         spheres=[{"position": [0, 1, 0], "radius": 1}], planes=[PLANE]),
-         "the plane through the eye is seen edge-on (t = 0): sky below, no NaN", naive=""),
-    Case("fov 0.01 deg", make({"position": [0, 1, 6], "fov": 0.01},
-         spheres=[{"position": [0, 1, 0], "radius": 1}], planes=[PLANE]),
-         "tiny pixel footprints: primary directions differ by 1e-6 rad", naive=""),
-    Case("fov 179 deg", make({"position": [0, 1, 3], "fov": 179.0},
-         spheres=[{"position": [0, 1, 0], "radius": 1}], planes=[PLANE]),
-         "extreme perspective: |x r + y u| >> |f|", naive=""),
-    Case("pitch +89 (asked 120)", make({"position": [0, 5, 0.5], "pitch": 120},
-         spheres=[{"position": [0, 8, 0], "radius": 1}], planes=[PLANE]),
-         "near the pole the basis must stay orthonormal", naive=""),
-    Case("pitch -89", make({"position": [0.3, 4, 0], "pitch": -89, "yaw": 270},
-         spheres=[{"position": [0, 1, 0], "radius": 1}], planes=[PLANE]),
-         "looking straight down, yaw wrapped", naive=""),
-    Case("40 overlapping spheres", make({"position": [0, 1.2, 6], "pitch": -6}, spheres=_overlapping(),
-         planes=[PLANE], bounces=6),
-         "coincident and intersecting surfaces", naive=""),
-    Case("absorption sigma*d up to 1e4", make({"position": [0, 1, 4]}, spheres=[
-         {"position": [-1.1, 1, 0], "radius": 1, "transparency": 1, "absorption": 5e3},
-         {"position": [1.1, 1, 0], "radius": 1, "transparency": 1, "absorption": [1e-6, 1.0, 40.0]}],
-         planes=[PLANE]),
-         "exp underflow must give exactly 0, never NaN", naive=""),
+    Case(
+        "small far sphere",
+        make(
+            {"position": [0, 0, 0], "fov": 0.02},
+            spheres=[{"position": [0, 0, -1e4], "radius": 1.0, "color": [0.9, 0.6, 0.2]}],
+            lights=[{"position": [0, 1e4, 0]}],
+        ),
+        "b^2 and c agree to ~8 digits: the textbook discriminant b^2 - c cancels",
+    ),
+    Case(
+        "huge ground sphere r=1e5",
+        make(
+            {"position": [0, 1, 5], "pitch": -12},
+            spheres=[
+                {"position": [0, -1e5, 0], "radius": 1e5, "color": [0.6, 0.7, 0.5]},
+                {"position": [0, 0.5, 0], "radius": 0.5, "reflectivity": 0.8},
+            ],
+        ),
+        "c = |f|^2 - r^2 is a small difference of two numbers near 1e10",
+    ),
+    Case(
+        "radius 1e6 sphere",
+        make(
+            {"position": [0, 2, 5], "pitch": -15},
+            spheres=[{"position": [0, -1e6, 0], "radius": 1e6, "color": [0.7, 0.6, 0.5]}],
+        ),
+        "as above, a million-unit sphere",
+    ),
+    Case(
+        "radius 1e-6 sphere",
+        make(
+            {"position": [0, 0, 1e-5], "fov": 20.0},
+            spheres=[{"position": [0, 0, 0], "radius": 1e-6, "color": [0.2, 0.7, 0.9]}],
+        ),
+        "a micro-sphere close to the camera",
+    ),
+    Case(
+        "light grazing a plane (1e-5 rad)",
+        make(
+            {"position": [0, 2, 4], "pitch": -35},
+            planes=[{"position": [0, 0, 0], "color": [0.9, 0.9, 0.9]}],
+            lights=[{"position": [1e3, 1e3 * math.tan(GRAZE), 0], "color": [1e4, 1e4, 1e4]}],
+            ambient=0.0,
+        ),
+        "the shadow ray leaves at 1e-5 rad: any re-hit of the plane is acne",
+        naive="",
+    ),
+    Case(
+        "nested spheres",
+        make(
+            {"position": [0, 1.2, 5], "pitch": -5},
+            spheres=[
+                {"position": [0, 1.2, 0], "radius": 1.5, "transparency": 1.0, "ior": 1.5, "absorption": 0.2},
+                {"position": [0, 1.2, 0], "radius": 0.8, "transparency": 1.0, "ior": 1.33},
+                {"position": [0.3, 1.2, 0], "radius": 0.3, "color": [0.9, 0.2, 0.2]},
+                {"position": [-0.9, 1.5, 0.6], "radius": 0.25, "transparency": 1.0, "ior": 0.67},
+            ],
+            planes=[PLANE],
+            bounces=8,
+        ),
+        "rays spawned inside nested glass must not re-hit their own surface",
+        naive="",
+    ),
+    Case(
+        "far from origin (1e5)",
+        shifted(BASE, (1e5, 0.0, 1e5)),
+        "float32 coordinates near 1e5 are 0.008 apart",
+        naive="rebase",
+    ),
+    Case(
+        "ior 0.25 .. 4, grazing and TIR",
+        make({"position": [0, 1.5, 9], "pitch": -5, "fov": 70}, spheres=_glass_row(), planes=[PLANE], bounces=8),
+        "Fresnel at and past the critical angle, eta < 1 and > 1",
+        naive="",
+    ),
+    Case(
+        "camera inside glass",
+        make(
+            {"position": [0, 1, 0], "pitch": -20, "fov": 90},
+            spheres=[{"position": [0, 1, 0], "radius": 2.0, "transparency": 1.0, "ior": 1.5, "absorption": 0.3}],
+            planes=[PLANE],
+        ),
+        "primary rays start inside a sphere: only the far root is valid",
+        naive="",
+    ),
+    Case(
+        "camera on a plane",
+        make({"position": [0, 0, 4], "pitch": 10}, spheres=[{"position": [0, 1, 0], "radius": 1}], planes=[PLANE]),
+        "the plane through the eye is seen edge-on (t = 0): sky below, no NaN",
+        naive="",
+    ),
+    Case(
+        "fov 0.01 deg",
+        make({"position": [0, 1, 6], "fov": 0.01}, spheres=[{"position": [0, 1, 0], "radius": 1}], planes=[PLANE]),
+        "tiny pixel footprints: primary directions differ by 1e-6 rad",
+        naive="",
+    ),
+    Case(
+        "fov 179 deg",
+        make({"position": [0, 1, 3], "fov": 179.0}, spheres=[{"position": [0, 1, 0], "radius": 1}], planes=[PLANE]),
+        "extreme perspective: |x r + y u| >> |f|",
+        naive="",
+    ),
+    Case(
+        "pitch +89 (asked 120)",
+        make({"position": [0, 5, 0.5], "pitch": 120}, spheres=[{"position": [0, 8, 0], "radius": 1}], planes=[PLANE]),
+        "near the pole the basis must stay orthonormal",
+        naive="",
+    ),
+    Case(
+        "pitch -89",
+        make(
+            {"position": [0.3, 4, 0], "pitch": -89, "yaw": 270},
+            spheres=[{"position": [0, 1, 0], "radius": 1}],
+            planes=[PLANE],
+        ),
+        "looking straight down, yaw wrapped",
+        naive="",
+    ),
+    Case(
+        "40 overlapping spheres",
+        make({"position": [0, 1.2, 6], "pitch": -6}, spheres=_overlapping(), planes=[PLANE], bounces=6),
+        "coincident and intersecting surfaces",
+        naive="",
+    ),
+    Case(
+        "absorption sigma*d up to 1e4",
+        make(
+            {"position": [0, 1, 4]},
+            spheres=[
+                {"position": [-1.1, 1, 0], "radius": 1, "transparency": 1, "absorption": 5e3},
+                {"position": [1.1, 1, 0], "radius": 1, "transparency": 1, "absorption": [1e-6, 1.0, 40.0]},
+            ],
+            planes=[PLANE],
+        ),
+        "exp underflow must give exactly 0, never NaN",
+        naive="",
+    ),
 )
 
 
@@ -189,8 +290,10 @@ def measure(case: Case, naive: bool = False) -> dict:
 
 
 def table() -> str:
-    rows = ["| case | why it is stiff | naive: id mismatch / p99 / mean | ours: id mismatch / p99 / mean |",
-            "|---|---|---|---|"]  # fmt: skip
+    rows = [
+        "| case | why it is stiff | naive: id mismatch / p99 / mean | ours: id mismatch / p99 / mean |",
+        "|---|---|---|---|",
+    ]
     for case in CASES:
         ours = measure(case)
         fmt = "{id_mismatch:.2%} / {p99:.1e} / {mean:.1e}"

@@ -28,21 +28,35 @@ def cli_npy(tmp_path: Path, *flags: str) -> np.ndarray:
 
 
 def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
-    return a.dtype == b.dtype == np.float32 and a.shape == b.shape and np.array_equal(a.view(np.uint32), b.view(np.uint32))
+    return (
+        a.dtype == b.dtype == np.float32 and a.shape == b.shape and np.array_equal(a.view(np.uint32), b.view(np.uint32))
+    )
 
 
 # (API keyword arguments, the CLI flags that mean the same)
 CASES = [
     (DEFAULT, {"width": 48, "height": 32}, ["--width", "48", "--height", "32"]),
-    (DEFAULT, {"width": 40, "height": 30, "max_bounces": 1, "view": "normals"},
-     ["--width", "40", "--height", "30", "--max-bounces", "1", "--view", "normals"]),
-    (GLASS, {"width": 32, "height": 24, "spp": 4, "seed": 7, "time": 1.25},
-     ["--width", "32", "--height", "24", "--spp", "4", "--seed", "7", "--time", "1.25"]),
-    (DEFAULT, {"width": 36, "height": 20, "camera": raytracer.Camera(position=(-1.0, 2.0, 4.0), yaw=-80.0, pitch=-12.5)},
-     ["--width", "36", "--height", "20", "--camera-position=-1,2,4", "--yaw", "-80", "--pitch", "-12.5"]),
-    (GLASS, {"width": 12, "height": 9, "renderer": "reference", "spp": 2, "seed": 3},
-     ["--width", "12", "--height", "9", "--renderer", "reference", "--spp", "2", "--seed", "3"]),
-]  # fmt: skip
+    (
+        DEFAULT,
+        {"width": 40, "height": 30, "max_bounces": 1, "view": "normals"},
+        ["--width", "40", "--height", "30", "--max-bounces", "1", "--view", "normals"],
+    ),
+    (
+        GLASS,
+        {"width": 32, "height": 24, "spp": 4, "seed": 7, "time": 1.25},
+        ["--width", "32", "--height", "24", "--spp", "4", "--seed", "7", "--time", "1.25"],
+    ),
+    (
+        DEFAULT,
+        {"width": 36, "height": 20, "camera": raytracer.Camera(position=(-1.0, 2.0, 4.0), yaw=-80.0, pitch=-12.5)},
+        ["--width", "36", "--height", "20", "--camera-position=-1,2,4", "--yaw", "-80", "--pitch", "-12.5"],
+    ),
+    (
+        GLASS,
+        {"width": 12, "height": 9, "renderer": "reference", "spp": 2, "seed": 3},
+        ["--width", "12", "--height", "9", "--renderer", "reference", "--spp", "2", "--seed", "3"],
+    ),
+]
 
 
 @pytest.mark.gl
@@ -60,8 +74,14 @@ def test_render_equals_the_cli_npy_bit_for_bit(tmp_path, capfd, path, kwargs, fl
 @pytest.mark.gl
 def test_a_renderer_keeps_one_context_and_matches_render(tmp_path):
     scene = raytracer.load_scene(DEFAULT)
-    cams = [raytracer.Camera(position=(4 * math.sin(a), 1.6, 4 * math.cos(a)), yaw=math.degrees(math.atan2(
-        -math.cos(a), -math.sin(a))), pitch=-8.0) for a in (0.0, 2.0)]  # fmt: skip
+    cams = [
+        raytracer.Camera(
+            position=(4 * math.sin(a), 1.6, 4 * math.cos(a)),
+            yaw=math.degrees(math.atan2(-math.cos(a), -math.sin(a))),
+            pitch=-8.0,
+        )
+        for a in (0.0, 2.0)
+    ]
     with raytracer.Renderer(scene, width=40, height=24) as r, raytracer.Renderer(scene, width=20, height=12) as small:
         info = r.info
         frames = [r.render(camera=c) for c in cams]
@@ -116,7 +136,7 @@ BAD_CALLS = [
     (lambda: raytracer.to_srgb8(np.zeros((2, 2, 3), np.uint8)), UserError, "must hold linear radiance as floats"),
     (lambda: raytracer.Renderer(_scene(), gl_backend="vulkan"), UserError, "--gl-backend 'vulkan': must be one of"),
     (lambda: raytracer.Renderer(_scene(), gl_backend="osmesa", gpu=0), UserError, "needs --gl-backend egl-device"),
-]  # fmt: skip
+]
 
 
 @pytest.mark.parametrize("call,kind,text", BAD_CALLS, ids=[t.split(":")[0][:30] for _, _, t in BAD_CALLS])
@@ -149,8 +169,7 @@ def test_save_image_writes_the_clis_formats_atomically(tmp_path):
     assert same_bits(read_pfm(tmp_path / "a.pfm"), img)
     # to_srgb8 against the sRGB curve written out (IEC 61966-2-1), 0 and >1 clamped
     x = np.array([[[0.0, 0.0031308, 0.5], [1.0, 7.0, -1.0]]], np.float32)
-    expected = [[[0, round(255 * 12.92 * 0.0031308), round(255 * (1.055 * 0.5 ** (1 / 2.4) - 0.055))],
-                 [255, 255, 0]]]  # fmt: skip
+    expected = [[[0, round(255 * 12.92 * 0.0031308), round(255 * (1.055 * 0.5 ** (1 / 2.4) - 0.055))], [255, 255, 0]]]
     assert raytracer.to_srgb8(x).tolist() == expected
     (tmp_path / "keep.png").write_bytes(b"good")
     with pytest.raises(UserError):
@@ -170,7 +189,9 @@ def test_the_api_lists_the_shaders_views_and_every_name_has_a_docstring():
 
 
 def test_importing_raytracer_imports_no_opengl():
-    code = "import sys, raytracer; raytracer.load_scene(raytracer.resources.DEFAULT_SCENE); print('OpenGL' in sys.modules)"
+    code = (
+        "import sys, raytracer; raytracer.load_scene(raytracer.resources.DEFAULT_SCENE); print('OpenGL' in sys.modules)"
+    )
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
     assert r.stdout.strip() == "False", r.stderr

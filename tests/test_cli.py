@@ -20,8 +20,9 @@ SMALL = ["--width", "48", "--height", "32"]
 
 def run(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
-    return subprocess.run([sys.executable, str(ROOT / "main.py"), *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, str(ROOT / "main.py"), *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120
+    )
 
 
 @pytest.mark.gl
@@ -158,9 +159,12 @@ def test_the_options_dataclass_holds_every_flag_and_is_frozen():
 
 @pytest.mark.parametrize(
     "argv0,prog",
-    [("main.py", "main.py"), ("/usr/local/bin/raytracer", "raytracer"),
-     ("/site-packages/raytracer/__main__.py", "python -m raytracer")],
-)  # fmt: skip
+    [
+        ("main.py", "main.py"),
+        ("/usr/local/bin/raytracer", "raytracer"),
+        ("/site-packages/raytracer/__main__.py", "python -m raytracer"),
+    ],
+)
 def test_usage_errors_name_the_command_as_typed(monkeypatch, capsys, argv0, prog):
     from raytracer import cli
 

@@ -38,8 +38,9 @@ radius = 0.5
 
 def run(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
-    return subprocess.run([sys.executable, str(ROOT / "main.py"), *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, str(ROOT / "main.py"), *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120
+    )
 
 
 @pytest.fixture
@@ -52,12 +53,14 @@ def scene(tmp_path):
 @pytest.mark.gl
 def test_camera_flags_override_the_scene_camera_exactly(tmp_path, scene):
     moved = tmp_path / "moved.toml"
-    moved.write_text(SCENE.replace("[0.0, 1.6, 6.0]", "[-0.5, 1.25, 4.0]").replace("-90.0", "-80.5")
-                     .replace("-8.0", "-12.25"))  # fmt: skip
+    moved.write_text(
+        SCENE.replace("[0.0, 1.6, 6.0]", "[-0.5, 1.25, 4.0]").replace("-90.0", "-80.5").replace("-8.0", "-12.25")
+    )
     a, b, c = tmp_path / "a.npy", tmp_path / "b.npy", tmp_path / "c.npy"
     assert run("--scene", str(moved), "--output", str(a)).returncode == 0
-    r = run("--scene", str(scene), "--camera-position=-0.5,1.25,4", "--yaw", "-80.5", "--pitch=-12.25",
-            "--output", str(b))  # fmt: skip
+    r = run(
+        "--scene", str(scene), "--camera-position=-0.5,1.25,4", "--yaw", "-80.5", "--pitch=-12.25", "--output", str(b)
+    )
     assert r.returncode == 0, r.stderr
     assert run("--scene", str(scene), "--output", str(c)).returncode == 0
     assert np.array_equal(np.load(a), np.load(b))
@@ -101,8 +104,19 @@ def test_headless_replay_writes_every_nth_frame_and_logs_the_states(tmp_path, sc
     frames += [{"dt": 0.1, "events": [["release", "screenshot"], ["mouse", 30.0, 0.0]]}, {"dt": 0.1}]
     (tmp_path / "r.jsonl").write_text(record_lines(frames))
     (tmp_path / "shots").mkdir()
-    r = run("--scene", str(scene), "--replay", str(tmp_path / "r.jsonl"), "--output-dir", str(tmp_path / "out"),
-            "--every", "3", "--log-state", "--screenshot-dir", str(tmp_path / "shots"))  # fmt: skip
+    r = run(
+        "--scene",
+        str(scene),
+        "--replay",
+        str(tmp_path / "r.jsonl"),
+        "--output-dir",
+        str(tmp_path / "out"),
+        "--every",
+        "3",
+        "--log-state",
+        "--screenshot-dir",
+        str(tmp_path / "shots"),
+    )
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [f"frame-{i:06d}.png" for i in (0, 3, 6)]
     states = [json.loads(line) for line in r.stdout.splitlines()]
@@ -118,8 +132,12 @@ def test_headless_replay_writes_every_nth_frame_and_logs_the_states(tmp_path, sc
 
 def test_bad_records_exit_2_with_one_line(tmp_path, scene):
     out = str(tmp_path / "out")
-    assert_one_line_error(run("--scene", str(scene), "--replay", str(tmp_path / "none.jsonl"), "--output-dir", out), 2,
-                   "none.jsonl", "no such file")  # fmt: skip
+    assert_one_line_error(
+        run("--scene", str(scene), "--replay", str(tmp_path / "none.jsonl"), "--output-dir", out),
+        2,
+        "none.jsonl",
+        "no such file",
+    )
     bad = tmp_path / "bad.jsonl"
     bad.write_text(record_lines([{"dt": 0.1, "events": [["press", "jump"]]}]))
     r = run("--scene", str(scene), "--replay", str(bad), "--output-dir", out)
@@ -144,7 +162,7 @@ def test_bad_records_exit_2_with_one_line(tmp_path, scene):
         (["--record", "no/such/dir/r.jsonl"], ["--record", "cannot write"]),
         (["--output", "x.png", "--renderer", "reference", "--progressive"], ["GPU-only"]),
     ],
-)  # fmt: skip
+)
 def test_bad_combinations_exit_2_with_one_line(tmp_path, args, needles):
     assert_one_line_error(run(*args, cwd=tmp_path), 2, *needles)
     assert not list(tmp_path.iterdir()), "nothing is written"

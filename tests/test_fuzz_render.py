@@ -79,19 +79,31 @@ _EDGE_COORD = st.one_of(signed(_EDGE), st.just(0.0))
 @st.composite
 def _edge_scenes(draw):
     def ball():
-        return {"position": draw(vec3(_EDGE_COORD)), "radius": draw(_EDGE),
-                "color": draw(st.one_of(COLOUR, vec3(_EDGE))), "reflectivity": draw(st.floats(0, 1)),
-                "transparency": draw(st.floats(0, 1)), "absorption": draw(st.one_of(st.just(0.0), _EDGE)),
-                "ior": draw(_EDGE)}  # fmt: skip
+        return {
+            "position": draw(vec3(_EDGE_COORD)),
+            "radius": draw(_EDGE),
+            "color": draw(st.one_of(COLOUR, vec3(_EDGE))),
+            "reflectivity": draw(st.floats(0, 1)),
+            "transparency": draw(st.floats(0, 1)),
+            "absorption": draw(st.one_of(st.just(0.0), _EDGE)),
+            "ior": draw(_EDGE),
+        }
 
     def plane():
         normal = draw(st.sampled_from([[0, 1, 0], [1, 1e-3, 0], [0, 0, -1]]))
-        return {"position": draw(vec3(_EDGE_COORD)), "normal": normal,
-                "checker_color": draw(COLOUR), "checker_size": draw(_EDGE)}  # fmt: skip
+        return {
+            "position": draw(vec3(_EDGE_COORD)),
+            "normal": normal,
+            "checker_color": draw(COLOUR),
+            "checker_size": draw(_EDGE),
+        }
 
     def light():
-        return {"position": draw(vec3(_EDGE_COORD)), "color": draw(st.one_of(COLOUR, vec3(_EDGE))),
-                "radius": draw(st.one_of(st.just(0.0), _EDGE))}  # fmt: skip
+        return {
+            "position": draw(vec3(_EDGE_COORD)),
+            "color": draw(st.one_of(COLOUR, vec3(_EDGE))),
+            "radius": draw(st.one_of(st.just(0.0), _EDGE)),
+        }
 
     return {
         "camera": {"position": draw(vec3(_EDGE_COORD)), "fov": draw(st.sampled_from([1e-6, 60.0, 179.999]))},
@@ -113,20 +125,32 @@ def test_scenes_at_the_loaders_limits_render_finite(general_renderer, doc):
 EXTREMES = {
     "tiny sphere": {"sphere": [{"position": [0, 1, 0], "radius": 1e-6}], "camera": {"position": [0, 1, 1e-5]}},
     "huge sphere around the camera": {"sphere": [{"position": [0, 0, 0], "radius": 1e6, "transparency": 1.0}]},
-    "far camera": {"camera": {"position": [1e5, 1e5, 1e5]}, "sphere": [{"position": [0, 0, 0], "radius": 1e3}],
-                   "plane": [{"position": [0, 0, 0], "checker_color": [1, 1, 1], "checker_size": 1e-3}]},
-    "bright": {"sphere": [{"position": [0, 1, 0], "radius": 1, "color": [1e3, 1e3, 1e3]}],
-               "light": [{"position": [0, 5, 0], "color": [1e3, 1e3, 1e3]}], "sky": {"zenith": [1e3, 0, 0]}},
-    "light inside glass": {"sphere": [{"position": [0, 1, 0], "radius": 1, "transparency": 1, "absorption": 1e3}],
-                           "light": [{"position": [0, 1, 0]}]},
-    "limits": {"camera": {"position": [MAX_MAGNITUDE, -MAX_MAGNITUDE, MAX_MAGNITUDE], "fov": 179.999},
-               "sphere": [{"position": [-MAX_MAGNITUDE, 0, 0], "radius": MAX_MAGNITUDE, "ior": MIN_POSITIVE},
-                          {"position": [0, 0, 0], "radius": MIN_POSITIVE, "ior": MAX_MAGNITUDE, "transparency": 1}],
-               "plane": [{"position": [0, MAX_MAGNITUDE, 0], "checker_color": [1, 1, 1], "checker_size": MIN_POSITIVE}],
-               "light": [{"position": [MAX_MAGNITUDE, 0, 0], "color": [MAX_MAGNITUDE] * 3, "radius": MAX_MAGNITUDE}],
-               "render": {"ambient": MAX_MAGNITUDE}},
+    "far camera": {
+        "camera": {"position": [1e5, 1e5, 1e5]},
+        "sphere": [{"position": [0, 0, 0], "radius": 1e3}],
+        "plane": [{"position": [0, 0, 0], "checker_color": [1, 1, 1], "checker_size": 1e-3}],
+    },
+    "bright": {
+        "sphere": [{"position": [0, 1, 0], "radius": 1, "color": [1e3, 1e3, 1e3]}],
+        "light": [{"position": [0, 5, 0], "color": [1e3, 1e3, 1e3]}],
+        "sky": {"zenith": [1e3, 0, 0]},
+    },
+    "light inside glass": {
+        "sphere": [{"position": [0, 1, 0], "radius": 1, "transparency": 1, "absorption": 1e3}],
+        "light": [{"position": [0, 1, 0]}],
+    },
+    "limits": {
+        "camera": {"position": [MAX_MAGNITUDE, -MAX_MAGNITUDE, MAX_MAGNITUDE], "fov": 179.999},
+        "sphere": [
+            {"position": [-MAX_MAGNITUDE, 0, 0], "radius": MAX_MAGNITUDE, "ior": MIN_POSITIVE},
+            {"position": [0, 0, 0], "radius": MIN_POSITIVE, "ior": MAX_MAGNITUDE, "transparency": 1},
+        ],
+        "plane": [{"position": [0, MAX_MAGNITUDE, 0], "checker_color": [1, 1, 1], "checker_size": MIN_POSITIVE}],
+        "light": [{"position": [MAX_MAGNITUDE, 0, 0], "color": [MAX_MAGNITUDE] * 3, "radius": MAX_MAGNITUDE}],
+        "render": {"ambient": MAX_MAGNITUDE},
+    },
     "narrow fov": {"camera": {"fov": 1e-6}, "sphere": [{"position": [0, 1, 0], "radius": 1}]},
-}  # fmt: skip
+}
 
 
 @pytest.mark.gl
@@ -142,19 +166,29 @@ def test_hand_picked_extremes_render_finite(render_gpu, name, general):
 def test_a_point_light_exactly_on_a_surface_renders_finite(render_gpu):
     # The camera and the light sit at the centre of a glass sphere, on a plane: every ray reflects
     # straight back from the sphere and hits the plane exactly at the light.
-    scene = parse_scene({
-        "camera": {"position": [0, -1, 0], "fov": 60}, "render": {**SMALL, "max_bounces": 1},
-        "sphere": [{"position": [0, -1, 0], "radius": 1, "transparency": 1, "ior": 1.5}],
-        "plane": [{"position": [0, -1, 0]}], "light": [{"position": [0, -1, 0]}],
-    })  # fmt: skip
+    scene = parse_scene(
+        {
+            "camera": {"position": [0, -1, 0], "fov": 60},
+            "render": {**SMALL, "max_bounces": 1},
+            "sphere": [{"position": [0, -1, 0], "radius": 1, "transparency": 1, "ior": 1.5}],
+            "plane": [{"position": [0, -1, 0]}],
+            "light": [{"position": [0, -1, 0]}],
+        }
+    )
     assert np.isfinite(render_gpu(scene)).all()
 
 
 @pytest.mark.gl
 def test_ten_thousand_spheres_render(render_gpu):
     spheres = [{"position": [i % 100 * 1.0, i // 100 * 1.0, -20.0], "radius": 0.4} for i in range(10_000)]
-    scene = parse_scene({"sphere": spheres, "light": [{"position": [50, 50, 10]}],
-                         "camera": {"position": [50, 50, 60]}, "render": {**SMALL, "max_bounces": 2}})  # fmt: skip
+    scene = parse_scene(
+        {
+            "sphere": spheres,
+            "light": [{"position": [50, 50, 10]}],
+            "camera": {"position": [50, 50, 60]},
+            "render": {**SMALL, "max_bounces": 2},
+        }
+    )
     image = render_gpu(scene)
     assert np.isfinite(image).all() and image.std() > 0, "the spheres are seen"
 
@@ -162,10 +196,15 @@ def test_ten_thousand_spheres_render(render_gpu):
 # --- no injection: scene data reaches GLSL only as validated integers -----------------------------
 
 _DEFINE = re.compile(r"#define [A-Z][A-Z0-9_]* -?\d+")
-_HOSTILE_NAMES = st.sampled_from([
-    'x.toml\n#error injected', "a.toml\n}\nvoid main(){}", "#define HOSTILE 1", "\x00\u2028 nul.toml",
-    "ok.toml",
-])  # fmt: skip
+_HOSTILE_NAMES = st.sampled_from(
+    [
+        "x.toml\n#error injected",
+        "a.toml\n}\nvoid main(){}",
+        "#define HOSTILE 1",
+        "\x00\u2028 nul.toml",
+        "ok.toml",
+    ]
+)
 
 
 def _split(text: str) -> tuple[list[str], list[str]]:

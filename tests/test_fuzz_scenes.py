@@ -43,9 +43,13 @@ def assert_clear(e: UserError, prefix: str) -> str:
 
 def test_fuzz_schema_lists_exactly_the_loaders_keys():
     loader = {
-        "camera": scene_loader._CAMERA_KEYS, "render": scene_loader._RENDER_KEYS, "sky": scene_loader._SKY_KEYS,
-        "sphere": scene_loader._SPHERE_KEYS, "plane": scene_loader._PLANE_KEYS, "light": scene_loader._LIGHT_KEYS,
-    }  # fmt: skip
+        "camera": scene_loader._CAMERA_KEYS,
+        "render": scene_loader._RENDER_KEYS,
+        "sky": scene_loader._SKY_KEYS,
+        "sphere": scene_loader._SPHERE_KEYS,
+        "plane": scene_loader._PLANE_KEYS,
+        "light": scene_loader._LIGHT_KEYS,
+    }
     assert set(KINDS) == set(scene_loader._TOP_KEYS)
     for table, keys in loader.items():
         assert set(KINDS[table]) == set(keys), f"add the new {table} keys to tests/fuzz_support.KINDS"
@@ -86,10 +90,16 @@ def test_valid_documents_survive_the_file_round_trip(tmp_path, doc):
 # --- one key broken at a time: the message names exactly that key -------------------------------------
 
 _BAD_TYPE = st.one_of(
-    st.text(max_size=12), st.just({}), st.just({"x": 1}), st.datetimes(), st.dates(), st.times(),
-    st.lists(st.integers(-5, 5), min_size=4, max_size=30), st.lists(st.floats(-1, 1), max_size=2),
+    st.text(max_size=12),
+    st.just({}),
+    st.just({"x": 1}),
+    st.datetimes(),
+    st.dates(),
+    st.times(),
+    st.lists(st.integers(-5, 5), min_size=4, max_size=30),
+    st.lists(st.floats(-1, 1), max_size=2),
     st.lists(st.text(max_size=3), min_size=3, max_size=3),
-)  # fmt: skip
+)
 _NOT_A_NUMBER = st.sampled_from([math.nan, math.inf, -math.inf, 10**400, -(10**30), 0x7F * 10**5000])
 _HUGE = st.one_of(st.floats(1.0000001e9, 1e300), st.floats(-1e300, -1.0000001e9), st.integers(10**9 + 1, 10**40))
 _BAD_BY_KIND = {
@@ -232,12 +242,21 @@ def test_huge_arrays_are_refused_fast():
 
 _KEYS = st.one_of(st.sampled_from(sorted({k for t in KINDS.values() for k in t} | set(KINDS))), st.text(max_size=6))
 _LEAF = st.one_of(
-    st.booleans(), st.integers(), st.floats(), st.text(max_size=8), st.datetimes(), st.dates(), st.times(),
-    st.integers(-(10**400), 10**400), st.floats(-1e12, 1e12),
-)  # fmt: skip
-_JUNK = st.recursive(_LEAF, lambda inner: st.one_of(st.lists(inner, max_size=5),
-                                                     st.dictionaries(_KEYS, inner, max_size=5)),
-                     max_leaves=25)  # fmt: skip
+    st.booleans(),
+    st.integers(),
+    st.floats(),
+    st.text(max_size=8),
+    st.datetimes(),
+    st.dates(),
+    st.times(),
+    st.integers(-(10**400), 10**400),
+    st.floats(-1e12, 1e12),
+)
+_JUNK = st.recursive(
+    _LEAF,
+    lambda inner: st.one_of(st.lists(inner, max_size=5), st.dictionaries(_KEYS, inner, max_size=5)),
+    max_leaves=25,
+)
 
 
 @examples(300)
@@ -250,8 +269,11 @@ def test_arbitrary_documents_give_a_scene_or_one_line(doc):
 
 
 @examples(150)
-@given(doc=scene_dicts(max_spheres=3, max_planes=2, max_lights=2), path=st.lists(st.integers(0, 50), max_size=4),
-       junk=_JUNK)  # fmt: skip
+@given(
+    doc=scene_dicts(max_spheres=3, max_planes=2, max_lights=2),
+    path=st.lists(st.integers(0, 50), max_size=4),
+    junk=_JUNK,
+)
 def test_valid_documents_with_junk_spliced_in_give_a_scene_or_one_line(doc, path, junk):
     node = doc
     for step in path:  # walk down to some table or array and replace one entry with junk
@@ -275,9 +297,29 @@ def test_valid_documents_with_junk_spliced_in_give_a_scene_or_one_line(doc, path
 _TOML_ALPHABET = st.sampled_from(
     list("[]{}=,.\"'#\n\t 0123456789+-_eE.xobinfa:TZ") + ["\\", "\x00", "\u00e9", "\ud7ff"]
 )
-_TOML_WORDS = st.sampled_from(["[[sphere]]\n", "[camera]\n", "position = [0, 1, 2]\n", "radius = 1\n", "nan", "inf",
-                               "1e400", "0x" + "f" * 40, "= ", '"\\u0000"', "[[", "]]", "{", "}", "1979-05-27",
-                               "\n", "'''", '"""', "9" * 5000])  # fmt: skip
+_TOML_WORDS = st.sampled_from(
+    [
+        "[[sphere]]\n",
+        "[camera]\n",
+        "position = [0, 1, 2]\n",
+        "radius = 1\n",
+        "nan",
+        "inf",
+        "1e400",
+        "0x" + "f" * 40,
+        "= ",
+        '"\\u0000"',
+        "[[",
+        "]]",
+        "{",
+        "}",
+        "1979-05-27",
+        "\n",
+        "'''",
+        '"""',
+        "9" * 5000,
+    ]
+)
 _TOML_TEXT = st.one_of(st.text(_TOML_ALPHABET, max_size=200), st.lists(_TOML_WORDS, max_size=25).map("".join))
 
 
@@ -403,8 +445,14 @@ def test_ten_thousand_spheres_load_quickly(tmp_path):
 
 def run_main(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    return subprocess.run([sys.executable, str(ROOT / "main.py"), *args], cwd=ROOT, env=env,
-                          capture_output=True, text=True, timeout=timeout)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, str(ROOT / "main.py"), *args],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def test_main_exits_2_with_one_line_for_files_that_are_not_scenes(tmp_path):
@@ -416,10 +464,15 @@ def test_main_exits_2_with_one_line_for_files_that_are_not_scenes(tmp_path):
     (tmp_path / "key.toml").write_text('[camera]\n"a\\nb" = 1\n')
     out = tmp_path / "out.png"
     cases = [
-        ("bytes.toml", "not UTF-8"), ("loop.toml", "loop of symbolic links"), ("fifo.toml", "not a regular file"),
-        (".", "is a directory"), ("missing.toml", "no such file"), ("deep.toml", "nested too deeply"),
-        ("digits.toml", "malformed TOML"), ("key.toml", 'camera."a\\nb": unknown key'),
-    ]  # fmt: skip
+        ("bytes.toml", "not UTF-8"),
+        ("loop.toml", "loop of symbolic links"),
+        ("fifo.toml", "not a regular file"),
+        (".", "is a directory"),
+        ("missing.toml", "no such file"),
+        ("deep.toml", "nested too deeply"),
+        ("digits.toml", "malformed TOML"),
+        ("key.toml", 'camera."a\\nb": unknown key'),
+    ]
     for name, problem in cases:
         r = run_main("--scene", str(tmp_path / name), "--output", str(out), timeout=30)
         assert_one_line_error(r, 2, str(tmp_path / name), problem)

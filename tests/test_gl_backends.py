@@ -32,8 +32,12 @@ def fake(index: int, *ext: str, path: str | None = None) -> Device:
 
 
 def test_hardware_devices_come_first_in_egls_order_and_software_last():
-    devices = [fake(0, *SOFTWARE), fake(1, "EGL_EXT_device_drm", path="/dev/dri/card1"),
-               fake(2, "EGL_NV_device_cuda", "EGL_EXT_device_drm"), fake(3, *SOFTWARE)]  # fmt: skip
+    devices = [
+        fake(0, *SOFTWARE),
+        fake(1, "EGL_EXT_device_drm", path="/dev/dri/card1"),
+        fake(2, "EGL_NV_device_cuda", "EGL_EXT_device_drm"),
+        fake(3, *SOFTWARE),
+    ]
     assert [d.index for d in order(devices)] == [1, 2, 0, 3]
     assert order(devices)[1].describe() == "EGL device 2 (hardware, NVIDIA)"
     assert devices[0].describe() == "EGL device 0 (software)"
@@ -43,7 +47,10 @@ def test_hardware_devices_come_first_in_egls_order_and_software_last():
 def test_gpu_n_is_egls_own_numbering_and_a_missing_one_is_a_usage_error():
     devices = [fake(0, *SOFTWARE), fake(1, "EGL_EXT_device_drm")]
     assert [d.index for d in order(devices, gpu=0)] == [0]  # chosen by hand: even the software device
-    with pytest.raises(UserError, match=r"--gpu / RAYTRACER_EGL_DEVICE = 2: EGL lists 2 device\(s\): EGL device 0 \(software\); EGL device 1"):
+    with pytest.raises(
+        UserError,
+        match=r"--gpu / RAYTRACER_EGL_DEVICE = 2: EGL lists 2 device\(s\): EGL device 0 \(software\); EGL device 1",
+    ):
         order(devices, gpu=2)
 
 
@@ -91,11 +98,21 @@ def test_flags_win_over_the_environment_and_bad_values_name_their_source():
 
 
 def test_software_rasterisers_are_recognised():
-    for name in ("llvmpipe (LLVM 15.0.6, 256 bits)", "softpipe", "Google SwiftShader", "Microsoft Basic Render Driver",
-                 "GDI Generic", "Apple Software Renderer"):  # fmt: skip
+    for name in (
+        "llvmpipe (LLVM 15.0.6, 256 bits)",
+        "softpipe",
+        "Google SwiftShader",
+        "Microsoft Basic Render Driver",
+        "GDI Generic",
+        "Apple Software Renderer",
+    ):
         assert is_software(name), name
-    for name in ("NVIDIA GeForce RTX 4090/PCIe/SSE2", "AMD Radeon RX 7900 XTX (radeonsi, navi31, LLVM 15.0.6)",
-                 "Mesa Intel(R) UHD Graphics 630 (CFL GT2)", "Apple M2"):  # fmt: skip
+    for name in (
+        "NVIDIA GeForce RTX 4090/PCIe/SSE2",
+        "AMD Radeon RX 7900 XTX (radeonsi, navi31, LLVM 15.0.6)",
+        "Mesa Intel(R) UHD Graphics 630 (CFL GT2)",
+        "Apple M2",
+    ):
         assert not is_software(name), name
 
 
@@ -135,7 +152,8 @@ from raytracer import cli
 backend, out = sys.argv[1], sys.argv[2]
 for scene in sys.argv[3:]:
     name = scene.rsplit('/', 1)[-1][:-5]
-    flags = ['--scene', scene, '--width', '64', '--height', '48', '--output', f'{out}/{name}.npy', '--gl-backend', backend]
+    flags = ['--scene', scene, '--width', '64', '--height', '48', '--output', f'{out}/{name}.npy']
+    flags += ['--gl-backend', backend]
     if cli.main(flags) != 0:
         sys.exit(1)
 sys.exit(cli.main(['--info', '--gl-backend', backend]))
@@ -147,8 +165,14 @@ def render_all(backend: str, out: Path, display: str | None = None) -> dict:
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "RAYTRACER_GL_BACKEND")}
     if display:
         env["DISPLAY"] = display
-    r = subprocess.run([sys.executable, "-c", _RENDER_ALL, backend, str(out), *map(str, SCENES)], cwd=ROOT, env=env,
-                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [sys.executable, "-c", _RENDER_ALL, backend, str(out), *map(str, SCENES)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     assert r.stderr == "", r.stderr  # no warning: no GPU is listed here
     return json.loads(r.stdout)
@@ -175,8 +199,9 @@ def test_every_backend_renders_the_same_image(tmp_path, display):
 
 @pytest.mark.gl
 def test_info_is_one_json_object_with_the_fields(tmp_path):
-    r = subprocess.run([sys.executable, str(ROOT / "main.py"), "--info"], cwd=ROOT, capture_output=True, text=True,
-                       timeout=60)  # fmt: skip
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "main.py"), "--info"], cwd=ROOT, capture_output=True, text=True, timeout=60
+    )
     assert r.returncode == 0, r.stderr
     assert len(r.stdout.strip().splitlines()) == 1
     info = json.loads(r.stdout)
@@ -190,9 +215,27 @@ def test_info_is_one_json_object_with_the_fields(tmp_path):
 @pytest.mark.gl
 def test_every_benchmark_row_records_the_context(tmp_path):
     out = tmp_path / "rows.json"
-    r = subprocess.run([sys.executable, "-m", "raytracer.bench", "--scene", "scenes/default.toml", "--width", "16",
-                        "--height", "12", "--frames", "2", "--json", str(out)], cwd=ROOT, capture_output=True,
-                       text=True, timeout=120)  # fmt: skip
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "raytracer.bench",
+            "--scene",
+            "scenes/default.toml",
+            "--width",
+            "16",
+            "--height",
+            "12",
+            "--frames",
+            "2",
+            "--json",
+            str(out),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     (row,) = json.loads(out.read_text())
     assert row["backend"] == "egl-device" and "llvmpipe" in row["gl_renderer"] and row["software_rasterizer"] is True
@@ -225,8 +268,11 @@ c.close()
 @pytest.mark.gl
 @pytest.mark.window
 def test_closing_one_glfw_renderer_leaves_the_others_working(display):
-    env = {**{k: v for k, v in os.environ.items() if k not in ("WAYLAND_DISPLAY", "RAYTRACER_GL_BACKEND")},
-           "DISPLAY": display}  # fmt: skip
-    r = subprocess.run([sys.executable, "-c", _TWO_GLFW], cwd=ROOT, env=env, capture_output=True, text=True,
-                       timeout=120)  # fmt: skip
+    env = {
+        **{k: v for k, v in os.environ.items() if k not in ("WAYLAND_DISPLAY", "RAYTRACER_GL_BACKEND")},
+        "DISPLAY": display,
+    }
+    r = subprocess.run(
+        [sys.executable, "-c", _TWO_GLFW], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120
+    )
     assert r.returncode == 0 and r.stderr == "", r.stderr[-3000:]

@@ -50,8 +50,24 @@ def test_runtime_dependencies_match_requirements_runtime_part():
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("wheel")
-    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-build-isolation", "--no-deps", "--no-index",
-                        "-w", str(out), str(ROOT)], capture_output=True, text=True, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "-q",
+            "--no-build-isolation",
+            "--no-deps",
+            "--no-index",
+            "-w",
+            str(out),
+            str(ROOT),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     if r.returncode != 0 and "hatchling" in r.stderr and "No module named" in r.stderr:
         pytest.fail("hatchling is not installed: pip install -r requirements.txt")
     assert r.returncode == 0, r.stderr[-3000:]
@@ -75,11 +91,16 @@ def test_the_wheel_carries_every_shader_and_scene(wheel):
 def test_installed_wheel_renders_from_another_folder(wheel, tmp_path):
     """pip install into a fresh venv (system site-packages: no download), then render where no checkout is."""
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], check=True,
-                   timeout=120)  # fmt: skip
+    subprocess.run(
+        [sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], check=True, timeout=120
+    )
     python = venv / "bin" / "python"
-    r = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-deps",
-                        "--no-index", str(wheel)], capture_output=True, text=True, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-deps", "--no-index", str(wheel)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
@@ -97,12 +118,21 @@ def test_installed_wheel_renders_from_another_folder(wheel, tmp_path):
 
     assert Image.open(elsewhere / "script.png").size == (40, 30)
     # The installed package renders what the checkout renders (in a subprocess: this one's context stays).
-    r = subprocess.run([sys.executable, str(ROOT / "main.py"), "--output", str(tmp_path / "checkout.npy"), *size],
-                       env=env, capture_output=True, text=True, timeout=120)  # fmt: skip
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "main.py"), "--output", str(tmp_path / "checkout.npy"), *size],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     assert np.array_equal(np.load(elsewhere / "module.npy"), np.load(tmp_path / "checkout.npy"))
-    where = run(str(python), "-c", "import raytracer.resources as r, raytracer.cli as c; print(r.INSTALLED, "
-                "r.SHADER_DIR); print(c._reload_targets(str(r.DEFAULT_SCENE))[1])")  # fmt: skip
+    where = run(
+        str(python),
+        "-c",
+        "import raytracer.resources as r, raytracer.cli as c; print(r.INSTALLED, "
+        "r.SHADER_DIR); print(c._reload_targets(str(r.DEFAULT_SCENE))[1])",
+    )
     installed, shader_dir = where.stdout.splitlines()[0].split()
     assert installed == "True" and Path(shader_dir).is_relative_to(venv), where.stdout
     assert "nothing to reload in an installed package" in where.stdout.splitlines()[1]

@@ -59,8 +59,14 @@ def make(tmp_path):
         window = window or FakeWindow([])
         factory = lambda s, v, double, general: VariantRenderer(s, v, double, general)  # noqa: E731
         control = PanelControl(SceneEditor(scene, tmp_path / "scene.toml"), factory)
-        app = Application(scene, window, VariantRenderer(scene), frames=frames, panel=control,
-                          options=AppOptions(screenshot_dir=tmp_path, log_state=log, max_samples=8))  # fmt: skip
+        app = Application(
+            scene,
+            window,
+            VariantRenderer(scene),
+            frames=frames,
+            panel=control,
+            options=AppOptions(screenshot_dir=tmp_path, log_state=log, max_samples=8),
+        )
         made.append(app)
         return app
 
@@ -104,10 +110,21 @@ def test_a_new_shader_variant_compiles_once_and_says_so(make):
 
 def test_settings_and_the_shader_switches(make):
     a = make()
-    step(a, ["set", "view", "normals"], ["set", "paused", True], ["set", "speed_level", 2],
-         ["set", "max_samples", 3], ["set", "motion_frame_ms", 0])  # fmt: skip
+    step(
+        a,
+        ["set", "view", "normals"],
+        ["set", "paused", True],
+        ["set", "speed_level", 2],
+        ["set", "max_samples", 3],
+        ["set", "motion_frame_ms", 0],
+    )
     assert (a.view, a.paused, a.speed_level, a.progressive.max_samples, a.progressive.motion_frame_ms) == (
-        "normals", True, 2, 3, None)  # fmt: skip
+        "normals",
+        True,
+        2,
+        3,
+        None,
+    )
     old = a.renderer
     step(a, ["set", "double", True])
     assert a.renderer is not old and old.deleted and a.renderer.double and not a.renderer.general
@@ -147,16 +164,24 @@ def test_a_screenshot_of_an_edited_scene_points_at_a_saved_copy(make, tmp_path):
     b.output.headless_flags = ("--scene", "/x/scene.toml")
     b._screenshot()
     step(b)
-    assert json.loads((tmp_path / "screenshot-0002.json").read_text())["headless"][:2] == ["--scene",
-                                                                                        "/x/scene.toml"]  # fmt: skip
+    assert json.loads((tmp_path / "screenshot-0002.json").read_text())["headless"][:2] == ["--scene", "/x/scene.toml"]
     assert not (tmp_path / "screenshot-0002.toml").exists(), "an unedited scene needs no copy"
 
 
 def test_recorded_panel_edits_replay_to_the_same_states_and_scenes(make, tmp_path):
-    edits = [["edit", "sphere[0].radius", 0.75], ["set", "max_samples", 5], ["edit", "sphere[0].radius", -3.0],
-             ["edit", "light[0].color", [0.2, 0.4, 0.6]], ["set", "view", "normals"], ["set", "paused", True],
-             ["edit", "sky.zenith", [0.1, 0.1, 0.3]], ["set", "double", True], ["revert"],
-             ["edit", "render.max_bounces", 1], ["set", "view", "shaded"]]  # fmt: skip
+    edits = [
+        ["edit", "sphere[0].radius", 0.75],
+        ["set", "max_samples", 5],
+        ["edit", "sphere[0].radius", -3.0],
+        ["edit", "light[0].color", [0.2, 0.4, 0.6]],
+        ["set", "view", "normals"],
+        ["set", "paused", True],
+        ["edit", "sky.zenith", [0.1, 0.1, 0.3]],
+        ["set", "double", True],
+        ["revert"],
+        ["edit", "render.max_bounces", 1],
+        ["set", "view", "shaded"],
+    ]
     script = []
     for i in range(60):
         events = [["press", "forward"]] if i == 3 else [["release", "forward"]] if i == 9 else []

@@ -19,11 +19,13 @@ from raytracer.scene_loader import load_scene, parse_scene
 DOC = {
     "camera": {"position": [0.0, 1.6, 6.0], "yaw": -90.0, "pitch": -8.0},
     "render": {"width": 48, "height": 32, "max_bounces": 3},
-    "sphere": [{"position": [0.0, 1.0, 0.0], "radius": 1.0, "color": [0.85, 0.18, 0.15]},
-               {"position": [-2.3, 1.0, 0.4], "radius": 1.0, "transparency": 1.0, "ior": 1.5}],
+    "sphere": [
+        {"position": [0.0, 1.0, 0.0], "radius": 1.0, "color": [0.85, 0.18, 0.15]},
+        {"position": [-2.3, 1.0, 0.4], "radius": 1.0, "transparency": 1.0, "ior": 1.5},
+    ],
     "plane": [{"position": [0.0, 0.0, 0.0], "checker_color": [0.2, 0.2, 0.2]}],
     "light": [{"position": [4.0, 5.0, 3.0], "orbit_speed": 30.0}],
-}  # fmt: skip
+}
 
 
 @pytest.fixture
@@ -52,7 +54,7 @@ def test_an_edit_changes_a_copy_and_leaves_the_rest(scene):
         ("light[0].radius", float("nan"), "light[0].radius"),
         ("render.max_bounces", 99, "render.max_bounces"),
     ],
-)  # fmt: skip
+)
 def test_the_loader_rules_reject_an_edit_naming_its_key(scene, key, value, needle):
     with pytest.raises(SceneError) as e:
         apply_edit(scene, key, value)
@@ -135,7 +137,7 @@ def test_selection_survives_only_while_its_object_exists(scene):
         (["set", "colour", 1], "'set' needs one of"),
         (["revert", 1], "takes no arguments"),
     ],
-)  # fmt: skip
+)
 def test_panel_events_of_a_recording_are_checked(event, problem):
     found = check_event(event)
     assert found is None if problem is None else problem in found
@@ -151,7 +153,11 @@ def test_a_click_picks_what_the_reference_sees_in_that_pixel(scene):
             want = None if ids[y, x] < 0 else ("sphere", ids[y, x]) if ids[y, x] < n else ("plane", ids[y, x] - n)
             assert got == want, (x, y)
     assert {pick(scene, scene.camera, w, h, x, y) for x in range(w) for y in range(h)} >= {
-        ("sphere", 0), ("sphere", 1), ("plane", 0), None}  # fmt: skip
+        ("sphere", 0),
+        ("sphere", 1),
+        ("plane", 0),
+        None,
+    }
     assert pick(scene, scene.camera, w, h, -1, 0) is None and pick(scene, scene.camera, w, h, w, 0) is None
 
 

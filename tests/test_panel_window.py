@@ -26,9 +26,25 @@ def grab(display: str, window: str, s: Session) -> np.ndarray:
 
     geometry = dict(line.split("=") for line in s.xdotool("getwindowgeometry", "--shell", window).splitlines())
     out = s.folder / "grab.png"
-    subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-loglevel", "error", "-f", "x11grab", "-video_size",
-                    f"{geometry['WIDTH']}x{geometry['HEIGHT']}", "-i", f"{display}+{geometry['X']},{geometry['Y']}",
-                    "-frames:v", "1", "-y", str(out)], check=True, timeout=60)  # fmt: skip
+    subprocess.run(
+        [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-loglevel",
+            "error",
+            "-f",
+            "x11grab",
+            "-video_size",
+            f"{geometry['WIDTH']}x{geometry['HEIGHT']}",
+            "-i",
+            f"{display}+{geometry['X']},{geometry['Y']}",
+            "-frames:v",
+            "1",
+            "-y",
+            str(out),
+        ],
+        check=True,
+        timeout=60,
+    )
     return png(out)
 
 
@@ -40,8 +56,12 @@ def _pixel_of(scene_file, state: dict, wanted: tuple[str, int]) -> tuple[int, in
 
     scene = load_scene(scene_file)
     camera = Camera(tuple(state["position"]), state["yaw"], state["pitch"], scene.camera.fov)
-    hits = [(x, y) for y in range(0, SIZE[1], 8) for x in range(400, SIZE[0], 8)
-            if pick(scene, camera, *SIZE, x, y) == wanted]  # fmt: skip
+    hits = [
+        (x, y)
+        for y in range(0, SIZE[1], 8)
+        for x in range(400, SIZE[0], 8)
+        if pick(scene, camera, *SIZE, x, y) == wanted
+    ]
     assert hits, f"{wanted} is not in view"
     return hits[len(hits) // 2]
 
@@ -49,16 +69,29 @@ def _pixel_of(scene_file, state: dict, wanted: tuple[str, int]) -> tuple[int, in
 def test_panel_edits_show_save_render_headless_and_replay(display, tmp_path):
     (tmp_path / "scene.toml").write_text(SCENE)
     (tmp_path / "shots").mkdir()
-    args = ["--scene", "scene.toml", "--width", str(SIZE[0]), "--height", str(SIZE[1]), "--no-reload",
-            "--record", "flight.jsonl", "--screenshot-dir", "shots"]  # fmt: skip
+    args = [
+        "--scene",
+        "scene.toml",
+        "--width",
+        str(SIZE[0]),
+        "--height",
+        str(SIZE[1]),
+        "--no-reload",
+        "--record",
+        "flight.jsonl",
+        "--screenshot-dir",
+        "shots",
+    ]
     s = Session(display, tmp_path, args)
     shots = tmp_path / "shots"
 
     def screenshot(n: int) -> dict:
         start = s.last()["frame"]
         s.key("F12")
-        s.wait(lambda: (shots / f"screenshot-{n:04d}.json").exists() and (shots / f"screenshot-{n:04d}.png").exists(),
-               f"screenshot {n}")  # fmt: skip
+        s.wait(
+            lambda: (shots / f"screenshot-{n:04d}.json").exists() and (shots / f"screenshot-{n:04d}.png").exists(),
+            f"screenshot {n}",
+        )
         s.wait_state(lambda st: True, "a frame after the screenshot", start + 1)
         return json.loads((shots / f"screenshot-{n:04d}.json").read_text())
 
@@ -125,12 +158,23 @@ def test_panel_edits_show_save_render_headless_and_replay(display, tmp_path):
     assert np.array_equal(png(tmp_path / "from-saved.png"), two), "the saved scene renders the window's image"
 
     (tmp_path / "replayed").mkdir()
-    r = headless("--scene", str(tmp_path / "scene.toml"), "--replay", str(tmp_path / "flight.jsonl"),
-                 "--output-dir", str(tmp_path / "frames"), "--every", "1000000", "--screenshot-dir",
-                 str(tmp_path / "replayed"), "--log-state")  # fmt: skip
+    r = headless(
+        "--scene",
+        str(tmp_path / "scene.toml"),
+        "--replay",
+        str(tmp_path / "flight.jsonl"),
+        "--output-dir",
+        str(tmp_path / "frames"),
+        "--every",
+        "1000000",
+        "--screenshot-dir",
+        str(tmp_path / "replayed"),
+        "--log-state",
+    )
     assert r.returncode == 0, r.stderr
     replayed = [json.loads(line) for line in r.stdout.splitlines()]
     assert [(st["position"], st["yaw"], st["samples"], st["edited"]) for st in replayed] == [
-        (st["position"], st["yaw"], st["samples"], st["edited"]) for st in s.states]  # fmt: skip
+        (st["position"], st["yaw"], st["samples"], st["edited"]) for st in s.states
+    ]
     for name in ("screenshot-0001.png", "screenshot-0002.png"):
         assert np.array_equal(png(tmp_path / "replayed" / name), png(shots / name)), f"replayed {name}"

@@ -16,10 +16,13 @@ pytestmark = pytest.mark.gl
 
 @pytest.mark.parametrize(
     "name,scene",
-    [("default", bs.with_size(bs.default_scene(), 160, 100)), ("small far sphere", CASES[0].scene),
-     ("far from origin", CASES[6].scene)],
+    [
+        ("default", bs.with_size(bs.default_scene(), 160, 100)),
+        ("small far sphere", CASES[0].scene),
+        ("far from origin", CASES[6].scene),
+    ],
     ids=["default", "small-far-sphere", "far-from-origin"],
-)  # fmt: skip
+)
 def test_double_shader_matches_the_float64_reference(gl, name, scene):
     from raytracer.camera import FlyCamera
     from raytracer.renderer import GpuRenderer
@@ -29,8 +32,9 @@ def test_double_shader_matches_the_float64_reference(gl, name, scene):
     for double in (False, True):
         r = GpuRenderer(scene, double=double, prune=False)
         try:
-            images[double] = r.render(FlyCamera.from_scene(scene.camera), scene.lights_at(0.0),
-                                      scene.render.width, scene.render.height)  # fmt: skip
+            images[double] = r.render(
+                FlyCamera.from_scene(scene.camera), scene.lights_at(0.0), scene.render.width, scene.render.height
+            )
         finally:
             r.delete()
     err64, err32 = np.abs(images[True] - ref), np.abs(images[False] - ref)

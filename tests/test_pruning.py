@@ -5,12 +5,15 @@ from raytracer.scene_loader import parse_scene
 
 
 def scene(indirect=False, lights=((1.0, 0.5, 0.2), (0.3, 0.3, 0.3))):
-    return parse_scene({
-        "render": {"ambient": 0.1, "indirect": indirect}, "sky": {"zenith": [0.4, 0.5, 0.6], "horizon": [0.9, 0.9, 1]},
-        "sphere": [{"position": [0, 0, 0], "radius": 1, "color": [0.9, 0.2, 0.1]}],
-        "plane": [{"position": [0, -1, 0], "color": [0.5, 0.5, 0.5], "checker_color": [0.95, 0.1, 0.1]}],
-        "light": [{"position": [0, 5, 0], "color": list(c)} for c in lights],
-    })  # fmt: skip
+    return parse_scene(
+        {
+            "render": {"ambient": 0.1, "indirect": indirect},
+            "sky": {"zenith": [0.4, 0.5, 0.6], "horizon": [0.9, 0.9, 1]},
+            "sphere": [{"position": [0, 0, 0], "radius": 1, "color": [0.9, 0.2, 0.1]}],
+            "plane": [{"position": [0, -1, 0], "color": [0.5, 0.5, 0.5], "checker_color": [0.95, 0.1, 0.1]}],
+            "light": [{"position": [0, 5, 0], "color": list(c)} for c in lights],
+        }
+    )
 
 
 def test_bound_is_the_brightest_sky_or_local_term():

@@ -328,8 +328,12 @@ def test_sph_intersect_miss_and_zero_b() -> None:
 
 
 def test_pla_intersect() -> None:
-    t = pla_intersect(np.array([[0.0, 3.0, 0.0], [0.0, 3.0, 0.0]]), np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]),
-                        np.array([0.0, 1.0, 0.0]), np.array([0.0, 1.0, 0.0]))  # fmt: skip
+    t = pla_intersect(
+        np.array([[0.0, 3.0, 0.0], [0.0, 3.0, 0.0]]),
+        np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]),
+        np.array([0.0, 1.0, 0.0]),
+        np.array([0.0, 1.0, 0.0]),
+    )
     assert t[0] == 2.0 and np.isnan(t[1])
 
 
@@ -384,8 +388,9 @@ def test_branch_weights_sum_to_one() -> None:
 
 def test_primary_rays_camera_basis() -> None:
     cam = Camera(position=(0.0, 0.0, 0.0), yaw=-90.0, pitch=0.0, fov=50.0)
-    np.testing.assert_allclose(primary_rays(cam, 32, 24).reshape(24, 32, 3), camera_rays(cam.position, 50.0, 32, 24),
-                               atol=1e-15)  # fmt: skip
+    np.testing.assert_allclose(
+        primary_rays(cam, 32, 24).reshape(24, 32, 3), camera_rays(cam.position, 50.0, 32, 24), atol=1e-15
+    )
     centre = primary_rays(Camera(yaw=30.0, pitch=20.0), 3, 3)[4]
     y, p = math.radians(30.0), math.radians(20.0)
     np.testing.assert_allclose(centre, [math.cos(y) * math.cos(p), math.sin(p), math.sin(y) * math.cos(p)], atol=1e-15)
@@ -456,11 +461,12 @@ def test_index_matched_absorbing_glass_shows_attenuated_sky() -> None:
             "camera": {"position": [0.3, 0.4, 5.0], "fov": 40.0},
             "render": {"width": 40, "height": 40, "max_bounces": 2, "ambient": 0.3},
             "sky": {"zenith": [0.1, 0.2, 0.9], "horizon": [0.9, 0.8, 0.7]},
-            "sphere": [{"position": [0.0, 0.0, 0.0], "radius": 1.2, "transparency": 1.0,
-                        "absorption": list(sigma), "ior": 1.0}],
+            "sphere": [
+                {"position": [0.0, 0.0, 0.0], "radius": 1.2, "transparency": 1.0, "absorption": list(sigma), "ior": 1.0}
+            ],
             "light": [{"position": [2.0, 3.0, 4.0]}],
         }
-    )  # fmt: skip
+    )
     image = render_reference(scene)
     hit, _, chord = sphere_pixels(scene)
     d = camera_rays(scene.camera.position, 40.0, 40, 40)
@@ -613,9 +619,18 @@ def test_partly_transparent_reflective_glass_series() -> None:
         camera=Camera(position=(0.0, 0.0, 4.0), fov=40.0),
         render=Render(width=40, height=40, max_bounces=m, ambient=(ambient,) * 3),
         sky=Sky(zenith=(sky,) * 3, horizon=(sky,) * 3),
-        spheres=(Sphere((0.0, 0.0, 0.0), 1.0, color=tuple(rho), reflectivity=0.2, transparency=0.5,
-                        absorption=tuple(sigma), ior=1.0),),
-    )  # fmt: skip
+        spheres=(
+            Sphere(
+                (0.0, 0.0, 0.0),
+                1.0,
+                color=tuple(rho),
+                reflectivity=0.2,
+                transparency=0.5,
+                absorption=tuple(sigma),
+                ior=1.0,
+            ),
+        ),
+    )
     image = render_reference(scene)
     hit, cos_i, chord = sphere_pixels(scene)
     k = (0.2 + 0.8 * (1.0 - cos_i[hit]) ** 5)[:, None]

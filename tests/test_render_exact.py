@@ -16,10 +16,16 @@ UNIFORM_SKY = {"zenith": [0.6, 0.7, 0.8], "horizon": [0.6, 0.7, 0.8]}
 
 
 def scene(spheres, lights=(), sky=UNIFORM_SKY, ambient=0.0, bounces=5, planes=(), camera=CAM):
-    return parse_scene({
-        "camera": camera, "sky": sky, "sphere": list(spheres), "plane": list(planes), "light": list(lights),
-        "render": {"width": W, "height": H, "max_bounces": bounces, "ambient": ambient},
-    })  # fmt: skip
+    return parse_scene(
+        {
+            "camera": camera,
+            "sky": sky,
+            "sphere": list(spheres),
+            "plane": list(planes),
+            "light": list(lights),
+            "render": {"width": W, "height": H, "max_bounces": bounces, "ambient": ambient},
+        }
+    )
 
 
 def rays(camera=CAM):
@@ -34,8 +40,11 @@ def away_from_silhouette(impact, radius, margin=0.02):
 def test_lambert_sphere_matches_closed_form(render_gpu):
     centre, radius, rho, amb = np.array([0.3, -0.2, 0.0]), 1.0, np.array([0.8, 0.5, 0.2]), 0.1
     light, colour = np.array([3.0, 4.0, 5.0]), np.array([0.9, 1.0, 0.7])
-    sc = scene([{"position": list(centre), "radius": radius, "color": list(rho)}],
-               lights=[{"position": list(light), "color": list(colour)}], ambient=amb)  # fmt: skip
+    sc = scene(
+        [{"position": list(centre), "radius": radius, "color": list(rho)}],
+        lights=[{"position": list(light), "color": list(colour)}],
+        ambient=amb,
+    )
     image = render_gpu(sc)
     d = rays()
     t0, _, impact = sphere_hits(CAM["position"], d, centre, radius)
@@ -77,8 +86,11 @@ def test_index_matched_glass_shows_sky_times_beer_lambert(render_gpu):
     sigma = np.array([0.7, 0.2, 1.5])
     radius = 1.0
     sky = {"zenith": [0.9, 0.8, 0.7], "horizon": [0.3, 0.4, 0.5]}
-    sc = scene([{"position": [0.0, 0.0, 0.0], "radius": radius, "transparency": 1.0, "ior": 1.0,
-                 "absorption": list(sigma)}], sky=sky, bounces=2)  # fmt: skip
+    sc = scene(
+        [{"position": [0.0, 0.0, 0.0], "radius": radius, "transparency": 1.0, "ior": 1.0, "absorption": list(sigma)}],
+        sky=sky,
+        bounces=2,
+    )
     image = render_gpu(sc)
     d = rays()
     t0, t1, impact = sphere_hits(CAM["position"], d, [0, 0, 0], radius)
@@ -92,8 +104,12 @@ def test_index_matched_glass_shows_sky_times_beer_lambert(render_gpu):
 
 
 def test_mirror_at_zero_bounces_is_black(render_gpu):
-    sc = scene([{"position": [0.0, 0.0, 0.0], "radius": 1.0, "reflectivity": 1.0}], bounces=0,
-               lights=[{"position": [0.0, 5.0, 5.0]}], ambient=0.2)  # fmt: skip
+    sc = scene(
+        [{"position": [0.0, 0.0, 0.0], "radius": 1.0, "reflectivity": 1.0}],
+        bounces=0,
+        lights=[{"position": [0.0, 5.0, 5.0]}],
+        ambient=0.2,
+    )
     image = render_gpu(sc)
     t0, _, impact = sphere_hits(CAM["position"], rays(), [0, 0, 0], 1.0)
     inside = np.isfinite(t0) & away_from_silhouette(impact, 1.0)
@@ -113,9 +129,13 @@ def test_row_zero_is_the_top_and_columns_run_left_to_right(render_gpu):
 def test_shadow_of_opaque_sphere_on_plane_is_ambient_only(render_gpu):
     # Light straight above an opaque sphere: the plane point right below it sees only ambient.
     cam = {"position": [0.0, 3.0, 3.0], "yaw": -90.0, "pitch": -45.0, "fov": 60.0}
-    sc = scene([{"position": [0.0, 1.0, 0.0], "radius": 0.5}], camera=cam, ambient=0.25,
-               lights=[{"position": [0.0, 10.0, 0.0], "color": [1, 1, 1]}],
-               planes=[{"position": [0, 0, 0], "color": [0.5, 0.5, 0.5]}])  # fmt: skip
+    sc = scene(
+        [{"position": [0.0, 1.0, 0.0], "radius": 0.5}],
+        camera=cam,
+        ambient=0.25,
+        lights=[{"position": [0.0, 10.0, 0.0], "color": [1, 1, 1]}],
+        planes=[{"position": [0, 0, 0], "color": [0.5, 0.5, 0.5]}],
+    )
     image = render_gpu(sc)
     d = primary_rays(cam["position"], cam["yaw"], cam["pitch"], cam["fov"], W, H)
     t = -cam["position"][1] / d[..., 1]

@@ -19,12 +19,36 @@ pytestmark = pytest.mark.gl
 
 def test_report_writes_csv_markdown_and_plot(tmp_path):
     scene = tmp_path / "s.toml"
-    scene.write_text('[render]\nmax_bounces = 2\n[[sphere]]\nposition = [0, 1, 0]\nradius = 1\ntransparency = 1\n'
-                     '[[light]]\nposition = [2, 4, 3]\nradius = 0.5\n[[plane]]\nposition = [0, 0, 0]\n')  # fmt: skip
+    scene.write_text(
+        "[render]\nmax_bounces = 2\n[[sphere]]\nposition = [0, 1, 0]\nradius = 1\ntransparency = 1\n"
+        "[[light]]\nposition = [2, 4, 3]\nradius = 0.5\n[[plane]]\nposition = [0, 0, 0]\n"
+    )
     out = tmp_path / "rep"
-    r = subprocess.run([sys.executable, "-m", "raytracer.report", "--scene", str(scene), "--out", str(out),
-                        "--width", "32", "--height", "24", "--max-spp", "2", "--reference-spp", "8",
-                        "--frames", "1"], cwd=ROOT, capture_output=True, text=True, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "raytracer.report",
+            "--scene",
+            str(scene),
+            "--out",
+            str(out),
+            "--width",
+            "32",
+            "--height",
+            "24",
+            "--max-spp",
+            "2",
+            "--reference-spp",
+            "8",
+            "--frames",
+            "1",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader(open(out / "report.csv")))
     knobs = {row["knob"] for row in rows}
@@ -40,11 +64,15 @@ def test_report_writes_csv_markdown_and_plot(tmp_path):
 
 
 def test_monte_carlo_error_falls_as_one_over_root_spp(render_gpu):
-    s = parse_scene({
-        "camera": {"position": [0, 2, 3], "pitch": -35}, "render": {"width": 48, "height": 32, "max_bounces": 1},
-        "sphere": [{"position": [0, 0.6, 0], "radius": 0.6}], "plane": [{"position": [0, 0, 0]}],
-        "light": [{"position": [0.5, 3, 0.5], "radius": 1.2}],
-    })  # fmt: skip
+    s = parse_scene(
+        {
+            "camera": {"position": [0, 2, 3], "pitch": -35},
+            "render": {"width": 48, "height": 32, "max_bounces": 1},
+            "sphere": [{"position": [0, 0.6, 0], "radius": 0.6}],
+            "plane": [{"position": [0, 0, 0]}],
+            "light": [{"position": [0.5, 3, 0.5], "radius": 1.2}],
+        }
+    )
     converged = render_gpu(s, spp=2048, seed=99, jitter=False).astype(float)
     spps = np.array([1, 4, 16, 64])
     rmse = [np.sqrt(np.mean((render_gpu(s, spp=int(n), seed=1, jitter=False) - converged) ** 2)) for n in spps]
@@ -58,11 +86,14 @@ def test_truncation_error_falls_with_max_bounces_as_the_model_predicts(render_gp
     sky, eta = 0.8, 1.5
     F = ((eta - 1) / (eta + 1)) ** 2
     for m in range(0, 7):
-        s = parse_scene({
-            "camera": {"position": [0, 0, 4], "fov": 10}, "sky": {"zenith": [sky] * 3, "horizon": [sky] * 3},
-            "render": {"width": 5, "height": 5, "max_bounces": m, "ambient": 0.0},
-            "sphere": [{"position": [0, 0, 0], "radius": 1, "transparency": 1, "ior": eta}],
-        })  # fmt: skip
+        s = parse_scene(
+            {
+                "camera": {"position": [0, 0, 4], "fov": 10},
+                "sky": {"zenith": [sky] * 3, "horizon": [sky] * 3},
+                "render": {"width": 5, "height": 5, "max_bounces": m, "ambient": 0.0},
+                "sphere": [{"position": [0, 0, 0], "radius": 1, "transparency": 1, "ior": eta}],
+            }
+        )
         centre = render_gpu(s, prune=False)[2, 2, 0]
         predicted = 0.0 if m == 0 else sky * (1 - (1 - F) * F ** (m - 1))
         assert centre == pytest.approx(predicted, abs=2e-6), m
@@ -94,22 +125,46 @@ def test_cpu_converged_reference_option(tmp_path):
     scene = tmp_path / "s.toml"
     scene.write_text("[render]\nmax_bounces = 1\n[[sphere]]\nposition = [0, 1, 0]\nradius = 1\n")
     out = tmp_path / "rep"
-    r = subprocess.run([sys.executable, "-m", "raytracer.report", "--scene", str(scene), "--out", str(out),
-                        "--width", "16", "--height", "12", "--max-spp", "1", "--reference-spp", "4",
-                        "--frames", "1", "--cpu-reference"], cwd=ROOT, capture_output=True, text=True,
-                       timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "raytracer.report",
+            "--scene",
+            str(scene),
+            "--out",
+            str(out),
+            "--width",
+            "16",
+            "--height",
+            "12",
+            "--max-spp",
+            "1",
+            "--reference-spp",
+            "4",
+            "--frames",
+            "1",
+            "--cpu-reference",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     assert "Converged reference: float64 CPU reference" in (out / "report.md").read_text()
 
 
 @pytest.mark.parametrize(
     "flags,problem",
-    [(["--seed", "-5"], "--seed must be in [0, 4294967295], got -5"),
-     (["--frames", "0"], "--reference-spp and --frames must be >= 1"),
-     (["--reference-spp", "0"], "--reference-spp and --frames must be >= 1"),
-     (["--max-bounces", "-1"], "--max-bounces (default: the scene's max_bounces) must be in [0, 28]"),
-     (["--max-bounces", "29"], "the converged reference traces 4 more, got 29")],
-)  # fmt: skip
+    [
+        (["--seed", "-5"], "--seed must be in [0, 4294967295], got -5"),
+        (["--frames", "0"], "--reference-spp and --frames must be >= 1"),
+        (["--reference-spp", "0"], "--reference-spp and --frames must be >= 1"),
+        (["--max-bounces", "-1"], "--max-bounces (default: the scene's max_bounces) must be in [0, 28]"),
+        (["--max-bounces", "29"], "the converged reference traces 4 more, got 29"),
+    ],
+)
 def test_bad_flags_are_one_line_errors_before_anything_runs(tmp_path, capsys, flags, problem):
     """No traceback (a negative seed reached the reference's ValueError), no report of NaN times, no folder."""
     from raytracer import report

@@ -133,8 +133,13 @@ def test_shader_compile_error_prints_the_mapped_log_exit_1(tmp_path):
     main = '#version 330 core\n#include "lib/b.glsl"\nout vec4 c;\nvoid main() { c = g(); }\n'
     (tmp_path / "f.frag").write_text(main)
     (tmp_path / "lib" / "b.glsl").write_text("\n\nvec4 g() { return nope; }\n")
-    r = run("--output", str(tmp_path / "x.png"), *SMALL, code=_HARNESS.format(patch=_BROKEN_SHADER),
-            env={"BROKEN_SHADERS": str(tmp_path)})  # fmt: skip
+    r = run(
+        "--output",
+        str(tmp_path / "x.png"),
+        *SMALL,
+        code=_HARNESS.format(patch=_BROKEN_SHADER),
+        env={"BROKEN_SHADERS": str(tmp_path)},
+    )
     assert r.returncode == 1, r.stderr
     assert "Traceback" not in r.stderr
     first, *log = r.stderr.splitlines()

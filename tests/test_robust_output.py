@@ -181,8 +181,9 @@ def test_main_full_disk_exits_2_and_keeps_the_earlier_file(folder):
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux /proc")
 def test_main_unwritable_place_exits_2():
     # /proc passes os.access for root, yet refuses to create files: caught at mkstemp.
-    assert_one_line_error(run_main("--output", "/proc/raytracer-test.png", *SMALL), 2, "/proc/raytracer-test.png",
-                    "cannot write")  # fmt: skip
+    assert_one_line_error(
+        run_main("--output", "/proc/raytracer-test.png", *SMALL), 2, "/proc/raytracer-test.png", "cannot write"
+    )
 
 
 def test_main_failed_runs_never_touch_an_existing_file(folder):

@@ -13,13 +13,22 @@ SKY = [0.6, 0.7, 0.9]
 
 
 def scene(lights=(), ambient=0.0, indirect=False, spheres=(), width=48, height=32, bounces=0, sky=SKY):
-    return parse_scene({
-        "camera": {"position": [0, 2, 0.5], "pitch": -60, "fov": 40},
-        "render": {"width": width, "height": height, "max_bounces": bounces, "ambient": ambient,
-                   "indirect": indirect},
-        "sky": {"zenith": sky, "horizon": sky}, "sphere": list(spheres), "light": list(lights),
-        "plane": [{"position": [0, 0, 0], "color": [0.5, 0.8, 0.3]}],
-    })  # fmt: skip
+    return parse_scene(
+        {
+            "camera": {"position": [0, 2, 0.5], "pitch": -60, "fov": 40},
+            "render": {
+                "width": width,
+                "height": height,
+                "max_bounces": bounces,
+                "ambient": ambient,
+                "indirect": indirect,
+            },
+            "sky": {"zenith": sky, "horizon": sky},
+            "sphere": list(spheres),
+            "light": list(lights),
+            "plane": [{"position": [0, 0, 0], "color": [0.5, 0.8, 0.3]}],
+        }
+    )
 
 
 def test_one_sample_without_options_is_the_deterministic_model(render_gpu):
@@ -74,8 +83,9 @@ def test_spherical_light_converges_to_the_disc_average(render_gpu):
 def test_soft_shadow_has_a_penumbra(render_gpu):
     blocker = [{"position": [0, 0.8, -1], "radius": 0.3}]
     hard = render_gpu(scene(lights=[{"position": [0, 3, -1]}], spheres=blocker, width=96, height=64))
-    soft = render_gpu(scene(lights=[{"position": [0, 3, -1], "radius": 0.6}], spheres=blocker, width=96, height=64),
-                      spp=64)  # fmt: skip
+    soft = render_gpu(
+        scene(lights=[{"position": [0, 3, -1], "radius": 0.6}], spheres=blocker, width=96, height=64), spp=64
+    )
     dark_hard, dark_soft = (hard[..., 1] < 0.05).sum(), (soft[..., 1] < 0.05).sum()
     between = ((soft[..., 1] > 0.05) & (soft[..., 1] < hard[..., 1].max() * 0.95)).sum()
     assert dark_soft < dark_hard and between > 50, (dark_hard, dark_soft, between)

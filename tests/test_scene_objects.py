@@ -31,20 +31,30 @@ BAD = [
     (lambda: Sphere((0, 0, 0), -1), "radius", {"sphere": [{"position": [0, 0, 0], "radius": -1}]}),
     (lambda: Sphere((0, 0), 1), "position", {"sphere": [{"position": [0, 0], "radius": 1}]}),
     (lambda: Sphere((0, math.inf, 0), 1), "position[1]", {"sphere": [{"position": [0, math.inf, 0], "radius": 1}]}),
-    (lambda: Sphere((0, 0, 0), 1, transparency=1.5), "transparency",
-     {"sphere": [{"position": [0, 0, 0], "radius": 1, "transparency": 1.5}]}),
+    (
+        lambda: Sphere((0, 0, 0), 1, transparency=1.5),
+        "transparency",
+        {"sphere": [{"position": [0, 0, 0], "radius": 1, "transparency": 1.5}]},
+    ),
     (lambda: Sphere((0, 0, 0), True), "radius", {"sphere": [{"position": [0, 0, 0], "radius": True}]}),
     (lambda: Plane((0, 0, 0), (0, 0, 0)), "normal", {"plane": [{"position": [0, 0, 0], "normal": [0, 0, 0]}]}),
-    (lambda: Plane((0, 0, 0), checker_color=(1, -1, 0)), "checker_color",
-     {"plane": [{"position": [0, 0, 0], "checker_color": [1, -1, 0]}]}),
+    (
+        lambda: Plane((0, 0, 0), checker_color=(1, -1, 0)),
+        "checker_color",
+        {"plane": [{"position": [0, 0, 0], "checker_color": [1, -1, 0]}]},
+    ),
     (lambda: Camera(fov=180), "fov", {"camera": {"fov": 180}}),
     (lambda: Render(width=0), "width", {"render": {"width": 0}}),
     (lambda: Render(height=2.5), "height", {"render": {"height": 2.5}}),
     (lambda: Render(indirect=1), "indirect", {"render": {"indirect": 1}}),
     (lambda: Sky(zenith="blue"), "zenith", {"sky": {"zenith": "blue"}}),
     (lambda: Light((0, 0, 0), radius=-0.5), "radius", {"light": [{"position": [0, 0, 0], "radius": -0.5}]}),
-    (lambda: Light((0, 0, 0), orbit_speed=2e9), "orbit_speed", {"light": [{"position": [0, 0, 0], "orbit_speed": 2e9}]}),
-]  # fmt: skip
+    (
+        lambda: Light((0, 0, 0), orbit_speed=2e9),
+        "orbit_speed",
+        {"light": [{"position": [0, 0, 0], "orbit_speed": 2e9}]},
+    ),
+]
 
 
 @pytest.mark.parametrize("build,key,doc", BAD, ids=[k for _, k, _ in BAD])

@@ -24,16 +24,28 @@ from raytracer.shader_source import ShaderConfig
 from tests.util import primary_rays, sphere_hits
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parent.parent
-SKY = {"zenith": [0.2, 0.4, 0.85], "horizon": [0.8, 0.85, 0.95], "follow_lights": True, "glow": 0.7,
-       "glow_size": 9.0, "dusk": [1.0, 0.45, 0.2], "dusk_elevation": 15.0, "night": 0.05}  # fmt: skip
+SKY = {
+    "zenith": [0.2, 0.4, 0.85],
+    "horizon": [0.8, 0.85, 0.95],
+    "follow_lights": True,
+    "glow": 0.7,
+    "glow_size": 9.0,
+    "dusk": [1.0, 0.45, 0.2],
+    "dusk_elevation": 15.0,
+    "night": 0.05,
+}
 
 
 def scene(lights=(), sky=None, spheres=(), camera=None, width=64, height=48, bounces=5, ambient=0.0):
-    return parse_scene({
-        "sky": {**SKY, **(sky or {})}, "light": list(lights), "sphere": list(spheres),
-        "camera": camera or {"position": [0.0, 0.0, 0.0], "yaw": -90.0, "pitch": 10.0, "fov": 70.0},
-        "render": {"width": width, "height": height, "max_bounces": bounces, "ambient": ambient},
-    })  # fmt: skip
+    return parse_scene(
+        {
+            "sky": {**SKY, **(sky or {})},
+            "light": list(lights),
+            "sphere": list(spheres),
+            "camera": camera or {"position": [0.0, 0.0, 0.0], "yaw": -90.0, "pitch": 10.0, "fov": 70.0},
+            "render": {"width": width, "height": height, "max_bounces": bounces, "ambient": ambient},
+        }
+    )
 
 
 def smoothstep(a, b, x):
@@ -152,7 +164,9 @@ def test_dusk_dims_and_warms_as_the_light_goes_down():
     assert np.all(np.diff(brightness) <= 0), "the gradient dims as the light goes down"
     i0 = int(np.argmin(np.abs(elevations)))
     assert redness[i0] == pytest.approx(1.0 / 0.2), "the horizon is the dusk colour with the light on it"
-    assert redness[0] == pytest.approx(0.8 / 0.95) and redness[-1] == pytest.approx(0.8 / 0.95), "no warmth 15 degrees away"
+    assert redness[0] == pytest.approx(0.8 / 0.95) and redness[-1] == pytest.approx(0.8 / 0.95), (
+        "no warmth 15 degrees away"
+    )
     zenith = np.array(SKY["zenith"])
     assert brightness[i0] == pytest.approx(zenith.sum() * (1 + 0.05) / 2)
     assert brightness[-1] == pytest.approx(zenith.sum() * 0.05), "night: 5 % of the gradient"
@@ -213,11 +227,14 @@ def test_furnace_in_a_uniform_dynamic_sky(material):
 
 def test_pruning_bound_covers_the_brightest_sky():
     sc = load_scene(ROOT / "tests" / "scenes" / "sky_follow.toml")
-    d = np.concatenate([directions(20000), np.array(sc.lights_at(0.0)) / np.linalg.norm(sc.lights_at(0.0), axis=1)[:, None]])
+    d = np.concatenate(
+        [directions(20000), np.array(sc.lights_at(0.0)) / np.linalg.norm(sc.lights_at(0.0), axis=1)[:, None]]
+    )
     brightest = max(float(sky_of(sc, d, t).max()) for t in (0.0, 3.0, 9.0))
     s = sc.sky
-    expected = max(max(s.zenith[c], s.horizon[c], s.dusk[c]) + s.glow * sum(o.color[c] for o in sc.lights)
-                   for c in range(3))  # fmt: skip
+    expected = max(
+        max(s.zenith[c], s.horizon[c], s.dusk[c]) + s.glow * sum(o.color[c] for o in sc.lights) for c in range(3)
+    )
     assert sky_bound(sc) == expected >= brightest > 0.7 * expected
     assert radiance_bound(sc) >= sky_bound(sc)
     assert sky_bound(replace(sc, sky=replace(sc.sky, follow_lights=False))) == max(*s.zenith, *s.horizon)
@@ -262,7 +279,9 @@ def test_sky_fields_validate_in_python_and_round_trip():
 def test_sky_lights_compile_only_when_on_and_lit():
     lit = scene([light_at(10.0)])
     assert ShaderConfig.for_scene(lit).defines()["HAS_SKY_LIGHTS"] == 1
-    assert ShaderConfig.for_scene(scene([light_at(10.0)], sky={"follow_lights": False})).defines()["HAS_SKY_LIGHTS"] == 0
+    assert (
+        ShaderConfig.for_scene(scene([light_at(10.0)], sky={"follow_lights": False})).defines()["HAS_SKY_LIGHTS"] == 0
+    )
     assert ShaderConfig.for_scene(scene()).defines()["HAS_SKY_LIGHTS"] == 0  # no lights: the plain gradient
     assert ShaderConfig.general().defines()["HAS_SKY_LIGHTS"] == 1  # switched by uSkyFollow
 
@@ -282,9 +301,11 @@ def test_gpu_no_lights_is_the_plain_gradient_exactly(render_gpu, general):
 @pytest.mark.parametrize("general", [False, True], ids=["specialised", "general"])
 def test_gpu_sky_is_the_closed_form(render_gpu, general):
     """A sky-only view through the centre pixel of an odd-sized image, which looks exactly along light 0."""
-    lights = [light_at(6.0, azimuth_deg=-80.0, color=[1.0, 0.8, 0.5], orbit_speed=10.0),
-              light_at(35.0, azimuth_deg=-120.0, color=[0.2, 0.3, 0.9]),
-              light_at(-3.0, azimuth_deg=-40.0, color=[0.6, 0.6, 0.6])]  # fmt: skip
+    lights = [
+        light_at(6.0, azimuth_deg=-80.0, color=[1.0, 0.8, 0.5], orbit_speed=10.0),
+        light_at(35.0, azimuth_deg=-120.0, color=[0.2, 0.3, 0.9]),
+        light_at(-3.0, azimuth_deg=-40.0, color=[0.6, 0.6, 0.6]),
+    ]
     time = 1.5
     probe = scene(lights)
     s = np.array(probe.lights_at(time)[0]) / np.linalg.norm(probe.lights_at(time)[0])
@@ -336,8 +357,20 @@ def test_time_flag_moves_the_glow(tmp_path):
     out = []
     for t in ("0", "2"):
         path = tmp_path / f"t{t}.npy"
-        cmd = [sys.executable, "main.py", "--scene", "tests/scenes/sky_follow.toml", "--time", t,
-               "--width", "80", "--height", "60", "--output", str(path)]  # fmt: skip
+        cmd = [
+            sys.executable,
+            "main.py",
+            "--scene",
+            "tests/scenes/sky_follow.toml",
+            "--time",
+            t,
+            "--width",
+            "80",
+            "--height",
+            "60",
+            "--output",
+            str(path),
+        ]
         subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, timeout=120)
         out.append(np.load(path))
     assert np.abs(out[0] - out[1]).max() > 0.5
@@ -349,11 +382,15 @@ def indirect_furnace():
     colour, rho = [0.9, 0.8, 0.6], np.array([0.7, 0.5, 0.3])
     sky = {"zenith": colour, "horizon": colour, "dusk": colour, "glow": 0.0}
     cam = {"position": [0.0, 1.0, 4.0], "yaw": -90.0, "pitch": -20.0, "fov": 60.0}
-    sc = parse_scene({
-        "sky": {**SKY, **sky}, "camera": cam, "light": [light_at(-5.0, color=[1, 1, 1])],
-        "plane": [{"position": [0, 0, 0], "color": list(rho)}],
-        "render": {"width": 20, "height": 14, "max_bounces": 0, "ambient": 0.0, "indirect": True},
-    })  # fmt: skip
+    sc = parse_scene(
+        {
+            "sky": {**SKY, **sky},
+            "camera": cam,
+            "light": [light_at(-5.0, color=[1, 1, 1])],
+            "plane": [{"position": [0, 0, 0], "color": list(rho)}],
+            "render": {"width": 20, "height": 14, "max_bounces": 0, "ambient": 0.0, "indirect": True},
+        }
+    )
     uniform = closed_form(np.array([[0.0, 1.0, 0.0]]), sc)[0]
     assert np.all(uniform < 0.5 * np.array(colour)), "the set light dims the sky"
     ground = primary_rays(cam["position"], -90.0, -20.0, 60.0, 20, 14)[..., 1] < 0.0
@@ -384,8 +421,12 @@ def test_gpu_sky_uniforms_exist_only_where_the_sky_follows(gl):
     from raytracer.renderer import GpuRenderer
 
     lit = [light_at(10.0)]
-    for sc, general, present in ((scene(lit), False, True), (scene(lit, sky={"follow_lights": False}), False, False),
-                                 (scene(), False, False), (scene(lit, sky={"follow_lights": False}), True, True)):  # fmt: skip
+    for sc, general, present in (
+        (scene(lit), False, True),
+        (scene(lit, sky={"follow_lights": False}), False, False),
+        (scene(), False, False),
+        (scene(lit, sky={"follow_lights": False}), True, True),
+    ):
         r = GpuRenderer(sc, general=general)
         try:
             found = GL.glGetUniformLocation(r.active.program, "uSkyLightDir") >= 0

@@ -57,8 +57,12 @@ def test_feature_flags_follow_the_scene():
     assert ShaderConfig.for_scene(bs.reduced("spheres only")).defines()["HAS_LIGHTS"] == 0
     assert ShaderConfig.for_scene(bs.reduced("max_bounces 1")).defines()["MAX_BOUNCES"] == 1
     clear = bs.reduced("full")
-    clear = clear.__class__(**{**clear.__dict__, "spheres": tuple(
-        s.__class__(**{**s.__dict__, "absorption": (0.0, 0.0, 0.0)}) for s in clear.spheres)})  # fmt: skip
+    clear = clear.__class__(
+        **{
+            **clear.__dict__,
+            "spheres": tuple(s.__class__(**{**s.__dict__, "absorption": (0.0, 0.0, 0.0)}) for s in clear.spheres),
+        }
+    )
     assert ShaderConfig.for_scene(clear).defines()["HAS_ABSORPTION"] == 0
 
 
@@ -119,8 +123,11 @@ def test_programs_compile_once_per_feature_set(gl, monkeypatch):
         r.delete()
 
 
-@pytest.mark.parametrize("scene", [bs.default_scene(), bs.full_featured(), bs.sphere_grid(64)],
-                         ids=["default", "full-featured", "64-spheres"])  # fmt: skip
+@pytest.mark.parametrize(
+    "scene",
+    [bs.default_scene(), bs.full_featured(), bs.sphere_grid(64)],
+    ids=["default", "full-featured", "64-spheres"],
+)
 def test_pruning_stays_within_one_8bit_step(render_gpu, scene):
     scene = bs.with_size(scene, 200, 130, max_bounces=10)
     exact = render_gpu(scene, prune=False)

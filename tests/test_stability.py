@@ -51,8 +51,13 @@ def _sphere_kernel(ro, rd, centre, radius, naive=False, host_c=False):
     ro = np.broadcast_to(np.asarray(ro, float), (n, 3))
     f = np.linalg.norm(ro - centre, axis=-1)
     c = (f - radius) * (f + radius) if host_c else np.zeros(n)  # the host's float64 value, as for primary rays
-    out = run_kernel("sphIntersect", np.column_stack([ro, c]), np.column_stack([rd, np.full(n, float(host_c))]),
-                     np.tile([*centre, radius], (n, 1)), naive=naive)  # fmt: skip
+    out = run_kernel(
+        "sphIntersect",
+        np.column_stack([ro, c]),
+        np.column_stack([rd, np.full(n, float(host_c))]),
+        np.tile([*centre, radius], (n, 1)),
+        naive=naive,
+    )
     return out[:, 0].astype(float)
 
 
@@ -108,8 +113,12 @@ def test_opaque_shadow_test_agrees_with_the_roots(gl, far_away):
         rd = _unit(centre + rng.uniform(-1.3, 1.3, (n, 3)) - ro)  # aimed near it
         t_max = rng.uniform(0.0, 8.0, n)
     ro, rd, t_max = (np.asarray(x, np.float32).astype(float) for x in (ro, rd, t_max))
-    out = run_kernel("sphOccludes", np.column_stack([ro, t_max]), np.column_stack([rd, np.zeros(n)]),
-                     np.tile([*centre, radius], (n, 1)))[:, 0]  # fmt: skip
+    out = run_kernel(
+        "sphOccludes",
+        np.column_stack([ro, t_max]),
+        np.column_stack([rd, np.zeros(n)]),
+        np.tile([*centre, radius], (n, 1)),
+    )[:, 0]
     blocked, clear = _occludes_truth(ro, rd, t_max, centre, radius)
     assert clear.mean() > 0.8  # most cases are decided well clear of rounding
     assert 0.2 < blocked[clear].mean() < 0.8
@@ -231,8 +240,11 @@ def test_inside_an_opaque_sphere_its_own_shadow_rays_are_blocked(render_gpu):
 
 
 def test_render_sizes_1x1_and_4096(render_gpu):
-    base = make({"position": [0, 1, 4], "pitch": -5}, spheres=[{"position": [0, 1, 0], "radius": 1,
-                "reflectivity": 0.3}], planes=[{"position": [0, 0, 0]}])  # fmt: skip
+    base = make(
+        {"position": [0, 1, 4], "pitch": -5},
+        spheres=[{"position": [0, 1, 0], "radius": 1, "reflectivity": 0.3}],
+        planes=[{"position": [0, 0, 0]}],
+    )
     one = replace(base, render=replace(base.render, width=1, height=1))
     assert np.abs(render_gpu(one) - reference.render_reference(one)).max() < 1e-4
     big = replace(base, render=replace(base.render, width=4096, height=4096))
@@ -247,12 +259,15 @@ def test_render_sizes_1x1_and_4096(render_gpu):
 
 def test_equivalent_cameras_and_scenes_render_identically(render_gpu):
     def s(camera=None, light_color=(1.0, 1.0, 1.0), normal=(0, 1, 0), lights=True):
-        return parse_scene({
-            "camera": camera or {"position": [0, 1.5, 4], "yaw": -90, "pitch": -10},
-            "render": {"width": 64, "height": 40}, "sphere": [{"position": [0, 1, 0], "radius": 1}],
-            "plane": [{"position": [0, 0, 0], "normal": list(normal)}],
-            "light": [{"position": [2, 4, 3], "color": list(light_color)}] if lights else [],
-        })  # fmt: skip
+        return parse_scene(
+            {
+                "camera": camera or {"position": [0, 1.5, 4], "yaw": -90, "pitch": -10},
+                "render": {"width": 64, "height": 40},
+                "sphere": [{"position": [0, 1, 0], "radius": 1}],
+                "plane": [{"position": [0, 0, 0], "normal": list(normal)}],
+                "light": [{"position": [2, 4, 3], "color": list(light_color)}] if lights else [],
+            }
+        )
 
     a = render_gpu(s())
     assert np.array_equal(a, render_gpu(s(camera={"position": [0, 1.5, 4], "yaw": 270, "pitch": -10})))

@@ -93,7 +93,7 @@ def test_an_aborted_video_leaves_no_file(tmp_path):
         (["--video", "v.mp4", "--fps", "nan"], ["--fps"]),
         (["--fps", "30"], ["--fps", "--video"]),
     ],
-)  # fmt: skip
+)
 def test_bad_video_flags_exit_2_with_one_line_and_write_nothing(flight, extra, needles):
     before = sorted(flight.iterdir())
     assert_one_line_error(run("--scene", "scene.toml", "--replay", "r.jsonl", *extra, cwd=flight), 2, *needles)
@@ -104,6 +104,10 @@ def test_a_recording_that_changes_size_needs_one_size_for_the_video(flight):
     lines = (flight / "r.jsonl").read_text().splitlines()
     lines.append(json.dumps({"dt": 0.1, "events": [["resize", 64, 40]]}))
     (flight / "r.jsonl").write_text("\n".join(lines) + "\n")
-    assert_one_line_error(run("--scene", "scene.toml", "--replay", "r.jsonl", "--video", "v.mp4", cwd=flight), 2,
-                   "48x32 to 64x40", "--width")  # fmt: skip
+    assert_one_line_error(
+        run("--scene", "scene.toml", "--replay", "r.jsonl", "--video", "v.mp4", cwd=flight),
+        2,
+        "48x32 to 64x40",
+        "--width",
+    )
     assert not (flight / "v.mp4").exists()

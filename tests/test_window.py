@@ -16,8 +16,6 @@ ROOT = Path(__file__).resolve().parent.parent
 pytestmark = pytest.mark.window
 
 
-
-
 def wait_for(predicate, timeout: float, what: str):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -30,8 +28,13 @@ def wait_for(predicate, timeout: float, what: str):
 
 def test_window_draws_frames_and_quits_on_escape(display):
     env = {**os.environ, "DISPLAY": display}
-    app = subprocess.Popen([sys.executable, str(ROOT / "main.py"), "--width", "320", "--height", "200"], env=env,
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    app = subprocess.Popen(
+        [sys.executable, str(ROOT / "main.py"), "--width", "320", "--height", "200"],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         window = wait_for(lambda: xdotool(display, "search", "--name", "^Raytracer").split(), 60, "the window")[0]
         # The title switches to 'ms/frame (fps)' once frames are being drawn.

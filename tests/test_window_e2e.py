@@ -68,8 +68,13 @@ class Session:
         self._offset = 0
         self.started = time.monotonic()
         with open(self.out_path, "w") as out, open(self.err_path, "w") as err:
-            self.proc = subprocess.Popen([sys.executable, str(main), "--log-state", *args], cwd=folder, stdout=out,
-                                         stderr=err, env={**os.environ, "DISPLAY": display})  # fmt: skip
+            self.proc = subprocess.Popen(
+                [sys.executable, str(main), "--log-state", *args],
+                cwd=folder,
+                stdout=out,
+                stderr=err,
+                env={**os.environ, "DISPLAY": display},
+            )
         self.window = self.wait(lambda: self.xdotool("search", "--name", "^Raytracer").split(), "the window")[0]
 
     def xdotool(self, *args: str) -> str:
@@ -124,8 +129,9 @@ class Session:
 
 def headless(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
-    return subprocess.run([sys.executable, str(ROOT / "main.py"), *args], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=120)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, str(ROOT / "main.py"), *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120
+    )
 
 
 def png(path: Path) -> np.ndarray:
@@ -137,8 +143,18 @@ def flight(display, tmp_path_factory):
     folder = tmp_path_factory.mktemp("flight")
     (folder / "scene.toml").write_text(SCENE)
     (folder / "shots").mkdir()
-    args = ["--scene", "scene.toml", "--width", str(SIZE[0]), "--height", str(SIZE[1]), "--record", "flight.jsonl",
-            "--screenshot-dir", "shots"]  # fmt: skip
+    args = [
+        "--scene",
+        "scene.toml",
+        "--width",
+        str(SIZE[0]),
+        "--height",
+        str(SIZE[1]),
+        "--record",
+        "flight.jsonl",
+        "--screenshot-dir",
+        "shots",
+    ]
     s = Session(display, folder, args)
     marks: dict[str, tuple[int, int]] = {}  # phase -> (first frame, last frame)
     try:
@@ -157,8 +173,11 @@ def flight(display, tmp_path_factory):
         for name, dx, dy in (("mouse-x", "40", "0"), ("mouse-y", "0", "25")):
             before = s.last()
             s.xdotool("mousemove_relative", "--", dx, dy)
-            changed = s.wait_state(lambda st, b=before: (st["yaw"], st["pitch"]) != (b["yaw"], b["pitch"]),
-                                   f"the {name} motion", before["frame"])  # fmt: skip
+            changed = s.wait_state(
+                lambda st, b=before: (st["yaw"], st["pitch"]) != (b["yaw"], b["pitch"]),
+                f"the {name} motion",
+                before["frame"],
+            )
             time.sleep(0.2)
             marks[name] = (before["frame"], s.last()["frame"])
             assert changed
@@ -180,8 +199,11 @@ def flight(display, tmp_path_factory):
         s.wait(lambda: (s.folder / "shots" / "screenshot-0002.png").exists(), "screenshot 2")
         start = s.last()["frame"]
         s.key("r")
-        s.wait_state(lambda st: st["position"] == [0.0, 1.6, 6.0] and (st["yaw"], st["pitch"]) == (-90.0, -8.0),
-                     "R to reset the camera", start)  # fmt: skip
+        s.wait_state(
+            lambda st: st["position"] == [0.0, 1.6, 6.0] and (st["yaw"], st["pitch"]) == (-90.0, -8.0),
+            "R to reset the camera",
+            start,
+        )
         marks["reset"] = (start, s.last()["frame"])
         start = s.last()["frame"]
         s.xdotool("windowsize", "--sync", s.window, "400", "260")
@@ -301,15 +323,38 @@ def test_f12_screenshots_equal_headless_renders_of_the_logged_state(flight):
 def test_the_recording_replays_headless_to_the_same_states_and_images(flight, tmp_path):
     shot = json.loads((flight.folder / "shots" / "screenshot-0002.json").read_text())
     (tmp_path / "shots").mkdir()
-    r = headless("--scene", str(flight.folder / "scene.toml"), "--replay", str(flight.folder / "flight.jsonl"),
-                 "--output-dir", str(tmp_path / "frames"), "--every", str(shot["frame"]), "--log-state",
-                 "--screenshot-dir", str(tmp_path / "shots"))  # fmt: skip
+    r = headless(
+        "--scene",
+        str(flight.folder / "scene.toml"),
+        "--replay",
+        str(flight.folder / "flight.jsonl"),
+        "--output-dir",
+        str(tmp_path / "frames"),
+        "--every",
+        str(shot["frame"]),
+        "--log-state",
+        "--screenshot-dir",
+        str(tmp_path / "shots"),
+    )
     assert r.returncode == 0, r.stderr
     replayed = [json.loads(line) for line in r.stdout.splitlines()]
     assert len(replayed) == len(flight.states)
     for a, b in zip(flight.states, replayed, strict=True):
-        for key in ("frame", "time", "dt", "position", "yaw", "pitch", "size", "samples", "view", "light_time",
-                    "held", "speed", "captured"):  # fmt: skip
+        for key in (
+            "frame",
+            "time",
+            "dt",
+            "position",
+            "yaw",
+            "pitch",
+            "size",
+            "samples",
+            "view",
+            "light_time",
+            "held",
+            "speed",
+            "captured",
+        ):
             assert a[key] == b[key], (a["frame"], key, a[key], b[key])
     written = sorted(p.name for p in (tmp_path / "frames").iterdir())
     assert written[:2] == ["frame-000000.png", f"frame-{shot['frame']:06d}.png"]
@@ -351,8 +396,18 @@ def test_scene_and_shader_edits_reload_and_a_broken_edit_keeps_the_last_good_fra
     still = SCENE.replace("orbit_speed = 30.0", "orbit_speed = 0.0")
     scene.write_text(still)
     (tmp_path / "shots").mkdir()
-    args = ["--scene", str(scene), "--width", "160", "--height", "100", "--max-samples", "1", "--screenshot-dir",
-            "shots"]  # fmt: skip
+    args = [
+        "--scene",
+        str(scene),
+        "--width",
+        "160",
+        "--height",
+        "100",
+        "--max-samples",
+        "1",
+        "--screenshot-dir",
+        "shots",
+    ]
     s = Session(display, tmp_path, args, main=app / "main.py")
     shots = tmp_path / "shots"
 
@@ -403,14 +458,21 @@ def test_the_first_mouse_motion_after_the_start_turns_the_camera(display, tmp_pa
     turn the camera 12 degrees (before the fix the first one was lost: 6)."""
     (tmp_path / "scene.toml").write_text(SCENE)
     subprocess.run(["xdotool", "mousemove", "100", "100"], env={**os.environ, "DISPLAY": display}, check=True)
-    s = Session(display, tmp_path, ["--scene", "scene.toml", "--width", "320", "--height", "200", "--no-reload",
-                                    "--max-samples", "1"])  # fmt: skip
+    s = Session(
+        display,
+        tmp_path,
+        ["--scene", "scene.toml", "--width", "320", "--height", "200", "--no-reload", "--max-samples", "1"],
+    )
     try:
         start = s.wait_state(lambda st: st["captured"], "the mouse to be captured")
         for turned in (6.0, 12.0):  # 60 pixels at 0.1 degrees per pixel
             s.xdotool("mousemove_relative", "--", "60", "0")
-            s.wait_state(lambda st, t=turned: abs(st["yaw"] - start["yaw"] - t) < 1e-9, f"a turn to {turned}",
-                         start["frame"], timeout=10)  # fmt: skip
+            s.wait_state(
+                lambda st, t=turned: abs(st["yaw"] - start["yaw"] - t) < 1e-9,
+                f"a turn to {turned}",
+                start["frame"],
+                timeout=10,
+            )
         time.sleep(0.5)
         assert s.last()["yaw"] == pytest.approx(start["yaw"] + 12.0, abs=1e-9), "no motion beyond the two"
     finally:

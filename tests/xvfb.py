@@ -14,8 +14,11 @@ def start_xvfb() -> tuple[subprocess.Popen, str]:
     read, write = os.pipe()
     # -noreset: by default Xvfb resets when its last client leaves, and a client connecting during the
     # reset fails XOpenDisplay (the known race fixed this way in openscad PR 3037 and pyvista PR 9188)
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x1024x24", "-nolisten", "tcp",
-                               "-noreset"], pass_fds=(write,), stderr=subprocess.DEVNULL)  # fmt: skip
+    server = subprocess.Popen(
+        ["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x1024x24", "-nolisten", "tcp", "-noreset"],
+        pass_fds=(write,),
+        stderr=subprocess.DEVNULL,
+    )
     os.close(write)
     with os.fdopen(read) as f:
         number = f.readline().strip()

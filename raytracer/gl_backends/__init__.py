@@ -23,9 +23,22 @@ from .base import Context, gl_info, is_software, software_warning
 from .hints import install_hint, system
 
 __all__ = [
-    "BACKENDS", "CHOICES", "Choice", "GL_FIELDS", "add_gl_flags", "Context", "auto_order", "egl_device_list", "gl_info", "hardware_listed", "is_software", "load_gl",
-    "open_context", "resolve", "window_software_warning",
-]  # fmt: skip
+    "BACKENDS",
+    "CHOICES",
+    "Choice",
+    "GL_FIELDS",
+    "add_gl_flags",
+    "Context",
+    "auto_order",
+    "egl_device_list",
+    "gl_info",
+    "hardware_listed",
+    "is_software",
+    "load_gl",
+    "open_context",
+    "resolve",
+    "window_software_warning",
+]
 
 BACKENDS = ("egl-device", "surfaceless", "osmesa", "glfw")
 CHOICES = ("auto", *BACKENDS)
@@ -41,7 +54,9 @@ GL_FIELDS = ("backend", "device", "gl_vendor", "gl_renderer", "gl_version", "gls
 
 def add_gl_flags(parser) -> None:
     """--gl-backend and --gpu for the benchmark and the report (the main command line has its own help)."""
-    parser.add_argument("--gl-backend", choices=CHOICES, help="OpenGL context (default: RAYTRACER_GL_BACKEND, else auto)")
+    parser.add_argument(
+        "--gl-backend", choices=CHOICES, help="OpenGL context (default: RAYTRACER_GL_BACKEND, else auto)"
+    )
     parser.add_argument("--gpu", type=int, metavar="N", help="EGL device N (default: RAYTRACER_EGL_DEVICE)")
 
 
@@ -73,8 +88,10 @@ def resolve(backend: str | None = None, gpu: int | None = None, environ: dict | 
         if backend == "auto":
             backend = "egl-device"  # a device number only means something there
         elif backend != "egl-device":
-            raise UserError(f"--gpu / {ENV_DEVICE}: chooses an EGL device, so it needs --gl-backend egl-device "
-                            f"(or auto), not {backend}")  # fmt: skip
+            raise UserError(
+                f"--gpu / {ENV_DEVICE}: chooses an EGL device, so it needs --gl-backend egl-device "
+                f"(or auto), not {backend}"
+            )
     return Choice(backend, gpu)
 
 
@@ -150,7 +167,9 @@ def load_gl(backend: str | None = None, gpu: int | None = None) -> Choice:
         from .egl import describe
 
         what = "osmesa" if platform.effective() == "osmesa" else "egl"
-        raise GLEnvironmentError(f"cannot load the EGL or OpenGL library ({describe(e)}); {install_hint(what)}") from None
+        raise GLEnvironmentError(
+            f"cannot load the EGL or OpenGL library ({describe(e)}); {install_hint(what)}"
+        ) from None
     return choice
 
 
@@ -203,8 +222,11 @@ def open_context(backend: str | None = None, gpu: int | None = None) -> Context:
         on = platform.effective()
         candidates = [b for b in auto_order() if _compatible(b, on)]
         notes = list(_probe_notes)
-        skipped = [f"{b}: skipped, PyOpenGL is on its '{on}' platform (fixed at its first import)"
-                   for b in auto_order() if b not in candidates and not _probe_notes]  # fmt: skip
+        skipped = [
+            f"{b}: skipped, PyOpenGL is on its '{on}' platform (fixed at its first import)"
+            for b in auto_order()
+            if b not in candidates and not _probe_notes
+        ]
     else:
         candidates, notes, skipped = [choice.backend], [], []
     for name in candidates:

@@ -7,8 +7,17 @@ visible surface; a backend only makes a context current and releases it again.
 from __future__ import annotations
 
 # GL_RENDERER strings of software rasterisers (lower case): Mesa's, Google's, Microsoft's, Apple's.
-SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "software rasterizer", "swiftshader", "lavapipe",
-                      "microsoft basic render", "gdi generic", "apple software renderer")  # fmt: skip
+SOFTWARE_RENDERERS = (
+    "llvmpipe",
+    "softpipe",
+    "swrast",
+    "software rasterizer",
+    "swiftshader",
+    "lavapipe",
+    "microsoft basic render",
+    "gdi generic",
+    "apple software renderer",
+)
 
 
 def is_software(renderer: str) -> bool:
@@ -27,8 +36,13 @@ def gl_info() -> dict:
         return value.decode(errors="replace") if value else ""
 
     renderer = text(GL.GL_RENDERER)
-    return {"gl_vendor": text(GL.GL_VENDOR), "gl_renderer": renderer, "gl_version": text(GL.GL_VERSION),
-            "glsl_version": text(GL.GL_SHADING_LANGUAGE_VERSION), "software_rasterizer": is_software(renderer)}
+    return {
+        "gl_vendor": text(GL.GL_VENDOR),
+        "gl_renderer": renderer,
+        "gl_version": text(GL.GL_VERSION),
+        "glsl_version": text(GL.GL_SHADING_LANGUAGE_VERSION),
+        "software_rasterizer": is_software(renderer),
+    }
 
 
 def software_warning(info: dict, hardware_listed: tuple[str, ...]) -> str | None:
@@ -37,8 +51,10 @@ def software_warning(info: dict, hardware_listed: tuple[str, ...]) -> str | None
         return None
     from .hints import install_hint
 
-    return (f"warning: rendering on {info['gl_renderer']} (software, on the CPU) although a GPU is listed "
-            f"({'; '.join(hardware_listed)}); {install_hint('gpu')}")  # fmt: skip
+    return (
+        f"warning: rendering on {info['gl_renderer']} (software, on the CPU) although a GPU is listed "
+        f"({'; '.join(hardware_listed)}); {install_hint('gpu')}"
+    )
 
 
 class Context:

@@ -51,8 +51,12 @@ class EglContext(Context):
         self._initialised = False
         self._egl = egl_module()
         EGL = self._egl
-        self._previous = (EGL.eglGetCurrentDisplay(), EGL.eglGetCurrentSurface(EGL.EGL_DRAW),
-                          EGL.eglGetCurrentSurface(EGL.EGL_READ), EGL.eglGetCurrentContext())  # fmt: skip
+        self._previous = (
+            EGL.eglGetCurrentDisplay(),
+            EGL.eglGetCurrentSurface(EGL.EGL_DRAW),
+            EGL.eglGetCurrentSurface(EGL.EGL_READ),
+            EGL.eglGetCurrentContext(),
+        )
         try:
             self._create(major, minor)
         except GLEnvironmentError:
@@ -60,8 +64,9 @@ class EglContext(Context):
             raise
         except Exception as e:  # PyOpenGL raises EGLError when no EGL vendor/driver answers
             self.close()
-            raise GLEnvironmentError(f"{self.backend}: no EGL driver gave a display and context ({describe(e)}); "
-                                     f"{install_hint('egl')}") from None  # fmt: skip
+            raise GLEnvironmentError(
+                f"{self.backend}: no EGL driver gave a display and context ({describe(e)}); {install_hint('egl')}"
+            ) from None
 
     def make_display(self):
         """The EGLDisplay to initialise (each backend's own)."""
@@ -84,11 +89,14 @@ class EglContext(Context):
         if not EGL.eglBindAPI(EGL.EGL_OPENGL_API):
             raise self._fail("EGL has no desktop OpenGL")
         attribs = (EGL.EGLint * 7)(
-            EGL.EGL_CONTEXT_MAJOR_VERSION, major,
-            EGL.EGL_CONTEXT_MINOR_VERSION, minor,
-            EGL.EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL.EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+            EGL.EGL_CONTEXT_MAJOR_VERSION,
+            major,
+            EGL.EGL_CONTEXT_MINOR_VERSION,
+            minor,
+            EGL.EGL_CONTEXT_OPENGL_PROFILE_MASK,
+            EGL.EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
             EGL.EGL_NONE,
-        )  # fmt: skip
+        )
         self.context = EGL.eglCreateContext(self.display, config, EGL.EGL_NO_CONTEXT, attribs)
         if not self.context:
             raise self._fail(f"no OpenGL {major}.{minor} core context could be created")
@@ -98,8 +106,9 @@ class EglContext(Context):
     def _config(self):
         EGL = self._egl
         # Surfaceless Mesa matches no config unless a pbuffer-capable one is asked for.
-        attribs = (EGL.EGLint * 5)(EGL.EGL_SURFACE_TYPE, EGL.EGL_PBUFFER_BIT, EGL.EGL_RENDERABLE_TYPE,
-                                   EGL.EGL_OPENGL_BIT, EGL.EGL_NONE)  # fmt: skip
+        attribs = (EGL.EGLint * 5)(
+            EGL.EGL_SURFACE_TYPE, EGL.EGL_PBUFFER_BIT, EGL.EGL_RENDERABLE_TYPE, EGL.EGL_OPENGL_BIT, EGL.EGL_NONE
+        )
         config = EGL.EGLConfig()
         count = EGL.EGLint()
         if EGL.eglChooseConfig(self.display, attribs, ctypes.pointer(config), 1, ctypes.pointer(count)) and (

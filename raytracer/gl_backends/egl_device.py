@@ -70,7 +70,9 @@ def enumerate_devices() -> list[Device]:
     except GLEnvironmentError:
         raise
     except Exception as e:  # no EGL_EXT_device_enumeration: PyOpenGL raises NullFunctionError or EGLError
-        raise GLEnvironmentError(f"egl-device: EGL cannot list devices ({describe(e)}); {install_hint('egl')}") from None
+        raise GLEnvironmentError(
+            f"egl-device: EGL cannot list devices ({describe(e)}); {install_hint('egl')}"
+        ) from None
 
     def string(handle, name: int) -> str | None:
         try:
@@ -94,6 +96,7 @@ def enumerate_devices() -> list[Device]:
 
 class DeviceContext(EglContext):
     """A context on the EGL display of one enumerated device."""
+
     backend = "egl-device"
 
     def __init__(self, device: Device) -> None:

@@ -15,6 +15,7 @@ from .hints import install_hint
 
 class GlfwContext(Context):
     """The current context of a hidden 16x16 GLFW window."""
+
     backend = "glfw"
 
     def __init__(self) -> None:

@@ -18,6 +18,7 @@ from .hints import install_hint
 
 class OSMesaContext(Context):
     """A current OSMesa core context with a 1x1 colour buffer (rendering goes into FBOs)."""
+
     backend = "osmesa"
 
     def __init__(self, major: int = 3, minor: int = 3) -> None:
@@ -26,14 +27,24 @@ class OSMesaContext(Context):
         try:
             from OpenGL import GL, arrays, osmesa
         except Exception as e:  # libOSMesa missing: PyOpenGL raises ImportError or AttributeError
-            raise GLEnvironmentError(f"osmesa: cannot load libOSMesa ({describe(e)}); {install_hint('osmesa')}") from None
+            raise GLEnvironmentError(
+                f"osmesa: cannot load libOSMesa ({describe(e)}); {install_hint('osmesa')}"
+            ) from None
         self._osmesa = osmesa
         try:
             attribs = (ctypes.c_int * 11)(
-                osmesa.OSMESA_FORMAT, osmesa.OSMESA_RGBA, osmesa.OSMESA_DEPTH_BITS, 0,
-                osmesa.OSMESA_PROFILE, osmesa.OSMESA_CORE_PROFILE,
-                osmesa.OSMESA_CONTEXT_MAJOR_VERSION, major, osmesa.OSMESA_CONTEXT_MINOR_VERSION, minor, 0,
-            )  # fmt: skip
+                osmesa.OSMESA_FORMAT,
+                osmesa.OSMESA_RGBA,
+                osmesa.OSMESA_DEPTH_BITS,
+                0,
+                osmesa.OSMESA_PROFILE,
+                osmesa.OSMESA_CORE_PROFILE,
+                osmesa.OSMESA_CONTEXT_MAJOR_VERSION,
+                major,
+                osmesa.OSMESA_CONTEXT_MINOR_VERSION,
+                minor,
+                0,
+            )
             self.context = osmesa.OSMesaCreateContextAttribs(attribs, None)
             if not self.context:
                 raise GLEnvironmentError(f"osmesa: no OpenGL {major}.{minor} core context; {install_hint('osmesa')}")

@@ -13,6 +13,7 @@ EGL_PLATFORM_SURFACELESS_MESA = 0x31DD
 
 class SurfacelessContext(EglContext):
     """A context on Mesa's surfaceless EGL platform (today's path)."""
+
     backend = "surfaceless"
 
     def make_display(self):

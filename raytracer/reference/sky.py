@@ -87,4 +87,3 @@ def sky(d: np.ndarray, params: SkyFrame) -> np.ndarray:
         q = 1.0 / (1.0 + params.glow_a * np.sum(v * v, axis=1))
         out += color * (q * np.sqrt(q))[:, None]  # (1 + a x)^(-3/2)
     return out
-
