@@ -15,7 +15,7 @@ from .scene import Vec3
 MAX_SAMPLES = 4096  # progressive refinement stops here; the converged image is shown as it is
 MOTION_FRAME_MS = 25.0  # while the view moves, render at 1/s of the size so a frame takes about this long
 MAX_MOTION_SCALE = 8
-MAX_LIGHT_PHASES = 8  # while only the lights move, a frame traces at least 1/8 of the rows
+MAX_LIGHT_PHASES = 12  # while only the lights move, a frame traces at least 1/12 of the rows
 
 
 class Progressive:
