@@ -92,14 +92,13 @@ CROSSOVER_COUNTS = (8, 10, 12, 14, 16, 24, 32, 64)
 
 
 def crossover_rows(frames: int) -> list[dict]:
-    """The sphere grid at 600x400 with every sphere tested (arrays) and through the BVH: the
-    measurement behind shader_source.BVH_MIN_SPHERES."""
+    """The sphere grid at 600x400 with every sphere tested (arrays) and through the BVH, the two
+    interleaved frame by frame: the measurement behind shader_source.BVH_MIN_SPHERES."""
     from dataclasses import replace
-    from functools import partial
 
     from .camera import FlyCamera
     from .gl_objects import FullscreenQuad, RenderTarget
-    from .gpu_timer import time_frames
+    from .gpu_timer import time_interleaved
     from .renderer import TracerProgram
     from .shader_source import ShaderConfig
 
@@ -108,19 +107,17 @@ def crossover_rows(frames: int) -> list[dict]:
         for n in CROSSOVER_COUNTS:
             scene = bs.with_size(bs.sphere_grid(n), 600, 400)
             camera, lights = FlyCamera.from_scene(scene.camera), scene.lights_at(0.0)
-            row: dict = {"spheres": n}
-            for key, bvh in (("arrays_ms", False), ("bvh_ms", True)):
-                tracer = TracerProgram(scene, replace(ShaderConfig.for_scene(scene), bvh=bvh), quad)
-                target = RenderTarget(600, 400)
-                try:
-                    timing = time_frames(partial(tracer.draw, camera, lights, target), frames=frames)
-                finally:
-                    target.delete()
-                    tracer.delete()
-                row[key] = round(float(np.median(timing.wall_ms)), 3)
-            row["faster"] = "bvh" if row["bvh_ms"] < row["arrays_ms"] else "arrays"
-            rows.append(row)
-            print(f"  {n} spheres: arrays {row['arrays_ms']:.1f} ms, BVH {row['bvh_ms']:.1f} ms", file=sys.stderr)
+            tracers = [TracerProgram(scene, replace(ShaderConfig.for_scene(scene), bvh=b), quad) for b in (False, True)]
+            targets = [RenderTarget(600, 400) for _ in tracers]
+            try:
+                draws = [lambda t=t, g=g: t.draw(camera, lights, g) for t, g in zip(tracers, targets, strict=True)]
+                arrays, bvh = (round(float(np.median(ms)), 3) for ms in time_interleaved(draws, frames))
+            finally:
+                for t, g in zip(tracers, targets, strict=True):
+                    g.delete()
+                    t.delete()
+            rows.append({"spheres": n, "arrays_ms": arrays, "bvh_ms": bvh, "faster": "bvh" if bvh < arrays else "arrays"})
+            print(f"  {n} spheres: arrays {arrays:.1f} ms, BVH {bvh:.1f} ms", file=sys.stderr)
     finally:
         quad.delete()
     return rows
