@@ -24,13 +24,14 @@ ROOT = Path(__file__).resolve().parent.parent  # a checkout: docs/ is not in the
 DATA = ROOT / "docs" / "data"
 DOC = ROOT / "docs" / "performance.md"
 
-# table name -> the command that measures it (its JSON lands in docs/data/NAME.json)
+# table name -> the command that measures it (its JSON lands in docs/data/NAME.json). The crossover
+# suite is left out: its JSON is the measurement behind shader_source.BVH_MIN_SPHERES, which
+# tests/test_bench.py holds it to; measure it again when that threshold is revisited.
 SUITES = {
     "bench": [sys.executable, "-m", "raytracer.bench"],
     "profile": [sys.executable, "-m", "raytracer.bench", "--suite", "profile", "--frames", "60"],
     "probes": [sys.executable, "-m", "raytracer.bench", "--suite", "probes", "--frames", "30"],
     "specialisation": [sys.executable, "-m", "raytracer.bench", "--suite", "specialisation"],
-    "crossover": [sys.executable, "-m", "raytracer.bench", "--suite", "crossover"],
     "window": [sys.executable, "-m", "tests.window_frame_times"],
 }
 
