@@ -1,7 +1,7 @@
 """Regenerate the measured figures of docs/performance.md: run the benchmark suites into docs/data/*.json
 and rewrite the tables between `<!-- table:NAME -->` and `<!-- /table -->` from those files.
 
-    python -m tests.perf_figures --run      run every suite (about 10 minutes on a quiet 2-core machine), then the tables
+    python -m tests.perf_figures --run      run every suite but the crossover (about 3 minutes on a quiet 2-core machine), then the tables
     python -m tests.perf_figures            only rewrite the tables from the committed JSON
 
 Run it on a quiet machine: every figure is a median of interleaved or repeated frames, but a second
