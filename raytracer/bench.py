@@ -19,6 +19,7 @@ import json
 import sys
 import time
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -65,14 +66,22 @@ def measure(case: Case, frames: int = 20, warmup: int = 3, general: bool = False
     rays = float(rgba[..., 3].astype(np.float64).sum())
     median = float(np.median(timing.wall_ms))
     return {
-        "scene": case.label, "width": w, "height": h, "max_bounces": scene.render.max_bounces, "spp": 1,
-        "spheres": len(scene.spheres), "median_ms": round(median, 3),
+        "scene": case.label,
+        "width": w,
+        "height": h,
+        "max_bounces": scene.render.max_bounces,
+        "spp": 1,
+        "spheres": len(scene.spheres),
+        "median_ms": round(median, 3),
         "p10_ms": round(float(np.percentile(timing.wall_ms, 10)), 3),
         "p90_ms": round(float(np.percentile(timing.wall_ms, 90)), 3),
-        "mrays_per_s": round(rays / (median * 1e-3) / 1e6, 2), "rays": int(rays),
-        "gpu_query_ms": round(timing.median_ms, 3), "general": general, "prune": prune,
+        "mrays_per_s": round(rays / (median * 1e-3) / 1e6, 2),
+        "rays": int(rays),
+        "gpu_query_ms": round(timing.median_ms, 3),
+        "general": general,
+        "prune": prune,
         "image": rgba[..., :3],
-    }  # fmt: skip
+    }
 
 
 def specialisation_rows(frames: int) -> list[dict]:
@@ -110,13 +119,15 @@ def crossover_rows(frames: int) -> list[dict]:
             tracers = [TracerProgram(scene, replace(ShaderConfig.for_scene(scene), bvh=b), quad) for b in (False, True)]
             targets = [RenderTarget(600, 400) for _ in tracers]
             try:
-                draws = [lambda t=t, g=g: t.draw(camera, lights, g) for t, g in zip(tracers, targets, strict=True)]
+                draws = [partial(t.draw, camera, lights, g) for t, g in zip(tracers, targets, strict=True)]
                 arrays, bvh = (round(float(np.median(ms)), 3) for ms in time_interleaved(draws, frames))
             finally:
                 for t, g in zip(tracers, targets, strict=True):
                     g.delete()
                     t.delete()
-            rows.append({"spheres": n, "arrays_ms": arrays, "bvh_ms": bvh, "faster": "bvh" if bvh < arrays else "arrays"})
+            rows.append(
+                {"spheres": n, "arrays_ms": arrays, "bvh_ms": bvh, "faster": "bvh" if bvh < arrays else "arrays"}
+            )
             print(f"  {n} spheres: arrays {arrays:.1f} ms, BVH {bvh:.1f} ms", file=sys.stderr)
     finally:
         quad.delete()
@@ -140,7 +151,7 @@ def probe_rows(frames: int) -> list[dict]:
         ours, bare = RenderTarget(w, h), RenderTarget(w, h)
         try:
             probe_ms, ours_ms = time_interleaved(
-                [lambda: program.draw(camera, lights, bare), lambda: renderer.draw(camera, lights, ours)], frames
+                [partial(program.draw, camera, lights, bare), partial(renderer.draw, camera, lights, ours)], frames
             )
             rays = [float(t.read(channels=4)[..., 3].astype(np.float64).sum()) for t in (bare, ours)]
         finally:
@@ -149,9 +160,19 @@ def probe_rows(frames: int) -> list[dict]:
             program.delete()
             renderer.delete()
         p, o = float(np.median(probe_ms)), float(np.median(ours_ms))
-        rows.append({"stage": label, "probe": probe, "width": w, "height": h, "probe_ms": round(p, 3),
-                     "ours_ms": round(o, 3), "ratio": round(o / p, 2), "probe_rays": int(rays[0]),
-                     "rays": int(rays[1])})  # fmt: skip
+        rows.append(
+            {
+                "stage": label,
+                "probe": probe,
+                "width": w,
+                "height": h,
+                "probe_ms": round(p, 3),
+                "ours_ms": round(o, 3),
+                "ratio": round(o / p, 2),
+                "probe_rays": int(rays[0]),
+                "rays": int(rays[1]),
+            }
+        )
         print(f"  {label}: probe {probe} {p:.1f} ms, ours {o:.1f} ms, ratio {o / p:.2f}", file=sys.stderr)
     return rows
 
@@ -161,18 +182,20 @@ def print_table(rows: list[dict], out=sys.stdout) -> None:
     print("| " + " | ".join(cols) + " |", file=out)
     print("|" + "---|" * len(cols), file=out)
     for r in rows:
-        print("| " + " | ".join(f"{r[c]:.3g}" if isinstance(r[c], float) else str(r[c]) for c in cols) + " |",
-              file=out)  # fmt: skip
+        print("| " + " | ".join(f"{r[c]:.3g}" if isinstance(r[c], float) else str(r[c]) for c in cols) + " |", file=out)
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m raytracer.bench", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p = argparse.ArgumentParser(
+        prog="python -m raytracer.bench", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--scene", help="benchmark this scene file instead of the default set")
     p.add_argument("--width", type=int)
     p.add_argument("--height", type=int)
     p.add_argument("--frames", type=int, default=20, help="timed frames per row (>= 20 recommended)")
-    p.add_argument("--suite", choices=("default", "specialisation", "crossover", "profile", "probes"), default="default")
+    p.add_argument(
+        "--suite", choices=("default", "specialisation", "crossover", "profile", "probes"), default="default"
+    )
     p.add_argument("--json", metavar="PATH", help="write the rows as a JSON list")
     add_gl_flags(p)
     args = p.parse_args(argv)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+
 from .resources import DEFAULT_SCENE
 from .scene import Render, Scene, Sphere
 from .scene_loader import load_scene
@@ -31,12 +32,16 @@ def sphere_grid(count: int) -> Scene:
         x = (j - (side - 1) / 2) * spacing
         z = -i * spacing
         kind = k % 4
-        spheres.append(Sphere(
-            (x, radius, z), radius, color=(0.3 + 0.6 * ((k * 37) % 11) / 10, 0.4, 0.8 - 0.5 * ((k * 17) % 7) / 6),
-            reflectivity=0.9 if kind == 1 else 0.0,
-            transparency=1.0 if kind == 2 else 0.0,
-            absorption=(0.3, 0.05, 0.2) if kind == 2 else (0.0, 0.0, 0.0),
-        ))  # fmt: skip
+        spheres.append(
+            Sphere(
+                (x, radius, z),
+                radius,
+                color=(0.3 + 0.6 * ((k * 37) % 11) / 10, 0.4, 0.8 - 0.5 * ((k * 17) % 7) / 6),
+                reflectivity=0.9 if kind == 1 else 0.0,
+                transparency=1.0 if kind == 2 else 0.0,
+                absorption=(0.3, 0.05, 0.2) if kind == 2 else (0.0, 0.0, 0.0),
+            )
+        )
     base = default_scene()
     height = 2.0 + 0.25 * side
     camera = replace(base.camera, position=(0.0, height, 6.0), pitch=-20.0)
@@ -97,4 +102,3 @@ def with_size(scene: Scene, width: int, height: int, max_bounces: int | None = N
     if max_bounces is not None:
         render = replace(render, max_bounces=max_bounces)
     return replace(scene, render=render)
-

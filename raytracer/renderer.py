@@ -18,10 +18,18 @@ from .pruning import prune_weight
 from .sampling import Bands, Sampling, passes
 from .scene import Scene, Vec3
 from .scene_upload import SceneArrays, SphereBuffers
-from .sky_upload import sky_uniforms
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
+from .sky_upload import sky_uniforms
 
-SKY_UNIFORMS = ["uSkyFollow", "uSkyDim", "uSkyDuskHorizon", "uSkyGlowA", "uSkyLightDir", "uSkyGlowColor"]  # shaders/lib/sky.glsl
+SKY_UNIFORMS = [
+    "uSkyFollow",
+    "uSkyDim",
+    "uSkyDuskHorizon",
+    "uSkyGlowA",
+    "uSkyLightDir",
+    "uSkyGlowColor",
+]  # shaders/lib/sky.glsl
+# fmt: off
 ALL_UNIFORMS = [
     "uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution", "uRayOrigin", "uSkyZenith", "uSkyHorizon",
     "uSphereCount", "uPlaneCount", "uLightCount", "uMaxBounces", "uAmbient", "uPruneWeight",
@@ -30,7 +38,8 @@ ALL_UNIFORMS = [
     "uLightPos", "uLightColor", "uLightRadius", "uIndirect", "uSeed", "uSample", "uJitter",
     "uBvhNodes", "uSphereFrame", "uSphereMaterial", "uFrameToBvh", "uBoxSlack",
     *SKY_UNIFORMS,
-]  # fmt: skip
+]
+# fmt: on
 
 
 def _required_uniforms(config: ShaderConfig) -> list[str]:
@@ -174,8 +183,9 @@ class TracerProgram:
             offset = origin - a.plane_points
             w = np.einsum("ij,ij->i", a.plane_normals, offset)
             self._vec4s("uPlaneGeom", np.column_stack([a.plane_normals, w]))
-            uv = np.column_stack([np.einsum("ij,ij->i", a.plane_tangents, offset),
-                                  np.einsum("ij,ij->i", a.plane_bitangents, offset)])  # fmt: skip
+            uv = np.column_stack(
+                [np.einsum("ij,ij->i", a.plane_tangents, offset), np.einsum("ij,ij->i", a.plane_bitangents, offset)]
+            )
             self._reals("uPlaneUV", uv, 2)
         if lights:
             self._vec3s("uLightPos", np.array(lights, dtype=np.float64) - origin)
@@ -275,8 +285,10 @@ class GpuRenderer:
     def config_for(self, scene: Scene, view: int | None = None) -> ShaderConfig:
         view = self.view if view is None else view
         if self.double and len(scene.spheres) > MAX_ARRAY_SPHERES:
-            raise UserError(f"{scene.source}: --double: the float64 shader holds at most {MAX_ARRAY_SPHERES} "
-                            f"spheres, the scene has {len(scene.spheres)}")  # fmt: skip
+            raise UserError(
+                f"{scene.source}: --double: the float64 shader holds at most {MAX_ARRAY_SPHERES} "
+                f"spheres, the scene has {len(scene.spheres)}"
+            )
         if self.general:
             return ShaderConfig.general(self.naive_intersect, view, self.double)
         return ShaderConfig.for_scene(scene, self.naive_intersect, view, self.double)

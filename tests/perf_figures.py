@@ -1,7 +1,8 @@
 """Regenerate the measured figures of docs/performance.md: run the benchmark suites into docs/data/*.json
 and rewrite the tables between `<!-- table:NAME -->` and `<!-- /table -->` from those files.
 
-    python -m tests.perf_figures --run      run every suite but the crossover (about 3 minutes on a quiet 2-core machine), then the tables
+    python -m tests.perf_figures --run      every suite but the crossover (about 3 minutes on a quiet
+                                            2-core machine), then the tables
     python -m tests.perf_figures            only rewrite the tables from the committed JSON
 
 Run it on a quiet machine: every figure is a median of interleaved or repeated frames, but a second
@@ -43,34 +44,46 @@ def _ms(x: float) -> str:
 def probes_table(rows: list[dict]) -> list[str]:
     out = ["| stage | probe | probe ms | our ms | ratio | probe rays | our rays |", "|---|---|---|---|---|---|---|"]
     for r in rows:
-        out.append(f"| {r['stage']} | {r['probe']} | {_ms(r['probe_ms'])} | {_ms(r['ours_ms'])} | "
-                   f"{r['ratio']:.2f} | {r['probe_rays']:,} | {r['rays']:,} |")  # fmt: skip
+        out.append(
+            f"| {r['stage']} | {r['probe']} | {_ms(r['probe_ms'])} | {_ms(r['ours_ms'])} | "
+            f"{r['ratio']:.2f} | {r['probe_rays']:,} | {r['rays']:,} |"
+        )
     return out
 
 
 def bench_table(rows: list[dict]) -> list[str]:
-    out = ["| scene | size | max_bounces | spheres | median ms | p10 ms | p90 ms | rays | Mrays/s | GL query ms |",
-           "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    out = [
+        "| scene | size | max_bounces | spheres | median ms | p10 ms | p90 ms | rays | Mrays/s | GL query ms |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        out.append(f"| {r['scene']} | {r['width']}×{r['height']} | {r['max_bounces']} | {r['spheres']} | "
-                   f"{_ms(r['median_ms'])} | {_ms(r['p10_ms'])} | {_ms(r['p90_ms'])} | {r['rays']:,} | "
-                   f"{r['mrays_per_s']:.1f} | {_ms(r['gpu_query_ms'])} |")  # fmt: skip
+        out.append(
+            f"| {r['scene']} | {r['width']}×{r['height']} | {r['max_bounces']} | {r['spheres']} | "
+            f"{_ms(r['median_ms'])} | {_ms(r['p10_ms'])} | {_ms(r['p90_ms'])} | {r['rays']:,} | "
+            f"{r['mrays_per_s']:.1f} | {_ms(r['gpu_query_ms'])} |"
+        )
     return out
 
 
 def profile_table(rows: list[dict]) -> list[str]:
     out = ["| stage (default scene, 1200×800) | median ms | p10 ms | p90 ms | rays |", "|---|---|---|---|---|"]
     for r in rows:
-        out.append(f"| {r['scene']} | {_ms(r['median_ms'])} | {_ms(r['p10_ms'])} | {_ms(r['p90_ms'])} | {r['rays']:,} |")
+        out.append(
+            f"| {r['scene']} | {_ms(r['median_ms'])} | {_ms(r['p10_ms'])} | {_ms(r['p90_ms'])} | {r['rays']:,} |"
+        )
     return out
 
 
 def specialisation_table(rows: list[dict]) -> list[str]:
-    out = ["| scene (600×400) | spheres | max_bounces | specialised ms | general ms | speedup | rays | max_abs_diff |",
-           "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    out = [
+        "| scene (600×400) | spheres | max_bounces | specialised ms | general ms | speedup | rays | max_abs_diff |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        out.append(f"| {r['scene']} | {r['spheres']} | {r['max_bounces']} | {_ms(r['median_ms'])} | "
-                   f"{_ms(r['general_median_ms'])} | {r['speedup']:.2f}× | {r['rays']:,} | {r['max_abs_diff']:.0e} |")  # fmt: skip
+        out.append(
+            f"| {r['scene']} | {r['spheres']} | {r['max_bounces']} | {_ms(r['median_ms'])} | "
+            f"{_ms(r['general_median_ms'])} | {r['speedup']:.2f}× | {r['rays']:,} | {r['max_abs_diff']:.0e} |"
+        )
     return out
 
 
@@ -78,7 +91,9 @@ def scaling_table(rows: list[dict]) -> list[str]:
     out = ["| spheres | median ms | rays | ms per million rays |", "|---|---|---|---|"]
     for r in rows:
         if r["scene"].endswith(" spheres"):
-            out.append(f"| {r['spheres']} | {_ms(r['median_ms'])} | {r['rays']:,} | {r['median_ms'] / r['rays'] * 1e6:.0f} |")
+            out.append(
+                f"| {r['spheres']} | {_ms(r['median_ms'])} | {r['rays']:,} | {r['median_ms'] / r['rays'] * 1e6:.0f} |"
+            )
     return out
 
 
@@ -90,21 +105,30 @@ def crossover_table(rows: list[dict]) -> list[str]:
 
 
 def window_table(figures: dict) -> list[str]:
-    out = ["| window (default scene) | frames | median ms | p90 ms | worst ms | median fps |", "|---|---|---|---|---|---|"]
+    out = [
+        "| window (default scene) | frames | median ms | p90 ms | worst ms | median fps |",
+        "|---|---|---|---|---|---|",
+    ]
     for key, label in (("w_held", "W held: the camera moves"), ("still", "camera still, the light orbiting")):
         f = figures[key]
         if f.get("frames"):
-            out.append(f"| {label} | {f['frames']} | {_ms(f['median_ms'])} | {_ms(f['p90_ms'])} | "
-                       f"{_ms(f['max_ms'])} | {1000.0 / f['median_ms']:.0f} |")  # fmt: skip
+            out.append(
+                f"| {label} | {f['frames']} | {_ms(f['median_ms'])} | {_ms(f['p90_ms'])} | "
+                f"{_ms(f['max_ms'])} | {1000.0 / f['median_ms']:.0f} |"
+            )
     return out
 
 
 # table name -> (the JSON in docs/data it is built from, the builder)
 TABLES = {
-    "bench": ("bench", bench_table), "scaling": ("bench", scaling_table), "profile": ("profile", profile_table),
-    "probes": ("probes", probes_table), "specialisation": ("specialisation", specialisation_table),
-    "crossover": ("crossover", crossover_table), "window": ("window", window_table),
-}  # fmt: skip
+    "bench": ("bench", bench_table),
+    "scaling": ("bench", scaling_table),
+    "profile": ("profile", profile_table),
+    "probes": ("probes", probes_table),
+    "specialisation": ("specialisation", specialisation_table),
+    "crossover": ("crossover", crossover_table),
+    "window": ("window", window_table),
+}
 
 
 def render_tables(text: str) -> str:
@@ -119,8 +143,9 @@ def render_tables(text: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.perf_figures", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p = argparse.ArgumentParser(
+        prog="python -m tests.perf_figures", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--run", action="store_true", help="measure every suite first (writes docs/data/*.json)")
     args = p.parse_args(argv)
     try:

@@ -43,8 +43,9 @@ def fly(scene: str | None, hold: float, still: float) -> list[dict]:
     server, display = start_xvfb()
     args = [sys.executable, str(ROOT / "main.py"), "--log-state"] + (["--scene", scene] if scene else [])
     with tempfile.TemporaryFile("w+") as log:
-        proc = subprocess.Popen(args, stdout=log, stderr=subprocess.DEVNULL, env={**os.environ, "DISPLAY": display},
-                                cwd=ROOT)  # fmt: skip
+        proc = subprocess.Popen(
+            args, stdout=log, stderr=subprocess.DEVNULL, env={**os.environ, "DISPLAY": display}, cwd=ROOT
+        )
         try:
             window = _wait_for_window(display, proc)
             time.sleep(still)  # warm-up and the first still frames
@@ -69,8 +70,12 @@ def fly(scene: str | None, hold: float, still: float) -> list[dict]:
 def stats(ms: list[float]) -> dict:
     if not ms:
         return {"frames": 0}
-    return {"frames": len(ms), "median_ms": round(float(np.median(ms)), 2),
-            "p90_ms": round(float(np.percentile(ms, 90)), 2), "max_ms": round(max(ms), 2)}  # fmt: skip
+    return {
+        "frames": len(ms),
+        "median_ms": round(float(np.median(ms)), 2),
+        "p90_ms": round(float(np.percentile(ms, 90)), 2),
+        "max_ms": round(max(ms), 2),
+    }
 
 
 def summary(label: str, s: dict) -> str:
