@@ -26,7 +26,7 @@ import numpy as np
 from . import bench_scenes as bs
 from .errors import GLEnvironmentError, UserError, report
 from .gl_backends import GL_FIELDS, add_gl_flags
-from .image_io import write_atomic
+from .image_io import check_output_path, write_atomic
 from .scene import Scene
 
 
@@ -201,7 +201,11 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.scene and args.suite != "default":
         p.error(f"--scene benchmarks one scene; it cannot be combined with --suite {args.suite}")
+    if args.frames < 1:
+        p.error(f"--frames: at least 1 timed frame per row, got {args.frames}")
     try:
+        if args.json:  # fail before the minutes of measuring, not after
+            check_output_path(args.json, "--json", suffixes=(".json",), kind="JSON")
         from .gl_context import HeadlessContext
 
         with HeadlessContext(args.gl_backend, args.gpu) as ctx:

@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 from raytracer import bench, bench_scenes
 from raytracer.shader_source import BVH_MIN_SPHERES
+
+from .util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -51,3 +56,23 @@ def test_the_performance_tables_are_the_committed_data():
 
     text = perf_figures.DOC.read_text(encoding="utf-8")
     assert perf_figures.render_tables(text) == text
+
+
+def test_no_timed_frames_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as e:
+        bench.main(["--frames", "0"])
+    assert e.value.code == 2 and "--frames: at least 1" in capsys.readouterr().err
+
+
+def test_an_unwritable_json_path_fails_before_measuring(tmp_path):
+    """One line, exit 2, and no measuring first: the folder check comes before the context opens."""
+    missing = tmp_path / "no-such-folder" / "rows.json"
+    result = subprocess.run(
+        [sys.executable, "-m", "raytracer.bench", "--suite", "probes", "--json", str(missing)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={**os.environ, "RAYTRACER_GL_BACKEND": "no-such-backend"},
+    )
+    assert_one_line_error(result, 2, "rows.json", "--json", "does not exist")
+    assert not missing.parent.exists()
