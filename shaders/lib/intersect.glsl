@@ -36,10 +36,13 @@ real sphC(rvec3 ro, rvec4 sph) {
 // Any-hit for shadow rays against an opaque sphere: does ro + t rd, 0 <= t <= tMax, come closer
 // to the centre than the radius?  The segment's closest point decides, so no root is needed:
 // |f + clamp(-f.d, 0, tMax) d|^2 < r^2 with f = ro - C (the Hearn-Baker form of RTG ch. 7).
-bool sphOccludes(rvec3 ro, rvec3 rd, real tMax, rvec4 sph) {
-    rvec3 f = ro - sph.xyz;
+bool sphOccludesFrom(rvec3 f, rvec3 rd, real tMax, real r) {
     rvec3 g = f + clamp(-dot(f, rd), real(0.0), tMax) * rd;
-    return dot(g, g) < sph.w * sph.w;
+    return dot(g, g) < r * r;
+}
+
+bool sphOccludes(rvec3 ro, rvec3 rd, real tMax, rvec4 sph) {
+    return sphOccludesFrom(ro - sph.xyz, rd, tMax, sph.w);
 }
 
 // Outward unit normal at p on the sphere.

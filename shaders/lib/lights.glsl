@@ -32,6 +32,7 @@ rvec3 irradiance(rvec3 p, rvec3 nf, Spawn spawn) {
 #if HAS_LIGHTS
     // do-while: llvmpipe runs the body of a loop that tests first once more, for no lane
     // (docs/performance.md, "Optimisation log"); the general shader's count may be 0.
+    shadowFrom(p);  // what the shadow rays from p share (lib/query.glsl)
     int l = 0;
 #if COUNTS_ARE_UNIFORMS
     if (LIGHT_COUNT > 0)

@@ -51,12 +51,31 @@ bool sphereOpaque(int i) {
 #endif
 }
 
+// p - centre per sphere, the part of the shadow test that depends on the point and not on the light:
+// formed once per shading point (shadowFrom) for all its lights. Only where the sphere loops unroll
+// (a specialised shader without BVH): with the general shader's dynamic index it cost +18 %.
+#define SHADOW_FROM_POINT (!USE_BVH && !COUNTS_ARE_UNIFORMS)
+#if SHADOW_FROM_POINT
+rvec3 gShadowF[SPHERE_CAP];
+#endif
+
+void shadowFrom(rvec3 p) {
+#if SHADOW_FROM_POINT
+    for (int i = 0; i < SPHERE_COUNT; ++i) gShadowF[i] = p - sphereGeom(i).xyz;
+#endif
+}
+
 // Multiplies T by sphere i's transmittance tau exp(-sigma chord) along p + t wl, 0 < t < dist;
 // false once nothing can pass (an opaque sphere on the segment).
 bool shadowSphere(int i, rvec3 p, rvec3 wl, real dist, Spawn spawn, inout rvec3 T) {
     bool own = (i == spawn.from);
     rvec4 sph = sphereGeom(i);
-    if (sphereOpaque(i)) return own ? !spawn.into : !sphOccludes(p, wl, dist, sph);
+#if SHADOW_FROM_POINT
+    rvec3 fp = gShadowF[i];
+#else
+    rvec3 fp = p - sph.xyz;
+#endif
+    if (sphereOpaque(i)) return own ? !spawn.into : !sphOccludesFrom(fp, wl, dist, sph.w);
 #if HAS_TRANSPARENT
     rvec3 f = p - sph.xyz;
     real c = sphC(p, sph);
