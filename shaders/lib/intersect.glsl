@@ -8,10 +8,9 @@
 // where that is the better conditioned of the two, else b'^2 - c; stable root pair
 // q = -b' - sign(b') sqrt(disc), roots c/q and q (Press et al.).
 // Returns (tNear, tFar), or (-1, -1) on a miss.
-rvec2 sphIntersect(rvec3 ro, rvec3 rd, rvec4 sph, real c) {
-    rvec3 f = ro - sph.xyz;
+rvec2 sphIntersectFrom(rvec3 f, rvec3 rd, real r, real c) {
     real b = dot(f, rd);
-    real r2 = sph.w * sph.w;
+    real r2 = r * r;
 #if NAIVE_INTERSECT
     real disc = b * b - c;                      // textbook: cancels for small far spheres
     if (disc < 0.0) return rvec2(-1.0);
@@ -26,6 +25,10 @@ rvec2 sphIntersect(rvec3 ro, rvec3 rd, rvec4 sph, real c) {
     t = q == 0.0 ? rvec2(0.0) : t;
     return disc < 0.0 ? rvec2(-1.0) : t;
 #endif
+}
+
+rvec2 sphIntersect(rvec3 ro, rvec3 rd, rvec4 sph, real c) {
+    return sphIntersectFrom(ro - sph.xyz, rd, sph.w, c);
 }
 
 real sphC(rvec3 ro, rvec4 sph) {

@@ -51,17 +51,22 @@ bool sphereOpaque(int i) {
 #endif
 }
 
-// p - centre per sphere, the part of the shadow test that depends on the point and not on the light:
-// formed once per shading point (shadowFrom) for all its lights. Only where the sphere loops unroll
+// p - centre per sphere (and c = |p - centre|^2 - r^2 per glass sphere), the part of the shadow test
+// that depends on the point and not on the light: formed once per shading point (shadowFrom) for all
+// its lights. Only where the sphere loops unroll
 // (a specialised shader without BVH): with the general shader's dynamic index it cost +18 %.
 #define SHADOW_FROM_POINT (!USE_BVH && !COUNTS_ARE_UNIFORMS)
 #if SHADOW_FROM_POINT
 rvec3 gShadowF[SPHERE_CAP];
+real gShadowC[SPHERE_CAP];
 #endif
 
 void shadowFrom(rvec3 p) {
 #if SHADOW_FROM_POINT
-    for (int i = 0; i < SPHERE_COUNT; ++i) gShadowF[i] = p - sphereGeom(i).xyz;
+    for (int i = 0; i < SPHERE_COUNT; ++i) {
+        gShadowF[i] = p - sphereGeom(i).xyz;
+        if (!sphereOpaque(i)) gShadowC[i] = sphC(p, sphereGeom(i));
+    }
 #endif
 }
 
@@ -77,9 +82,13 @@ bool shadowSphere(int i, rvec3 p, rvec3 wl, real dist, Spawn spawn, inout rvec3 
 #endif
     if (sphereOpaque(i)) return own ? !spawn.into : !sphOccludesFrom(fp, wl, dist, sph.w);
 #if HAS_TRANSPARENT
-    rvec3 f = p - sph.xyz;
+    rvec3 f = fp;
+#if SHADOW_FROM_POINT
+    real c = gShadowC[i];
+#else
     real c = sphC(p, sph);
-    rvec2 t = sphIntersect(p, wl, sph, c);
+#endif
+    rvec2 t = sphIntersectFrom(f, wl, sph.w, c);
     real t0 = own ? real(0.0) : max(t.x, real(0.0));
     real chord = min(t.y, dist) - t0;
     bool receding = !own && c > 0.0 && dot(f, wl) > 0.0;  // outside and receding: cannot cross
