@@ -25,6 +25,7 @@ from .errors import UserError, one_line
 from .image_io import _umask, check_output_path, to_srgb8
 
 MAX_FPS = 240.0
+MIN_FPS = 0.01  # imageio-ffmpeg passes the rate as a fraction of denominator <= 1e6: far below, it is 0/1
 DEFAULT_FPS = 30.0  # when the recording's duration cannot give one
 CRF = 18  # x264's constant-quality setting: visually lossless for renders
 
@@ -176,13 +177,13 @@ class VideoWriter:
 
 
 def parse_fps(text: str) -> float:
-    """--fps: a frame rate in (0, MAX_FPS]."""
+    """--fps: a frame rate in [MIN_FPS, MAX_FPS]."""
     import argparse
 
     try:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be a number of frames per second, got '{text}'") from None
-    if not (math.isfinite(v) and 0.0 < v <= MAX_FPS):
-        raise argparse.ArgumentTypeError(f"must be in (0, {MAX_FPS:g}], got '{text}'")
+    if not (math.isfinite(v) and MIN_FPS <= v <= MAX_FPS):
+        raise argparse.ArgumentTypeError(f"must be in [{MIN_FPS:g}, {MAX_FPS:g}], got '{text}'")
     return v

@@ -91,6 +91,7 @@ def test_an_aborted_video_leaves_no_file(tmp_path):
         (["--video", "v.mp4", "--fps", "0"], ["--fps"]),
         (["--video", "v.mp4", "--fps", "fast"], ["--fps", "fast"]),
         (["--video", "v.mp4", "--fps", "nan"], ["--fps"]),
+        (["--video", "v.mp4", "--fps", "1e-9"], ["--fps", "0.01"]),  # ffmpeg got 0/1: an empty video, exit 0
         (["--fps", "30"], ["--fps", "--video"]),
     ],
 )
