@@ -147,6 +147,8 @@ class VideoWriter:
             self._close_writer()
             if not self.frames:
                 raise UserError(f"{one_line(str(self.path))}: --video: no frame was written")
+            if self._tmp.stat().st_size == 0:  # imageio-ffmpeg does not check ffmpeg's exit status
+                raise UserError(f"{one_line(str(self.path))}: --video: ffmpeg wrote no video (its message is above)")
             os.replace(self._tmp, self.path)
             self._tmp = None
         except OSError as e:

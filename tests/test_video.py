@@ -75,6 +75,16 @@ def test_the_default_rate_makes_the_video_as_long_as_the_flight():
     assert default_fps(0, 1.0) == default_fps(3, 0.0) == 30.0 and default_fps(10**6, 1.0) == 240.0
 
 
+def test_a_video_ffmpeg_fails_to_write_is_an_error_not_an_empty_file(tmp_path):
+    from raytracer.errors import UserError
+
+    writer = VideoWriter(tmp_path / "v.mp4", (16, 8), 1e-9, progress=False)  # ffmpeg refuses a rate of 0/1
+    writer.write(np.zeros((8, 16, 3), np.float32))  # a frame this small fits in the pipe: no broken pipe
+    with pytest.raises(UserError, match="ffmpeg wrote no video"):
+        writer.finish()
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_an_aborted_video_leaves_no_file(tmp_path):
     writer = VideoWriter(tmp_path / "v.mp4", (16, 8), 10.0, progress=False)
     writer.write(np.zeros((8, 16, 3), np.float32))
