@@ -32,10 +32,11 @@ CRF = 18  # x264's constant-quality setting: visually lossless for renders
 
 def check_video_path(path: str | os.PathLike[str]) -> Path:
     """Reject a --video path before anything renders: not .mp4, a folder, a missing or unwritable folder."""
-    try:
-        import imageio_ffmpeg  # noqa: F401
-    except ImportError:
-        raise UserError("--video: needs the imageio-ffmpeg package (pip install imageio-ffmpeg)") from None
+    for module, package in (("imageio_ffmpeg", "imageio-ffmpeg"), ("tqdm", "tqdm")):  # the extra `video`
+        try:
+            __import__(module)
+        except ImportError:
+            raise UserError(f"--video: needs the {package} package (pip install {package})") from None
     return check_output_path(path, "--video", (".mp4",), "video")
 
 

@@ -4,6 +4,7 @@ own reader; the bilinear upscale of reduced frames in closed form; the one-line 
 from __future__ import annotations
 
 import json
+import sys
 
 import imageio_ffmpeg
 import numpy as np
@@ -109,6 +110,19 @@ def test_bad_video_flags_exit_2_with_one_line_and_write_nothing(flight, extra, n
     before = sorted(flight.iterdir())
     assert_one_line_error(run("--scene", "scene.toml", "--replay", "r.jsonl", *extra, cwd=flight), 2, *needles)
     assert sorted(flight.iterdir()) == before
+
+
+@pytest.mark.parametrize("module,package", [("imageio_ffmpeg", "imageio-ffmpeg"), ("tqdm", "tqdm")])
+def test_a_missing_package_of_the_video_extra_is_named_before_anything_is_written(
+    tmp_path, monkeypatch, module, package
+):
+    from raytracer.errors import UserError
+    from raytracer.video import check_video_path
+
+    monkeypatch.setitem(sys.modules, module, None)  # without tqdm the writer left its temporary file behind
+    with pytest.raises(UserError, match=f"needs the {package} package"):
+        check_video_path(tmp_path / "v.mp4")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_recording_that_changes_size_needs_one_size_for_the_video(flight):
