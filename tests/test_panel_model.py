@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from raytracer import reference
-from raytracer.errors import SceneError
+from raytracer.errors import SceneError, UserError
 from raytracer.fresnel_plot import critical_angle, fresnel_curves
 from raytracer.panel_model import SceneEditor, Selection, apply_edit, check_event, parse_key, value_of
 from raytracer.picking import pick
@@ -66,9 +66,9 @@ def test_the_loader_rules_reject_an_edit_naming_its_key(scene, key, value, needl
 
 def test_keys_outside_the_scene_are_refused(scene):
     for key in ("sphere[5].radius", "sphere[0].nothing", "sky.nothing", "camera.position"):
-        with pytest.raises(Exception) as e:
+        with pytest.raises(UserError) as e:  # one line naming the key, not an IndexError or KeyError
             apply_edit(scene, key, 1.0)
-        assert key.split(".")[0] in str(e.value) or "not a scene key" in str(e.value)
+        assert str(e.value).startswith(key) or str(e.value) == f"not a scene key: {key}"
     assert parse_key("plane[12].reflectivity") == ("plane", 12, "reflectivity")
 
 
