@@ -19,7 +19,7 @@ from .sampling import Bands, Sampling, passes
 from .scene import Scene, Vec3
 from .scene_upload import SceneArrays, SphereBuffers
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
-from .sky_upload import sky_uniforms
+from .sky_upload import sky_glow_a, sky_uniforms
 
 SKY_UNIFORMS = [
     "uSkyFollow",
@@ -148,6 +148,8 @@ class TracerProgram:
         self._vec3s("uSkyZenith", scene.sky.zenith)
         self._vec3s("uSkyHorizon", scene.sky.horizon)
         self._set("uSkyFollow", GL.glUniform1i, int(scene.sky.follow_lights))
+        if self.config.sky_lights:
+            self._floats("uSkyGlowA", [sky_glow_a(scene)])
         self._set("uSphereCount", GL.glUniform1i, len(s))
         self._set("uPlaneCount", GL.glUniform1i, len(p))
         self._set("uLightCount", GL.glUniform1i, len(scene.lights))
@@ -191,7 +193,7 @@ class TracerProgram:
             self._vec3s("uLightPos", np.array(lights, dtype=np.float64) - origin)
         if self.config.sky_lights:  # D, h' and the light directions: per frame, in float64
             for name, value in sky_uniforms(self.scene, lights).items():
-                self._reals(name, value, 1 if name in ("uSkyDim", "uSkyGlowA") else 3)
+                self._reals(name, value, 1 if name == "uSkyDim" else 3)
 
     def draw(
         self,

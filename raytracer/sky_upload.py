@@ -1,8 +1,9 @@
 """The sky's uniforms (shaders/lib/sky.glsl), formed on the host in float64 (GL-free).
 
-Per frame: each light's direction from its orbit_center, and what does not depend on the ray
-direction, the dusk dimming D and the warmed horizon h' (docs/model.md, "The sky"), so the shader
-evaluates only the glows per ray.  Written from the document, apart from the CPU reference's twin.
+Per scene: the glow's shape constant.  Per frame: each light's direction from its orbit_center, and
+what does not depend on the ray direction, the dusk dimming D and the warmed horizon h' (docs/model.md,
+"The sky"), so the shader evaluates only the glows per ray.  Written from the document, apart from
+the CPU reference's twin.
 """
 
 from __future__ import annotations
@@ -21,8 +22,13 @@ def _smoothstep(edge0: float, edge1: float, x: float) -> float:
     return u * u * (3.0 - 2.0 * u)
 
 
+def sky_glow_a(scene: Scene) -> float:
+    """uSkyGlowA: the lobe's a, so that the glow is half its peak at glow_size (|d - s|^2 = 4 sin^2(theta/2))."""
+    return GLOW_HALF / (4.0 * math.sin(math.radians(scene.sky.glow_size) / 2.0) ** 2)
+
+
 def sky_uniforms(scene: Scene, lights: tuple[Vec3, ...]) -> dict[str, np.ndarray]:
-    """uSkyDim, uSkyDuskHorizon, uSkyGlowA, uSkyLightDir (L, 3), uSkyGlowColor (L, 3) for lights at `lights`."""
+    """uSkyDim, uSkyDuskHorizon, uSkyLightDir (L, 3), uSkyGlowColor (L, 3) for lights at `lights`."""
     sky = scene.sky
     sigma = math.sin(math.radians(sky.dusk_elevation))
     dirs, glows = np.zeros((len(lights), 3)), np.zeros((len(lights), 3))
@@ -43,7 +49,6 @@ def sky_uniforms(scene: Scene, lights: tuple[Vec3, ...]) -> dict[str, np.ndarray
     return {
         "uSkyDim": np.array([1.0 - (1.0 - sky.night) * set_mean]),
         "uSkyDuskHorizon": horizon + (dusk - horizon) * warm_mean,
-        "uSkyGlowA": np.array([GLOW_HALF / (4.0 * math.sin(math.radians(sky.glow_size) / 2.0) ** 2)]),
         "uSkyLightDir": dirs,
         "uSkyGlowColor": glows,
     }
