@@ -262,7 +262,7 @@ def test_pruning_bound_covers_the_brightest_sky():
 def test_bad_sky_keys_are_one_line_errors(key, value, needle):
     with pytest.raises(UserError) as e:
         parse_scene({"sky": {key: value}}, "scenes/x.toml")
-    assert str(e.value) == f"scenes/x.toml: {needle}" or str(e.value).startswith(f"scenes/x.toml: {needle}")
+    assert str(e.value).startswith(f"scenes/x.toml: {needle}")
     assert "\n" not in str(e.value)
 
 
