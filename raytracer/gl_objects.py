@@ -8,7 +8,6 @@ import numpy as np
 from OpenGL import GL
 
 from .errors import GLEnvironmentError
-from .sampling import Bands
 
 _F32 = np.float32
 
@@ -27,45 +26,23 @@ class FullscreenQuad:
         GL.glVertexAttribPointer(0, 2, GL.GL_FLOAT, GL.GL_FALSE, 0, ctypes.c_void_p(0))
         GL.glBindVertexArray(0)
 
-        self._bands: dict[tuple[Bands, int], tuple[int, int, int]] = {}  # -> (vao, vbo, vertex count)
-
-    def draw(self, bands: Bands | None = None, height: int = 0) -> None:
-        """The whole quad, or only the rows of `bands` in a target `height` rows high (one draw:
-        two triangles per band, so the rasteriser never starts the other fragments)."""
-        if bands is None:
-            GL.glBindVertexArray(self.vao)
+    def draw(self, rects: list[tuple[int, int, int, int]] | None = None) -> None:
+        """The whole quad, or only the pixel rectangles (x, y, width, height) of `rects`: one draw
+        per rectangle, cut by the scissor, so the rasteriser never starts the other fragments."""
+        GL.glBindVertexArray(self.vao)
+        if rects is None:
             GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
         else:
-            vao, _, count = self._band_geometry(bands, height)
-            GL.glBindVertexArray(vao)
-            GL.glDrawArrays(GL.GL_TRIANGLES, 0, count)
+            GL.glEnable(GL.GL_SCISSOR_TEST)
+            for x, y, w, h in rects:
+                GL.glScissor(x, y, w, h)
+                GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
+            GL.glDisable(GL.GL_SCISSOR_TEST)
         GL.glBindVertexArray(0)
-
-    def _band_geometry(self, bands: Bands, height: int) -> tuple[int, int, int]:
-        key = (bands, height)
-        if key not in self._bands:
-            quads = []
-            for y0, y1 in bands.rows(height):
-                b, t = 2.0 * y0 / height - 1.0, 2.0 * y1 / height - 1.0
-                quads += [-1, b, 1, b, -1, t, -1, t, 1, b, 1, t]
-            data = np.array(quads, dtype=_F32)
-            vao, vbo = GL.glGenVertexArrays(1), GL.glGenBuffers(1)
-            GL.glBindVertexArray(vao)
-            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vbo)
-            GL.glBufferData(GL.GL_ARRAY_BUFFER, data.nbytes, data, GL.GL_STATIC_DRAW)
-            GL.glEnableVertexAttribArray(0)
-            GL.glVertexAttribPointer(0, 2, GL.GL_FLOAT, GL.GL_FALSE, 0, ctypes.c_void_p(0))
-            GL.glBindVertexArray(0)
-            self._bands[key] = (vao, vbo, len(data) // 2)
-        return self._bands[key]
 
     def delete(self) -> None:
         GL.glDeleteBuffers(1, [self.vbo])
         GL.glDeleteVertexArrays(1, [self.vao])
-        for vao, vbo, _ in self._bands.values():
-            GL.glDeleteBuffers(1, [vbo])
-            GL.glDeleteVertexArrays(1, [vao])
-        self._bands.clear()
 
 
 class RenderTarget:

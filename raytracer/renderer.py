@@ -7,6 +7,8 @@ its `draw` serves the window and headless renders alike, only the target differs
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from OpenGL import GL
 
@@ -19,6 +21,7 @@ from .sampling import Bands, Sampling, passes
 from .scene import Scene, Vec3
 from .scene_upload import SceneArrays, SphereBuffers
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
+from .sky_tiles import Rect, SkyTiles, clip_rows, sky_tiles
 from .sky_upload import sky_glow_a, sky_uniforms
 
 SKY_UNIFORMS = [
@@ -201,10 +204,10 @@ class TracerProgram:
         lights: tuple[Vec3, ...],
         target: RenderTarget,
         sampling: Sampling | None = None,
-        bands: Bands | None = None,
+        rects: list[Rect] | None = None,
     ) -> None:
-        """Trace one sample per pixel into `target` (only the rows of `bands`, if given); with
-        sampling.index > 0 it is blended into the running mean of the samples already there (GL
+        """Trace one sample per pixel into `target` (only the pixel rectangles `rects`, if given);
+        with sampling.index > 0 it is blended into the running mean of the samples already there (GL
         blending, weight 1/(index + 1))."""
         s = sampling or Sampling()
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, target.fbo)
@@ -220,7 +223,7 @@ class TracerProgram:
             GL.glEnable(GL.GL_BLEND)
             GL.glBlendColor(0.0, 0.0, 0.0, 1.0 / (s.index + 1))
             GL.glBlendFunc(GL.GL_CONSTANT_ALPHA, GL.GL_ONE_MINUS_CONSTANT_ALPHA)
-        self.quad.draw(bands, target.height)
+        self.quad.draw(rects)
         GL.glDisable(GL.GL_BLEND)
         GL.glUseProgram(0)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
@@ -277,6 +280,7 @@ class GpuRenderer:
         self.quad = FullscreenQuad()
         self._programs: dict[ShaderConfig, TracerProgram] = {}
         self._presenter: Presenter | None = None
+        self._tiles: tuple[Scene, tuple, SkyTiles] | None = None  # scene, view, its tiles
         try:
             self.active = self._program_for(scene, self.view)
         except Exception:  # a failed compile must not leak the quad
@@ -296,13 +300,35 @@ class GpuRenderer:
         return ShaderConfig.for_scene(scene, self.naive_intersect, view, self.double)
 
     def _program_for(self, scene: Scene, view: int) -> TracerProgram:
-        config = self.config_for(scene, view)
+        return self._compiled(scene, self.config_for(scene, view))
+
+    def _compiled(self, scene: Scene, config: ShaderConfig) -> TracerProgram:
         program = self._programs.get(config)
         if program is None:
             program = self._programs[config] = TracerProgram(scene, config, self.quad, self.prune, self.rebase)
         elif program.scene is not scene:
             program.set_scene(scene)
         return program
+
+    @staticmethod
+    def sky_config(config: ShaderConfig) -> ShaderConfig | None:
+        """The tracer compiled for an empty scene: what tiles that only see the sky are drawn with
+        (sky_tiles.py). None for the general shader, which leaves nothing out by design."""
+        if config.counts_are_uniforms:
+            return None
+        return replace(
+            config,
+            spheres=0,
+            planes=0,
+            reflective=False,
+            transparent=False,
+            absorption=False,
+            checker=False,
+            area_lights=False,
+            indirect=False,
+            bvh=False,
+            glass_mask=0,
+        )
 
     def compiles_for(self, scene: Scene) -> bool:
         """Whether set_scene(scene) has to compile another shader variant (not yet in the cache)."""
@@ -328,7 +354,49 @@ class GpuRenderer:
         sampling: Sampling | None = None,
         bands: Bands | None = None,
     ) -> None:
-        self.active.draw(camera, lights, target, sampling, bands)
+        """One sample per pixel of `target` (only the rows of `bands`, if given): the tracer over the
+        tiles whose primary rays may hit something, its empty-scene twin over those that only see the
+        sky (the same value, without the cost of the ray-tree loop on llvmpipe: docs/performance.md)."""
+        rows = bands.rows(target.height) if bands is not None else None
+        sky_config = self.sky_config(self.active.config)
+        if sky_config is None:
+            self.active.draw(
+                camera,
+                lights,
+                target,
+                sampling,
+                clip_rows([(0, 0, target.width, target.height)], rows) if rows is not None else None,
+            )
+            return
+        tiles = self.tiles_for(camera, target.width, target.height)
+        traced, sky = tiles.rects(hit=True), tiles.rects(hit=False)
+        if rows is not None:
+            traced, sky = clip_rows(traced, rows), clip_rows(sky, rows)
+        if traced:
+            self.active.draw(camera, lights, target, sampling, traced)
+        if sky:
+            self._compiled(self.scene, sky_config).draw(camera, lights, target, sampling, sky)
+
+    def tiles_for(self, camera: FlyCamera, width: int, height: int) -> SkyTiles:
+        """The sky tiles of this scene seen from `camera` (cached for an unchanged view)."""
+        key = (tuple(camera.position), camera.yaw, camera.pitch, camera.fov, width, height)
+        if self._tiles is None or self._tiles[0] is not self.scene or self._tiles[1] != key:
+            a = self.active.arrays
+            origin = camera.position if self.rebase else np.zeros(3)
+            tiles = sky_tiles(
+                camera.position,
+                camera.basis(),
+                camera.tan_half_fov,
+                width,
+                height,
+                a.sphere_centres,
+                a.sphere_radii,
+                a.plane_normals,
+                a.plane_points,
+                origin,
+            )
+            self._tiles = (self.scene, key, tiles)
+        return self._tiles[2]
 
     def new_target(self, width: int, height: int) -> RenderTarget:
         """A float render target of this context (the caller deletes it)."""
