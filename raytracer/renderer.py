@@ -7,7 +7,7 @@ its `draw` serves the window and headless renders alike, only the target differs
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import asdict, replace
 
 import numpy as np
 from OpenGL import GL
@@ -20,8 +20,8 @@ from .pruning import prune_weight
 from .sampling import Bands, Sampling, passes
 from .scene import Scene, Vec3
 from .scene_upload import SceneArrays, SphereBuffers
+from .screen_tiles import FULL, Rect, ScreenTiles, clip_rows, screen_tiles
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
-from .sky_tiles import Rect, SkyTiles, clip_rows, sky_tiles
 from .sky_upload import sky_glow_a, sky_uniforms
 
 SKY_UNIFORMS = [
@@ -47,6 +47,8 @@ ALL_UNIFORMS = [
 
 def _required_uniforms(config: ShaderConfig) -> list[str]:
     """The uniforms this configuration must have; any the compiler removed are reported."""
+    if replace(config, **asdict(FULL)) != config:  # a class of screen tiles: it may use little of the scene
+        return []  # (the same shader drawing the other tiles checks them)
     camera = ["uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution"]
     camera += ["uRayOrigin"] if config.spheres or config.planes else []  # an empty scene only needs directions
     bvh = ["uBvhNodes", "uSphereFrame", "uFrameToBvh", "uBoxSlack"]
@@ -280,7 +282,9 @@ class GpuRenderer:
         self.quad = FullscreenQuad()
         self._programs: dict[ShaderConfig, TracerProgram] = {}
         self._presenter: Presenter | None = None
-        self._tiles: tuple[Scene, tuple, SkyTiles] | None = None  # scene, view, its tiles
+        self._tiles: tuple[Scene, tuple, ScreenTiles] | None = None  # scene, view, its tiles
+        self._wanted: set[ShaderConfig] = set()  # tile programs needed once (compiled when needed again)
+        self.compiled_last_draw = False
         try:
             self.active = self._program_for(scene, self.view)
         except Exception:  # a failed compile must not leak the quad
@@ -310,26 +314,6 @@ class GpuRenderer:
             program.set_scene(scene)
         return program
 
-    @staticmethod
-    def sky_config(config: ShaderConfig) -> ShaderConfig | None:
-        """The tracer compiled for an empty scene: what tiles that only see the sky are drawn with
-        (sky_tiles.py). None for the general shader, which leaves nothing out by design."""
-        if config.counts_are_uniforms:
-            return None
-        return replace(
-            config,
-            spheres=0,
-            planes=0,
-            reflective=False,
-            transparent=False,
-            absorption=False,
-            checker=False,
-            area_lights=False,
-            indirect=False,
-            bvh=False,
-            glass_mask=0,
-        )
-
     def compiles_for(self, scene: Scene) -> bool:
         """Whether set_scene(scene) has to compile another shader variant (not yet in the cache)."""
         return self.config_for(scene) not in self._programs
@@ -354,46 +338,52 @@ class GpuRenderer:
         sampling: Sampling | None = None,
         bands: Bands | None = None,
     ) -> None:
-        """One sample per pixel of `target` (only the rows of `bands`, if given): the tracer over the
-        tiles whose primary rays may hit something, its empty-scene twin over those that only see the
-        sky (the same value, without the cost of the ray-tree loop on llvmpipe: docs/performance.md)."""
+        """One sample per pixel of `target` (only the rows of `bands`, if given). Each class of screen
+        tiles is drawn by the tracer compiled for it (screen_tiles.py: the same values, without the
+        cost of code that cannot matter there on llvmpipe; docs/performance.md)."""
         rows = bands.rows(target.height) if bands is not None else None
-        sky_config = self.sky_config(self.active.config)
-        if sky_config is None:
-            self.active.draw(
-                camera,
-                lights,
-                target,
-                sampling,
-                clip_rows([(0, 0, target.width, target.height)], rows) if rows is not None else None,
-            )
-            return
-        tiles = self.tiles_for(camera, target.width, target.height)
-        traced, sky = tiles.rects(hit=True), tiles.rects(hit=False)
-        if rows is not None:
-            traced, sky = clip_rows(traced, rows), clip_rows(sky, rows)
-        if traced:
-            self.active.draw(camera, lights, target, sampling, traced)
-        if sky:
-            self._compiled(self.scene, sky_config).draw(camera, lights, target, sampling, sky)
+        for program, rects in self._tile_draws(camera, target.width, target.height):
+            rects = clip_rows(rects, rows) if rows is not None else rects
+            if rects:
+                program.draw(camera, lights, target, sampling, rects)
 
-    def tiles_for(self, camera: FlyCamera, width: int, height: int) -> SkyTiles:
-        """The sky tiles of this scene seen from `camera` (cached for an unchanged view)."""
-        key = (tuple(camera.position), camera.yaw, camera.pitch, camera.fov, width, height)
+    def _tile_draws(self, camera: FlyCamera, width: int, height: int) -> list[tuple[TracerProgram, list[Rect]]]:
+        """(program, rectangles) to draw. A class's own program is compiled the second time the class
+        is needed (a one-off render compiles nothing more), at most one per frame; until then the
+        full tracer draws its tiles."""
+        self.compiled_last_draw = False
+        whole = [(0, 0, width, height)]
+        if self.active.config.counts_are_uniforms:  # the general shader leaves nothing out, by design
+            return [(self.active, whole)]
+        draws: dict[ShaderConfig, tuple[TracerProgram, list[Rect]]] = {}
+        for tile_class, rects in self.tiles_for(camera, width, height).rects():  # cached with the tiles
+            config = replace(self.active.config, **asdict(tile_class)) if tile_class != FULL else self.active.config
+            program = self._programs.get(config)
+            if program is None and config in self._wanted and not self.compiled_last_draw:
+                program = self._compiled(self.scene, config)
+                self.compiled_last_draw = True
+            if program is None:
+                self._wanted.add(config)
+                program = self.active
+            elif program.scene is not self.scene:
+                program.set_scene(self.scene)
+            draws.setdefault(program.config, (program, []))[1].extend(rects)
+        return list(draws.values())
+
+    def tiles_for(self, camera: FlyCamera, width: int, height: int) -> ScreenTiles:
+        """The screen tiles of this scene seen from `camera`, classified (cached for an unchanged view)."""
+        key = (tuple(camera.position), camera.yaw, camera.pitch, camera.fov, width, height, self.active.config.bvh)
         if self._tiles is None or self._tiles[0] is not self.scene or self._tiles[1] != key:
-            a = self.active.arrays
-            origin = camera.position if self.rebase else np.zeros(3)
-            tiles = sky_tiles(
+            tiles = screen_tiles(
+                self.scene,
+                self.active.arrays,
                 camera.position,
                 camera.basis(),
                 camera.tan_half_fov,
                 width,
                 height,
-                a.sphere_centres,
-                a.sphere_radii,
-                a.plane_normals,
-                a.plane_points,
-                origin,
+                origin=camera.position if self.rebase else np.zeros(3),
+                name_primitives=not self.active.config.bvh,
             )
             self._tiles = (self.scene, key, tiles)
         return self._tiles[2]

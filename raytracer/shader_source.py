@@ -130,6 +130,13 @@ class ShaderConfig:
     naive_intersect: bool = False
     view: int = 0  # index into VIEWS
     glass_mask: int = -1  # bit i: sphere i has transparency > 0; -1: not known at compile time
+    # A class of screen tiles (screen_tiles.TileClass): the spheres / planes that primary and secondary
+    # rays test (bit masks, -1: all), and whether the tree can shade glass.
+    primary_spheres: int = -1
+    primary_planes: int = -1
+    child_spheres: int = -1
+    child_planes: int = -1
+    shades_glass: bool = True
 
     @classmethod
     def for_scene(cls, scene, naive_intersect: bool = False, view: int = 0, double: bool = False) -> ShaderConfig:
@@ -195,6 +202,11 @@ class ShaderConfig:
         d["USE_BVH"] = int(self.bvh)
         known = self.glass_mask >= 0 and not (self.counts_are_uniforms or self.bvh)
         d["KNOWN_GLASS"] = int(known)  # opaque spheres then compile to the cheap shadow test
+        for key in ("primary_spheres", "primary_planes", "child_spheres", "child_planes"):
+            d[key.upper()] = getattr(self, key)
+        d["SHADES_GLASS"] = int(self.transparent and self.shades_glass)  # refraction, the ray stack, F
+        d["SHADES_SPHERES"] = int(self.spheres > 0 and (self.primary_spheres | self.child_spheres) != 0)
+        d["SHADES_PLANES"] = int(self.planes > 0 and (self.primary_planes | self.child_planes) != 0)
         d["GLASS_MASK"] = self.glass_mask if known else 0
         if not self.counts_are_uniforms:
             d.update({f"{key}_COUNT": n for key, n in counts.items()})

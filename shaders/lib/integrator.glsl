@@ -30,7 +30,7 @@ void branchWeights(Surface s, real dn, out real wLocal, out real wR, out real wT
 #else
     real k = 0.0;
 #endif
-#if HAS_TRANSPARENT
+#if SHADES_GLASS
     real F = s.tau > 0.0 ? frDielectric(-dn, s.eta) : 0.0;
 #else
     real F = 0.0;
@@ -48,7 +48,7 @@ void branchWeights(Surface s, real dn, out real wLocal, out real wR, out real wT
 // while any lane needs it, and `if` does not skip code there: docs/performance.md).
 rvec3 radiance(rvec3 ro, rvec3 rd) {
     rvec3 L = rvec3(0.0);
-#if HAS_TRANSPARENT && MAX_BOUNCES_CAP > 0
+#if SHADES_GLASS && MAX_BOUNCES_CAP > 0
     Ray stack[MAX_BOUNCES_CAP];
     int sp = 0;
 #endif
@@ -64,7 +64,7 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
         bool inside = dn > 0.0 && sphereHit;  // planes are two-sided: no inside
         rvec3 nf = dn > 0.0 ? -s.n : s.n;
         rvec3 w = ray.weight;
-#if HAS_ABSORPTION
+#if SHADES_GLASS && HAS_ABSORPTION
         if (inside) w *= beerLambert(s.sigma_a, h.t);  // eq. (12)
 #endif
         real wLocal, wR, wT;
@@ -78,7 +78,7 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
         bool reflects = deeper && worthTracing(weightR);
         Ray next = Ray(s.p, reflect(ray.rd, s.n), weightR, ray.depth + 1, Spawn(h.id, inside));
         bool haveNext = reflects;
-#if HAS_TRANSPARENT
+#if SHADES_GLASS
         rvec3 weightT = w * wT;
         rvec3 dt;
         bool bends = refractDir(-ray.rd, s.n, s.eta, dt);
@@ -90,7 +90,7 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
 #endif
         // The next ray that hits a surface: the child, else the rays waiting on the stack in turn.
         for (;;) {
-#if HAS_TRANSPARENT
+#if SHADES_GLASS
             if (!haveNext) {
                 if (sp == 0) break;
                 next = stack[--sp];
@@ -102,7 +102,7 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
             gRayCount += 1.0;
             haveNext = h.id != NO_PRIM;
             if (!haveNext) L += next.weight * sky(next.rd);
-#if HAS_TRANSPARENT
+#if SHADES_GLASS
             if (haveNext || sp == 0) break;
 #else
             break;

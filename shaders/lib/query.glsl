@@ -109,15 +109,36 @@ bool shadowSphere(int i, rvec3 p, rvec3 wl, real dist, Spawn spawn, inout rvec3 
 #include "bvh.glsl"
 #endif
 
+// Whether a primary (or a secondary) ray tests sphere i / plane j: every one, unless this tracer draws
+// a class of screen tiles whose rays cannot reach the others (raytracer/screen_tiles.py: masks as
+// literals, so an unrolled test of a primitive the class leaves out compiles to nothing).
+bool testsSphere(int i, bool primary) {
+#if PRIMARY_SPHERES == -1 && CHILD_SPHERES == -1
+    return true;
+#else
+    return (((primary ? PRIMARY_SPHERES : CHILD_SPHERES) >> i) & 1) != 0;
+#endif
+}
+
+bool testsPlane(int j, bool primary) {
+#if PRIMARY_PLANES == -1 && CHILD_PLANES == -1
+    return true;
+#else
+    return (((primary ? PRIMARY_PLANES : CHILD_PLANES) >> j) & 1) != 0;
+#endif
+}
+
 Hit closestHit(rvec3 ro, rvec3 rd, Spawn spawn, bool primary) {
     Hit h = Hit(real(1e30), NO_PRIM);
 #if USE_BVH
     bvhClosest(ro, rd, spawn, primary, h);
 #else
-    for (int i = 0; i < SPHERE_COUNT; ++i) closestSphere(i, ro, rd, spawn, primary, h);
+    for (int i = 0; i < SPHERE_COUNT; ++i)
+        if (testsSphere(i, primary)) closestSphere(i, ro, rd, spawn, primary, h);
 #endif
 #if HAS_PLANES
     for (int j = 0; j < PLANE_COUNT; ++j) {
+        if (!testsPlane(j, primary)) continue;
         real t = plaIntersect(ro, rd, uPlaneGeom[j]);
         bool closer = planeId(j) != spawn.from && t > 0.0 && t < h.t;
         h.t = closer ? t : h.t;

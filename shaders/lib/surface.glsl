@@ -28,6 +28,7 @@ rvec3 planeColor(int j, rvec3 p) {
 Surface surfaceAt(Hit h, rvec3 ro, rvec3 rd) {
     Surface s;
     rvec3 p = ro + h.t * rd;  // eq. (1)
+#if SHADES_SPHERES
     if (isSphere(h.id)) {
         rvec4 sph = sphereGeom(h.id);
         s.n = sphNormal(p, sph);
@@ -39,9 +40,10 @@ Surface surfaceAt(Hit h, rvec3 ro, rvec3 rd) {
         s.tau = sphereTau(h.id);
         s.sigma_a = medium.xyz;
         s.eta = medium.w;
-    }
-#if HAS_PLANES
-    else {
+    } else
+#endif
+    {
+#if SHADES_PLANES
         int j = h.id - SPHERE_CAP;
         s.n = uPlaneGeom[j].xyz;
         s.p = p;
@@ -50,7 +52,7 @@ Surface surfaceAt(Hit h, rvec3 ro, rvec3 rd) {
         s.tau = 0.0;
         s.sigma_a = rvec3(0.0);
         s.eta = 1.0;
-    }
 #endif
+    }
     return s;
 }

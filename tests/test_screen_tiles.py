@@ -1,6 +1,7 @@
-"""Sky tiles (raytracer/sky_tiles.py): tiles called sky must hold no pixel whose primary ray hits
-anything, checked against float64 ray casting written from docs/model.md's camera; and drawing
-them with the empty-scene shader must leave every image bit for bit as the tracer alone draws it."""
+"""Screen tiles (raytracer/screen_tiles.py): a tile's class must test every primitive its pixels' primary
+rays and plane reflections can hit, and be FULL where the tree can go deeper, checked against float64 ray
+casting written from docs/model.md's camera; and drawing each class with its own tracer must leave every
+image bit for bit as the full tracer alone draws it."""
 
 from __future__ import annotations
 
@@ -15,24 +16,15 @@ from raytracer.camera import FlyCamera
 from raytracer.scene import Camera
 from raytracer.scene_loader import load_scene
 from raytracer.scene_upload import SceneArrays
-from raytracer.sky_tiles import TILE, SkyTiles, clip_rows, sky_tiles
+from raytracer.screen_tiles import FULL, SKY, TILE, ScreenTiles, clip_rows, screen_tiles
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = sorted((ROOT / "tests" / "scenes").glob("*.toml")) + [ROOT / "scenes" / "default.toml"]
 
 
-def tiles_of(scene, camera: FlyCamera, width: int, height: int) -> SkyTiles:
-    a = SceneArrays.of(scene)
-    return sky_tiles(
-        camera.position,
-        camera.basis(),
-        camera.tan_half_fov,
-        width,
-        height,
-        a.sphere_centres,
-        a.sphere_radii,
-        a.plane_normals,
-        a.plane_points,
+def tiles_of(scene, camera: FlyCamera, width: int, height: int) -> ScreenTiles:
+    return screen_tiles(
+        scene, SceneArrays.of(scene), camera.position, camera.basis(), camera.tan_half_fov, width, height
     )
 
 
@@ -135,21 +127,126 @@ def test_the_default_view_has_sky_tiles_to_skip():
     assert tiles.hit.mean() - exact.mean() < 0.03  # conservative, but not by much
 
 
-def test_rects_cover_each_tile_of_their_kind_once():
+def test_rects_cover_each_tile_of_its_class_once():
     rng = np.random.default_rng(3)
-    hit = rng.random((7, 9)) < 0.5
-    tiles = SkyTiles(9 * TILE - 5, 7 * TILE - 3, hit)
-    for kind in (True, False):
+    index = rng.integers(0, 3, (7, 9))
+    tiles = ScreenTiles(9 * TILE - 5, 7 * TILE - 3, index, (FULL, SKY, FULL.union(SKY)))
+    for k, (_, rects) in enumerate(tiles.rects()):
         cover = np.zeros((tiles.height, tiles.width), dtype=int)
-        for x, y, w, h in tiles.rects(kind):
+        for x, y, w, h in rects:
             cover[y : y + h, x : x + w] += 1
-        want = np.repeat(np.repeat(hit == kind, TILE, 0), TILE, 1)[: tiles.height, : tiles.width]
+        want = np.repeat(np.repeat(index == k, TILE, 0), TILE, 1)[: tiles.height, : tiles.width]
         np.testing.assert_array_equal(cover, want.astype(int))
     assert clip_rows([(0, 0, 10, 20)], [(5, 8), (15, 30)]) == [(0, 5, 10, 3), (0, 15, 10, 5)]
 
 
+def _rays(camera: FlyCamera, width: int, height: int):
+    """Unit directions (H, W, 3), GL rows, through the pixel centre and each corner in turn."""
+    y, p = np.radians(camera.yaw), np.radians(camera.pitch)
+    f = np.array([np.cos(y) * np.cos(p), np.sin(p), np.sin(y) * np.cos(p)])
+    r = np.cross(f, [0.0, 1.0, 0.0])
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    t = np.tan(np.radians(camera.fov) / 2)
+    for ox, oy in ((0.5, 0.5), (0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)):
+        x = (2 * (np.arange(width) + ox) / width - 1) * (width / height) * t
+        yy = (2 * (np.arange(height) + oy) / height - 1) * t
+        d = f + x[None, :, None] * r + yy[:, None, None] * u
+        yield d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def _hits(scene, o, d, skip_plane=-1):
+    """Per primitive (spheres, then planes) the t > 0 of the ray o + t d, inf where it misses."""
+    out = []
+    for s in scene.spheres:
+        fo = o - np.asarray(s.position)
+        b = np.sum(d * fo, axis=-1)
+        disc = s.radius**2 - np.sum((fo - b[..., None] * d) ** 2, axis=-1)
+        root = np.sqrt(np.maximum(disc, 0.0))
+        t = np.where(-b - root > 0.0, -b - root, -b + root)
+        out.append(np.where((disc >= 0.0) & (t > 0.0), t, np.inf))
+    for j, pl in enumerate(scene.planes):
+        n = np.asarray(pl.unit_normal)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = -np.sum((o - np.asarray(pl.position)) * n, axis=-1) / (d @ n)
+        out.append(np.where((t > 0.0) & (j != skip_plane), t, np.inf))
+    return np.array(out)
+
+
+def _check_classes(scene, cam: FlyCamera, width: int, height: int) -> set[str]:
+    """Assert that every pixel's class holds what its rays meet; return the kinds of class seen."""
+    tiles = tiles_of(scene, cam, width, height)
+    ns = len(scene.spheres)
+    spawns = [o.reflectivity > 0.0 or o.transparency > 0.0 for o in scene.spheres]
+    glass = [o.transparency > 0.0 for o in scene.spheres]
+    cls = np.array(tiles.classes, dtype=object)[np.repeat(np.repeat(tiles.index, TILE, 0), TILE, 1)[:height, :width]]
+    lean = np.vectorize(lambda c: c != FULL, otypes=[bool])(cls)
+    bit = np.vectorize(lambda m, i: bool((m >> i) & 1), otypes=[bool])
+    for d in _rays(cam, width, height):
+        t = _hits(scene, cam.position, d)
+        for k in range(len(t)):
+            met = np.isfinite(t[k]) & lean
+            masks = [c.primary_spheres if k < ns else c.primary_planes for c in cls[met]]
+            assert all(bit(np.array(masks), k if k < ns else k - ns)), f"primary ray meets {k} outside its class"
+        first = np.argmin(t, axis=0)
+        seen = np.isfinite(np.min(t, axis=0))
+        if scene.render.max_bounces == 0:
+            continue
+        for k in range(ns):  # a hit that spawns rays needs the full tracer
+            assert not np.any(lean & seen & (first == k) & spawns[k])
+        for j, pl in enumerate(scene.planes):
+            on = lean & seen & (first == ns + j)
+            if pl.reflectivity == 0.0 or not on.any():
+                continue
+            n = np.asarray(pl.unit_normal)
+            p = cam.position + np.min(t, axis=0)[on][:, None] * d[on]
+            dr = d[on] - 2.0 * (d[on] @ n)[:, None] * n
+            tr = _hits(scene, p + 1e-9 * np.sign((cam.position - p) @ n)[:, None] * n, dr, skip_plane=j)
+            for k in range(len(tr)):
+                met = np.isfinite(tr[k])
+                masks = [c.child_spheres if k < ns else c.child_planes for c in cls[on][met]]
+                assert all(bit(np.array(masks, dtype=np.int64), k if k < ns else k - ns)), "a reflection meets " + str(
+                    k
+                )
+                if k < ns and (spawns[k] or glass[k]):
+                    assert not met.any(), "a reflection reaches a sphere that spawns rays in a restricted class"
+    return {("sky" if c == SKY else "full" if c == FULL else "lean") for c in tiles.classes}
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
+def test_each_class_tests_what_its_rays_meet(path):
+    scene = load_scene(path)
+    _check_classes(scene, FlyCamera.from_scene(scene.camera), 173, 97)
+
+
+def test_classes_of_random_scenes_test_what_their_rays_meet():
+    rng = np.random.default_rng(11)
+    base = bs.default_scene()
+    kinds: set[str] = set()
+    for _ in range(25):
+        spheres = tuple(
+            replace(
+                base.spheres[int(rng.integers(0, 4))],
+                position=(float(rng.normal(0, 2.5)), float(rng.uniform(0.2, 2.5)), float(rng.normal(-1, 2.5))),
+                radius=float(rng.uniform(0.1, 1.2)),
+            )
+            for _ in range(int(rng.integers(1, 6)))
+        )
+        scene = replace(base, spheres=spheres)
+        cam = FlyCamera(
+            np.array([rng.normal(0, 2), rng.uniform(0.3, 4), rng.uniform(4, 9)]), float(rng.uniform(-120, -60))
+        )
+        cam.rotate(0.0, float(rng.uniform(-40, 10)))
+        kinds |= _check_classes(scene, cam, 96, 64)
+    assert kinds == {"sky", "full", "lean"}  # the check saw every kind
+
+
 def _draw_both(renderer, camera, lights, target, **kw):
-    renderer.draw(camera, lights, target, **kw)
+    """The image drawn class by class, once every class has its own program, and the full tracer's."""
+    for _ in range(12):  # a class's program is compiled when it is needed again, one per draw
+        renderer.draw(camera, lights, target, **kw)
+        if not renderer.compiled_last_draw and len(renderer._programs) > 1:
+            break
     culled = target.read(4)
     renderer.active.draw(camera, lights, target, kw.get("sampling"))  # the tracer over every pixel
     return culled, target.read(4)
@@ -168,7 +265,7 @@ def test_drawing_sky_tiles_apart_changes_no_pixel(gl, view):
             cam = FlyCamera.from_scene(scene.camera)
             lights = scene.lights_at(1.5)
             culled, whole = _draw_both(renderer, cam, lights, target)
-            assert renderer.tiles_for(cam, 150, 100).sky_fraction > 0 or path.stem != "default"
+            assert len(renderer._programs) > 1 or path.stem != "default"  # class programs did draw
             np.testing.assert_array_equal(culled, whole, err_msg=f"{path.stem}, {view}")
             culled, whole = _draw_both(renderer, cam, lights, target, sampling=Sampling(0, seed=2, jitter=True))
             np.testing.assert_array_equal(culled, whole, err_msg=f"{path.stem}, {view}, jittered")
@@ -184,7 +281,8 @@ def test_drawing_sky_tiles_apart_changes_no_pixel(gl, view):
             for s in (scene, inside):
                 renderer.set_scene(s)
                 cam = FlyCamera.from_scene(s.camera)
-                renderer.draw(cam, s.lights_at(0.0), target)
+                for _ in range(8):
+                    renderer.draw(cam, s.lights_at(0.0), target)
                 renderer.draw(cam, s.lights_at(2.0), target, bands=Bands(1, 3, 8))
                 culled = target.read(4)
                 renderer.active.draw(cam, s.lights_at(0.0), target)
