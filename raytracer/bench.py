@@ -58,6 +58,7 @@ def measure(case: Case, frames: int = 20, warmup: int = 3, general: bool = False
     camera = FlyCamera.from_scene(scene.camera)
     lights = scene.lights_at(0.0)
     try:
+        renderer.prepare(camera, w, h)  # the screen tiles' programs: no timed frame compiles
         timing = time_frames(lambda: renderer.draw(camera, lights, target), frames=frames, warmup=warmup)
         rgba = target.read(channels=4)
     finally:
@@ -150,6 +151,7 @@ def probe_rows(frames: int) -> list[dict]:
         program = ProbeProgram(probe, scene, renderer.quad)
         ours, bare = RenderTarget(w, h), RenderTarget(w, h)
         try:
+            renderer.prepare(camera, w, h)
             probe_ms, ours_ms = time_interleaved(
                 [partial(program.draw, camera, lights, bare), partial(renderer.draw, camera, lights, ours)], frames
             )

@@ -20,7 +20,7 @@ from .pruning import prune_weight
 from .sampling import Bands, Sampling, passes
 from .scene import Scene, Vec3
 from .scene_upload import SceneArrays, SphereBuffers
-from .screen_tiles import FULL, Rect, ScreenTiles, clip_rows, screen_tiles
+from .screen_tiles import FULL, Rect, ScreenTiles, TileClass, clip_rows, screen_tiles
 from .shader_source import MAX_ARRAY_SPHERES, VIEWS, ShaderConfig, assemble, ray_tracer_source
 from .sky_upload import sky_glow_a, sky_uniforms
 
@@ -284,6 +284,7 @@ class GpuRenderer:
         self._presenter: Presenter | None = None
         self._tiles: tuple[Scene, tuple, ScreenTiles] | None = None  # scene, view, its tiles
         self._wanted: set[ShaderConfig] = set()  # tile programs needed once (compiled when needed again)
+        self._last_tiles: ScreenTiles | None = None  # the tiles of the last draw
         self.compiled_last_draw = False
         try:
             self.active = self._program_for(scene, self.view)
@@ -348,27 +349,46 @@ class GpuRenderer:
                 program.draw(camera, lights, target, sampling, rects)
 
     def _tile_draws(self, camera: FlyCamera, width: int, height: int) -> list[tuple[TracerProgram, list[Rect]]]:
-        """(program, rectangles) to draw. A class's own program is compiled the second time the class
-        is needed (a one-off render compiles nothing more), at most one per frame; until then the
-        full tracer draws its tiles."""
+        """(program, rectangles) to draw. A class's own program is compiled once the class is needed
+        in two draws in a row of an unchanged view (a one-off render or a moving camera compiles
+        nothing more), at most one per draw; until then a compiled program whose class covers it draws
+        its tiles, else the full tracer."""
         self.compiled_last_draw = False
-        whole = [(0, 0, width, height)]
         if self.active.config.counts_are_uniforms:  # the general shader leaves nothing out, by design
-            return [(self.active, whole)]
+            return [(self.active, [(0, 0, width, height)])]
+        tiles = self.tiles_for(camera, width, height)
+        still, self._last_tiles = tiles is self._last_tiles, tiles
         draws: dict[ShaderConfig, tuple[TracerProgram, list[Rect]]] = {}
-        for tile_class, rects in self.tiles_for(camera, width, height).rects():  # cached with the tiles
-            config = replace(self.active.config, **asdict(tile_class)) if tile_class != FULL else self.active.config
-            program = self._programs.get(config)
-            if program is None and config in self._wanted and not self.compiled_last_draw:
-                program = self._compiled(self.scene, config)
-                self.compiled_last_draw = True
-            if program is None:
-                self._wanted.add(config)
-                program = self.active
-            elif program.scene is not self.scene:
-                program.set_scene(self.scene)
+        for tile_class, rects in tiles.rects():
+            program = self._tile_program(tile_class, compile_now=still and not self.compiled_last_draw)
             draws.setdefault(program.config, (program, []))[1].extend(rects)
         return list(draws.values())
+
+    def _tile_program(self, tile_class: TileClass, compile_now: bool) -> TracerProgram:
+        base = self.active.config
+        config = replace(base, **asdict(tile_class))
+        program = self._programs.get(config)
+        if program is None and compile_now and config in self._wanted:
+            program = self._compiled(self.scene, config)
+            self.compiled_last_draw = True
+        if program is None:
+            self._wanted.add(config)
+            covering = [
+                p
+                for c, p in self._programs.items()
+                if replace(c, **asdict(FULL)) == base
+                and TileClass(*(getattr(c, k) for k in asdict(FULL))).covers(tile_class)
+            ]
+            program = min(covering, key=lambda p: p.config != base) if covering else self.active
+        if program.scene is not self.scene:
+            program.set_scene(self.scene)
+        return program
+
+    def prepare(self, camera: FlyCamera, width: int, height: int) -> None:
+        """Compile every tile program this view needs (the benchmark calls it, so no frame it times compiles)."""
+        if not self.active.config.counts_are_uniforms:
+            for tile_class, _ in self.tiles_for(camera, width, height).rects():
+                self._compiled(self.scene, replace(self.active.config, **asdict(tile_class)))
 
     def tiles_for(self, camera: FlyCamera, width: int, height: int) -> ScreenTiles:
         """The screen tiles of this scene seen from `camera`, classified (cached for an unchanged view)."""
@@ -383,7 +403,8 @@ class GpuRenderer:
                 width,
                 height,
                 origin=camera.position if self.rebase else np.zeros(3),
-                name_primitives=not self.active.config.bvh,
+                # a BVH tests every sphere it meets; without pruning, zero-weight children are traced too
+                name_primitives=not self.active.config.bvh and self.prune,
             )
             self._tiles = (self.scene, key, tiles)
         return self._tiles[2]

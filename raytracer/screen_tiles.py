@@ -48,6 +48,10 @@ class TileClass:
     def is_full(self) -> bool:
         return self == FULL
 
+    def covers(self, other: TileClass) -> bool:
+        """Whether this class's tracer is right for the other's tiles too (it tests all they test)."""
+        return self.union(other) == self
+
     def union(self, other: TileClass) -> TileClass:
         """A class valid for the tiles of both (it tests what either tests)."""
         return TileClass(

@@ -52,6 +52,8 @@ def main(argv: list[str] | None = None) -> int:
         return (time.perf_counter() - wall) * 1e3, (time.process_time() - cpu) * 1e3
 
     try:
+        for r in renderers.values():
+            r.prepare(camera, args.width, args.height)
         names = list(renderers)
         times: dict[str, list[tuple[float, float]]] = {n: [] for n in names}
         for _ in range(3):

@@ -243,10 +243,8 @@ def test_classes_of_random_scenes_test_what_their_rays_meet():
 
 def _draw_both(renderer, camera, lights, target, **kw):
     """The image drawn class by class, once every class has its own program, and the full tracer's."""
-    for _ in range(12):  # a class's program is compiled when it is needed again, one per draw
-        renderer.draw(camera, lights, target, **kw)
-        if not renderer.compiled_last_draw and len(renderer._programs) > 1:
-            break
+    renderer.prepare(camera, target.width, target.height)
+    renderer.draw(camera, lights, target, **kw)
     culled = target.read(4)
     renderer.active.draw(camera, lights, target, kw.get("sampling"))  # the tracer over every pixel
     return culled, target.read(4)
@@ -281,8 +279,8 @@ def test_drawing_sky_tiles_apart_changes_no_pixel(gl, view):
             for s in (scene, inside):
                 renderer.set_scene(s)
                 cam = FlyCamera.from_scene(s.camera)
-                for _ in range(8):
-                    renderer.draw(cam, s.lights_at(0.0), target)
+                renderer.prepare(cam, 150, 100)
+                renderer.draw(cam, s.lights_at(0.0), target)
                 renderer.draw(cam, s.lights_at(2.0), target, bands=Bands(1, 3, 8))
                 culled = target.read(4)
                 renderer.active.draw(cam, s.lights_at(0.0), target)
@@ -293,3 +291,29 @@ def test_drawing_sky_tiles_apart_changes_no_pixel(gl, view):
         finally:
             target.delete()
             renderer.delete()
+
+
+def test_class_programs_compile_only_for_a_view_that_stays(gl):
+    from raytracer.renderer import GpuRenderer
+
+    scene = bs.with_size(bs.default_scene(), 96, 64)
+    renderer = GpuRenderer(scene)
+    target = renderer.new_target(96, 64)
+    try:
+        cam = FlyCamera.from_scene(scene.camera)
+        classes = len(renderer.tiles_for(cam, 96, 64).classes)
+        assert classes >= 3
+        renderer.draw(cam, scene.lights_at(0.0), target)  # a one-off render: the full tracer only
+        assert len(renderer._programs) == 1 and not renderer.compiled_last_draw
+        for k in range(classes):  # the view stays: one more class program per draw
+            cam.rotate(0.0, 0.0)
+            renderer.draw(cam, scene.lights_at(0.1 * k), target)
+        assert len(renderer._programs) == classes
+        moved = FlyCamera.from_scene(scene.camera)
+        for _ in range(4):  # a moving camera compiles nothing
+            moved.rotate(3.0, 0.0)
+            renderer.draw(moved, scene.lights_at(0.0), target)
+            assert not renderer.compiled_last_draw
+    finally:
+        target.delete()
+        renderer.delete()
