@@ -122,19 +122,33 @@ class ScreenTiles:
         return {c: float(np.mean(self.index == k)) for k, c in enumerate(self.classes)}
 
     def merged(self, limit: int = MAX_CLASSES) -> ScreenTiles:
-        """At most `limit` classes: the two smallest restricted classes become their union (valid for
-        both, since testing more primitives changes no hit) until few enough are left."""
+        """At most `limit` classes: the two smallest classes of one kind (secondary rays restricted or
+        not) become their union (valid for both, since testing more primitives changes no hit) until
+        few enough are left."""
         classes, index = list(self.classes), self.index.copy()
         while len(classes) > limit:
-            sizes = [(int(np.sum(index == k)), k) for k, c in enumerate(classes) if c not in (FULL, SKY)]
-            if len(sizes) < 2:
+            sizes = sorted((int(np.sum(index == k)), k) for k, c in enumerate(classes) if c != SKY)
+            pair = next(
+                (
+                    (a, b)
+                    for i, (_, a) in enumerate(sizes)
+                    for _, b in sizes[i + 1 :]
+                    if _kind(classes[a]) == _kind(classes[b])
+                ),
+                None,
+            )
+            if pair is None:
                 break
-            (_, a), (_, b) = sorted(sizes)[:2]
+            a, b = pair
             classes[a] = classes[a].union(classes[b])
             index[index == b] = a
             index[index > b] -= 1
             del classes[b]
         return ScreenTiles(self.width, self.height, index, tuple(classes), self.tile)
+
+
+def _kind(c: TileClass) -> bool:
+    return c.child_spheres == ALL
 
 
 def _image_coords(edges_px: np.ndarray, size: int, scale: float) -> np.ndarray:
@@ -275,7 +289,7 @@ def screen_tiles(
             ((p_spheres | c_spheres) & glass[:, None, None]).any(axis=0),
         ]
     )
-    keys[:, full] = -1
+    keys[:, full] = -1  # (testing only what a FULL tile's primary rays may hit made those tiles 1.05-1.18x slower)
     found, index = np.unique(keys.reshape(5, -1), axis=1, return_inverse=True)
     classes = [
         FULL if k[0] == -1 else TileClass(int(k[0]), int(k[1]), int(k[2]), int(k[3]), bool(k[4])) for k in found.T
