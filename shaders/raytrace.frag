@@ -18,6 +18,10 @@
 out vec4 fragColor;
 
 void main() {
+    planesBegin();  // the one plane's uniforms (lib/scene.glsl)
+    lightsBegin();  // private copies of the light uniforms (lib/lights.glsl)
+    glassBegin();  // the glass spheres' tau and sigma_a (lib/query.glsl)
+    spheresBegin();  // the sphere geometry (lib/scene.glsl)
     skyBegin();  // the sky's per-light values, once per fragment (lib/sky.glsl)
     seedRng(uvec2(gl_FragCoord.xy));
     rvec2 offset = uJitter ? rvec2(rand(), rand()) : rvec2(0.5);  // where in the pixel this sample goes

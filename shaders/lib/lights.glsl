@@ -10,9 +10,39 @@ uniform real uLightRadius[LIGHT_CAP];  // 0: a point light
 uniform bool uIndirect;
 #endif
 
+// Private copies of the light uniforms, made once per fragment by lightsBegin(): the light loop does
+// not unroll, and llvmpipe reads uLightPos[l] at the loop's index l lane by lane (8 loads and a bounds
+// check per component); selects over the copies at literal indices cost less (docs/performance.md,
+// "Uniform reads").
+#define LIGHT_COPIES (!COUNTS_ARE_UNIFORMS)
+#if LIGHT_COPIES
+rvec3 gLightPos[LIGHT_CAP];
+rvec3 gLightColor[LIGHT_CAP];
+void lightsBegin() {
+    for (int l = 0; l < LIGHT_COUNT; ++l) {
+        gLightPos[l] = uLightPos[l];
+        gLightColor[l] = uLightColor[l];
+    }
+}
+rvec3 lightPos(int l) {
+    rvec3 v = gLightPos[0];
+    for (int k = 1; k < LIGHT_COUNT; ++k) v = l == k ? gLightPos[k] : v;
+    return v;
+}
+rvec3 lightColor(int l) {
+    rvec3 v = gLightColor[0];
+    for (int k = 1; k < LIGHT_COUNT; ++k) v = l == k ? gLightColor[k] : v;
+    return v;
+}
+#else
+void lightsBegin() {}
+rvec3 lightPos(int l) { return uLightPos[l]; }
+rvec3 lightColor(int l) { return uLightColor[l]; }
+#endif
+
 // Where light l is sampled from p: its centre, or a point uniform on the disc of radius R facing p.
 rvec3 lightPoint(int l, rvec3 p) {
-    rvec3 c = uLightPos[l];
+    rvec3 c = lightPos(l);
 #if HAS_AREA_LIGHTS
     real R = uLightRadius[l];
     if (R > 0.0) {
@@ -44,7 +74,7 @@ rvec3 irradiance(rvec3 p, rvec3 nf, Spawn spawn) {
         real cosL = dot(nf, wl);
         if (!(cosL > 0.0)) continue;  // also skips a light at p itself (0/0 = NaN), as the reference does
         gRayCount += 1.0;
-        E += shadowTransmittance(p, wl, dist, spawn) * uLightColor[l] * cosL;
+        E += shadowTransmittance(p, wl, dist, spawn) * lightColor(l) * cosL;
     } while (++l < LIGHT_COUNT);
 #endif
     return E;

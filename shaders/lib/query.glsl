@@ -61,6 +61,23 @@ rvec3 gShadowF[SPHERE_CAP];
 real gShadowC[SPHERE_CAP];
 #endif
 
+// The glass spheres' transparency and absorption, copied once per fragment by glassBegin() where the
+// sphere loops unroll: the shadow rays of every light read them inside the light loop, lane by lane.
+#if SHADOW_FROM_POINT && HAS_TRANSPARENT
+real gGlassTau[SPHERE_CAP];
+rvec3 gGlassSigma[SPHERE_CAP];
+#endif
+void glassBegin() {
+#if SHADOW_FROM_POINT && HAS_TRANSPARENT
+    for (int i = 0; i < SPHERE_COUNT; ++i) {
+        if (!sphereOpaque(i)) {
+            gGlassTau[i] = sphereTau(i);
+            gGlassSigma[i] = sphereMedium(i).xyz;
+        }
+    }
+#endif
+}
+
 void shadowFrom(rvec3 p) {
 #if SHADOW_FROM_POINT
     for (int i = 0; i < SPHERE_COUNT; ++i) {
@@ -94,9 +111,17 @@ bool shadowSphere(int i, rvec3 p, rvec3 wl, real dist, Spawn spawn, inout rvec3 
     bool receding = !own && c > 0.0 && dot(f, wl) > 0.0;  // outside and receding: cannot cross
     bool crosses = !(own && !spawn.into) && !receding && chord > 0.0 && t.y >= 0.0;
 #if HAS_ABSORPTION
+#if SHADOW_FROM_POINT
+    rvec3 Ti = gGlassTau[i] * beerLambert(gGlassSigma[i], chord);
+#else
     rvec3 Ti = sphereTau(i) * beerLambert(sphereMedium(i).xyz, chord);
+#endif
+#else
+#if SHADOW_FROM_POINT
+    rvec3 Ti = rvec3(gGlassTau[i]);
 #else
     rvec3 Ti = rvec3(sphereTau(i));
+#endif
 #endif
     T = crosses ? T * Ti : T;
     return max(T.r, max(T.g, T.b)) > 0.0;

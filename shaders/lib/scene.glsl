@@ -53,6 +53,59 @@ uniform rvec3 uLightColor[LIGHT_CAP];
 
 uniform rvec3 uAmbient;
 
+// The sphere geometry, copied once per fragment by spheresBegin() where the sphere loops unroll: the
+// primary ray reads all of it anyway, and the hit sphere's centre and radius are then picked with
+// selects instead of being read lane by lane at every surface (docs/performance.md, "Uniform reads").
+#define GEOM_BY_SELECT (!USE_BVH && !COUNTS_ARE_UNIFORMS)
+#if GEOM_BY_SELECT
+rvec4 gSphereGeom[SPHERE_CAP];
+void spheresBegin() {
+    for (int i = 0; i < SPHERE_COUNT; ++i) gSphereGeom[i] = uSphereGeom[i];
+}
+rvec4 hitSphereGeom(int id) {
+    rvec4 v = gSphereGeom[0];
+    for (int k = 1; k < SPHERE_COUNT; ++k) v = id == k ? gSphereGeom[k] : v;
+    return v;
+}
+#else
+void spheresBegin() {}
+rvec4 hitSphereGeom(int id) { return sphereGeom(id); }
+#endif
+
+// With one plane (a specialised shader), its uniforms copied once per fragment by planesBegin():
+// inside the ray-tree loop llvmpipe would read each component lane by lane at every iteration.
+#define ONE_PLANE_COPY (!COUNTS_ARE_UNIFORMS && PLANE_CAP == 1 && HAS_PLANES)
+#if ONE_PLANE_COPY
+rvec4 gPlaneGeom[1];
+rvec4 gPlaneColor[1];
+rvec4 gPlaneChecker[1];
+rvec3 gPlaneTangent[1];
+rvec3 gPlaneBitangent[1];
+rvec2 gPlaneUV[1];
+void planesBegin() {
+    gPlaneGeom[0] = uPlaneGeom[0];
+    gPlaneColor[0] = uPlaneColor[0];
+    gPlaneChecker[0] = uPlaneChecker[0];
+    gPlaneTangent[0] = uPlaneTangent[0];
+    gPlaneBitangent[0] = uPlaneBitangent[0];
+    gPlaneUV[0] = uPlaneUV[0];
+}
+#define PLANE_GEOM(j) gPlaneGeom[0]
+#define PLANE_COLOR(j) gPlaneColor[0]
+#define PLANE_CHECKER(j) gPlaneChecker[0]
+#define PLANE_TANGENT(j) gPlaneTangent[0]
+#define PLANE_BITANGENT(j) gPlaneBitangent[0]
+#define PLANE_UV(j) gPlaneUV[0]
+#else
+void planesBegin() {}
+#define PLANE_GEOM(j) uPlaneGeom[j]
+#define PLANE_COLOR(j) uPlaneColor[j]
+#define PLANE_CHECKER(j) uPlaneChecker[j]
+#define PLANE_TANGENT(j) uPlaneTangent[j]
+#define PLANE_BITANGENT(j) uPlaneBitangent[j]
+#define PLANE_UV(j) uPlaneUV[j]
+#endif
+
 // Primitive ids: spheres 0..SPHERE_COUNT-1, then planes; NO_PRIM for none.
 const int NO_PRIM = -1;
 int planeId(int j) { return SPHERE_CAP + j; }

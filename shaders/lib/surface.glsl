@@ -13,13 +13,13 @@ struct Surface {
 };
 
 rvec3 planeColor(int j, rvec3 p) {
-    rvec3 rho = uPlaneColor[j].rgb;
+    rvec3 rho = PLANE_COLOR(j).rgb;
 #if HAS_CHECKER
-    real s = uPlaneChecker[j].w;
+    real s = PLANE_CHECKER(j).w;
     if (s > 0.0) {
-        rvec2 uv = rvec2(dot(p, uPlaneTangent[j]), dot(p, uPlaneBitangent[j])) + uPlaneUV[j];
+        rvec2 uv = rvec2(dot(p, PLANE_TANGENT(j)), dot(p, PLANE_BITANGENT(j))) + PLANE_UV(j);
         rvec2 cell = floor(uv / s);
-        if (mod(cell.x + cell.y, 2.0) != 0.0) rho = uPlaneChecker[j].rgb;
+        if (mod(cell.x + cell.y, 2.0) != 0.0) rho = PLANE_CHECKER(j).rgb;
     }
 #endif
     return rho;
@@ -30,7 +30,7 @@ Surface surfaceAt(Hit h, rvec3 ro, rvec3 rd) {
     rvec3 p = ro + h.t * rd;  // eq. (1)
 #if SHADES_SPHERES
     if (isSphere(h.id)) {
-        rvec4 sph = sphereGeom(h.id);
+        rvec4 sph = hitSphereGeom(h.id);
         s.n = sphNormal(p, sph);
         s.p = sph.xyz + sph.w * s.n;  // re-projected onto the surface
         rvec4 color = sphereColor(h.id);
@@ -45,10 +45,10 @@ Surface surfaceAt(Hit h, rvec3 ro, rvec3 rd) {
     {
 #if SHADES_PLANES
         int j = h.id - SPHERE_CAP;
-        s.n = uPlaneGeom[j].xyz;
+        s.n = PLANE_GEOM(j).xyz;
         s.p = p;
         s.rho = planeColor(j, p);
-        s.kr = uPlaneColor[j].w;
+        s.kr = PLANE_COLOR(j).w;
         s.tau = 0.0;
         s.sigma_a = rvec3(0.0);
         s.eta = 1.0;
