@@ -251,7 +251,7 @@ def _draw_both(renderer, camera, lights, target, **kw):
 
 
 @pytest.mark.parametrize("view", ["shaded", "normals", "id", "distance", "bounces", "fresnel"])
-def test_drawing_sky_tiles_apart_changes_no_pixel(gl, view):
+def test_drawing_tiles_class_by_class_changes_no_pixel(gl, view):
     from raytracer.renderer import GpuRenderer
     from raytracer.sampling import Bands, Sampling
 
