@@ -14,7 +14,8 @@ Conservative, in float64: a tile's rays are taken through its rectangle widened 
 (jitter included), objects are widened by the float32 rounding of the shader (`REL_ERROR`). The only
 secondary rays a class restricts are the reflections off a plane, which can reach only the spheres
 whose mirror images lie in the tile's pyramid; anything else that spawns rays (a reflective or
-transparent sphere, a reflection that reaches one, indirect light, two planes) makes the tile FULL.
+transparent sphere, a reflection that reaches one or another reflective plane, indirect light at any
+max_bounces) makes the tile FULL.
 """
 
 from __future__ import annotations
@@ -223,7 +224,9 @@ def screen_tiles(
     plane_hit, plane_far = [], []  # per plane: may be hit; some of its hits may lie beyond FAR_HEIGHTS |s|
     for n, q in planes:
         s = float(n @ (cam - q))
-        allowance = REL_ERROR * (abs(n @ (origin - q)) + abs(n @ (cam - origin))) + 1e-30
+        # the shader forms s as n.ro + w in float32: w = n.(origin - q) rounds relatively, but n.ro
+        # (ro = cam - origin, 0 when rebased) errs by its terms' sizes, however much they cancel
+        allowance = REL_ERROR * (abs(n @ (origin - q)) + np.abs(n) @ np.abs(cam - origin)) + 1e-30
         if abs(s) <= allowance:  # the eye (numerically) on the plane: either side may be hit
             return everything
         a, b, c = s * (n @ f), s * (n @ r), s * (n @ u)
@@ -259,7 +262,7 @@ def screen_tiles(
     c_planes = np.zeros_like(p_planes)
     full = np.zeros((nty, ntx), dtype=bool)
     bounces = scene.render.max_bounces > 0
-    if bounces and scene.render.indirect:  # indirect rays leave every surface in any direction
+    if scene.render.indirect:  # indirect rays leave every surface in any direction, at max_bounces 0 too
         full |= p_spheres.any(axis=0) | p_planes.any(axis=0)
     if bounces:
         full |= (p_spheres & spawns[:, None, None]).any(axis=0)

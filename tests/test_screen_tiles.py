@@ -317,3 +317,54 @@ def test_class_programs_compile_only_for_a_view_that_stays(gl):
     finally:
         target.delete()
         renderer.delete()
+
+
+def test_indirect_light_needs_the_full_tracer_without_bounces_too():
+    """One-bounce indirect light casts a ray from every surface even at max_bounces 0 (lights.glsl's
+    localTerm), so no tile that hits something may leave its secondary rays out."""
+    base = bs.default_scene()
+    scene = replace(base, render=replace(base.render, max_bounces=0, indirect=True))
+    tiles = tiles_of(scene, FlyCamera.from_scene(scene.camera), 96, 64)
+    assert {c for c, rects in tiles.rects() if rects} == {FULL, SKY}
+
+
+def _far_eye_below_a_tilted_plane():
+    """The eye 1e-4 below a plane through the world origin, 3e4 away along it: in world coordinates
+    (rebase off) float32 n.eye cancels to an error far above 1e-4."""
+    n, along = np.array([0.6, 0.8, 0.0]), np.array([0.8, -0.6, 0.0])
+    eye = 3e4 * along - 1e-4 * n + np.array([0.0, 0.0, 0.123456])
+    scene = replace(
+        bs.default_scene(),
+        spheres=(),
+        planes=(replace(bs.default_scene().planes[0], position=(0.0, 0.0, 0.0), normal=tuple(n), checker_color=None),),
+    )
+    return scene, FlyCamera(eye, -85.0, 0.0, 60.0)
+
+
+def test_an_eye_on_a_plane_within_float32_world_rounding_sees_it_everywhere():
+    scene, cam = _far_eye_below_a_tilted_plane()
+    arrays = SceneArrays.of(scene)
+    rebased = screen_tiles(scene, arrays, cam.position, cam.basis(), cam.tan_half_fov, 96, 64)
+    assert rebased.sky_fraction > 0.0  # camera-relative, the plane's side is exact
+    world = screen_tiles(scene, arrays, cam.position, cam.basis(), cam.tan_half_fov, 96, 64, origin=np.zeros(3))
+    assert world.hit.all()
+
+
+@pytest.mark.parametrize("case", ["indirect at max_bounces 0", "far eye by a plane, not rebased"])
+def test_stiff_options_change_no_pixel(gl, case):
+    from raytracer.renderer import GpuRenderer
+
+    if case == "indirect at max_bounces 0":
+        base = bs.default_scene()
+        scene, options = replace(base, render=replace(base.render, max_bounces=0, indirect=True)), {}
+        cam = FlyCamera.from_scene(scene.camera)
+    else:
+        (scene, cam), options = _far_eye_below_a_tilted_plane(), {"rebase": False}
+    renderer = GpuRenderer(scene, **options)
+    target = renderer.new_target(96, 64)
+    try:
+        culled, whole = _draw_both(renderer, cam, scene.lights_at(0.5), target)
+        np.testing.assert_array_equal(culled, whole)
+    finally:
+        target.delete()
+        renderer.delete()
