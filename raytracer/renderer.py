@@ -379,7 +379,7 @@ class GpuRenderer:
                 if replace(c, **asdict(FULL)) == base
                 and TileClass(*(getattr(c, k) for k in asdict(FULL))).covers(tile_class)
             ]
-            program = min(covering, key=lambda p: p.config != base) if covering else self.active
+            program = min(covering, key=lambda p: p.config == base) if covering else self.active  # the full one last
         if program.scene is not self.scene:
             program.set_scene(self.scene)
         return program

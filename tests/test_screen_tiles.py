@@ -368,3 +368,33 @@ def test_stiff_options_change_no_pixel(gl, case):
     finally:
         target.delete()
         renderer.delete()
+
+
+def test_a_compiled_class_draws_the_tiles_it_covers_before_their_own_program_exists(gl):
+    from functools import reduce
+
+    from raytracer.renderer import GpuRenderer
+    from raytracer.screen_tiles import TileClass
+
+    scene = bs.with_size(bs.default_scene(), 300, 200)
+    renderer = GpuRenderer(scene)
+    target = renderer.new_target(300, 200)
+    try:
+        cam = FlyCamera.from_scene(scene.camera)
+        lean = [c for c in renderer.tiles_for(cam, 300, 200).classes if c not in (FULL, SKY)]
+        assert len(lean) >= 2
+        union = reduce(TileClass.union, lean)
+        assert union != FULL  # one restricted class's program covers them all
+        cover = renderer._compiled(scene, replace(renderer.active.config, **union.__dict__))
+        draws = {program.config: rects for program, rects in renderer._tile_draws(cam, 300, 200)}
+        covered = sum(
+            w * h for c, rects in renderer.tiles_for(cam, 300, 200).rects() if c != FULL for *_, w, h in rects
+        )
+        assert sum(w * h for *_, w, h in draws[cover.config]) == covered  # sky tiles too: not the full tracer
+        renderer.draw(cam, scene.lights_at(0.3), target)
+        culled = target.read(4)
+        renderer.active.draw(cam, scene.lights_at(0.3), target)
+        np.testing.assert_array_equal(culled, target.read(4))
+    finally:
+        target.delete()
+        renderer.delete()
