@@ -5,7 +5,7 @@ image bit for bit as the full tracer alone draws it."""
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -385,7 +385,7 @@ def test_a_compiled_class_draws_the_tiles_it_covers_before_their_own_program_exi
         assert len(lean) >= 2
         union = reduce(TileClass.union, lean)
         assert union != FULL  # one restricted class's program covers them all
-        cover = renderer._compiled(scene, replace(renderer.active.config, **union.__dict__))
+        cover = renderer._compiled(scene, replace(renderer.active.config, **asdict(union)))
         draws = {program.config: rects for program, rects in renderer._tile_draws(cam, 300, 200)}
         covered = sum(
             w * h for c, rects in renderer.tiles_for(cam, 300, 200).rects() if c != FULL for *_, w, h in rects
