@@ -293,6 +293,26 @@ def test_drawing_tiles_class_by_class_changes_no_pixel(gl, view):
             renderer.delete()
 
 
+def test_a_bvh_scene_draws_its_sky_tiles_without_the_bvh(gl):
+    """A BVH tracer tests every sphere it meets, so BVH scenes get sky and FULL tiles only; the sky
+    tiles' tracer skips the traversal and must still equal the full tracer."""
+    from raytracer.renderer import GpuRenderer
+
+    scene = bs.with_size(bs.sphere_grid(64), 150, 100)
+    renderer = GpuRenderer(scene)
+    target = renderer.new_target(150, 100)
+    try:
+        assert renderer.active.config.bvh
+        cam = FlyCamera.from_scene(scene.camera)
+        cam.rotate(0.0, 20.0)  # some sky above the grid
+        assert set(renderer.tiles_for(cam, 150, 100).classes) == {SKY, FULL}
+        culled, whole = _draw_both(renderer, cam, scene.lights_at(0.0), target)
+        np.testing.assert_array_equal(culled, whole)
+    finally:
+        target.delete()
+        renderer.delete()
+
+
 def test_class_programs_compile_only_for_a_view_that_stays(gl):
     from raytracer.renderer import GpuRenderer
 

@@ -156,7 +156,7 @@ bool testsPlane(int j, bool primary) {
 Hit closestHit(rvec3 ro, rvec3 rd, Spawn spawn, bool primary) {
     Hit h = Hit(real(1e30), NO_PRIM);
 #if USE_BVH
-    bvhClosest(ro, rd, spawn, primary, h);
+    if ((primary ? PRIMARY_SPHERES : CHILD_SPHERES) != 0) bvhClosest(ro, rd, spawn, primary, h);  // sky tiles: none
 #else
     for (int i = 0; i < SPHERE_COUNT; ++i)
         if (testsSphere(i, primary)) closestSphere(i, ro, rd, spawn, primary, h);
