@@ -23,7 +23,7 @@ class Bands:
 
     phase: int
     count: int
-    height: int = 8
+    height: int = 16  # one row of screen tiles (screen_tiles.TILE): bands of 8 cut each tile's rectangle in two
 
     def __post_init__(self) -> None:
         if not (self.count >= 1 and 0 <= self.phase < self.count and self.height >= 1):
