@@ -44,6 +44,8 @@ ALL_UNIFORMS = [
 ]
 # fmt: on
 
+MAX_TILE_PROGRAMS = 24  # compiled screen-tile programs kept per renderer; the least recently drawn go first
+
 
 def _required_uniforms(config: ShaderConfig) -> list[str]:
     """The uniforms this configuration must have; any the compiler removed are reported."""
@@ -70,7 +72,8 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
     elif config.spheres:
         names += ["uSphereGeom", "uSphereColor", "uSphereTau"]
         names += [] if config.naive_intersect else ["uSphereC"]
-        names += ["uSphereMedium"] if config.transparent else []
+        # sigma_a (absorption in shadows or along the path) and eta (refraction): neither read without both
+        names += ["uSphereMedium"] if config.transparent and (config.absorption or config.max_bounces > 0) else []
     if config.planes:
         names += ["uPlaneGeom", "uPlaneColor"]
         names += ["uPlaneChecker", "uPlaneTangent", "uPlaneBitangent", "uPlaneUV"] if config.checker else []
@@ -285,6 +288,8 @@ class GpuRenderer:
         self._tiles: tuple[Scene, tuple, ScreenTiles] | None = None  # scene, view, its tiles
         self._wanted: set[ShaderConfig] = set()  # tile programs needed once (compiled when needed again)
         self._last_tiles: ScreenTiles | None = None  # the tiles of the last draw
+        self._draws = 0  # draws so far, and the last one each program drew in
+        self._drawn_at: dict[ShaderConfig, int] = {}
         self.compiled_last_draw = False
         try:
             self.active = self._program_for(scene, self.view)
@@ -362,7 +367,21 @@ class GpuRenderer:
         for tile_class, rects in tiles.rects():
             program = self._tile_program(tile_class, compile_now=still and not self.compiled_last_draw)
             draws.setdefault(program.config, (program, []))[1].extend(rects)
+        self._draws += 1
+        for config in draws:
+            self._drawn_at[config] = self._draws
+        self._evict(keep=draws)
         return list(draws.values())
+
+    def _evict(self, keep) -> None:
+        """Delete the least recently drawn tile programs beyond MAX_TILE_PROGRAMS (a long session's
+        still views would otherwise keep every class program they ever compiled)."""
+        tile = [c for c, p in self._programs.items() if replace(c, **asdict(FULL)) != c and c not in keep]
+        for config in sorted(tile, key=lambda c: self._drawn_at.get(c, 0))[: max(0, len(tile) - MAX_TILE_PROGRAMS)]:
+            self._programs.pop(config).delete()
+            self._drawn_at.pop(config, None)
+        if len(self._wanted) > 8 * MAX_TILE_PROGRAMS:  # classes seen once and never again
+            self._wanted.clear()
 
     def _tile_program(self, tile_class: TileClass, compile_now: bool) -> TracerProgram:
         base = self.active.config

@@ -65,11 +65,17 @@ def test_default_scene_finds_every_uniform(gl, general, capsys):
 
 _SPHERE = "[[sphere]]\nposition = [0.0, 1.0, 0.0]\nradius = 1.0\n"
 _PLANE = "[[plane]]\nposition = [0.0, 0.0, 0.0]\n"
+_GLASS = _SPHERE + "transparency = 1.0\n"  # eta only refracts, so without bounces nothing reads the medium
+_NO_BOUNCES = "[render]\nmax_bounces = 0\n"
 
 
 @pytest.mark.gl
 @pytest.mark.parametrize("view", ["shaded", "normals"])
-@pytest.mark.parametrize("body", ["", _SPHERE, _PLANE], ids=["empty", "sphere", "plane"])
+@pytest.mark.parametrize(
+    "body",
+    ["", _SPHERE, _PLANE, _NO_BOUNCES + _GLASS, _NO_BOUNCES + _GLASS + "absorption = [0.5, 0.1, 0.1]\n"],
+    ids=["empty", "sphere", "plane", "clear glass, no bounces", "absorbing glass, no bounces"],
+)
 def test_sparse_scenes_find_every_required_uniform(gl, tmp_path, body, view, capsys):
     from raytracer.renderer import GpuRenderer
 
