@@ -418,3 +418,34 @@ def test_a_compiled_class_draws_the_tiles_it_covers_before_their_own_program_exi
     finally:
         target.delete()
         renderer.delete()
+
+
+def test_tile_programs_beyond_the_cap_are_deleted_least_recent_first(gl, monkeypatch):
+    import raytracer.renderer as renderer_module
+    from raytracer.renderer import FULL as FULL_CLASS
+    from raytracer.renderer import GpuRenderer, asdict
+
+    monkeypatch.setattr(renderer_module, "MAX_TILE_PROGRAMS", 0)  # keep only what the last draw used
+    scene = bs.with_size(bs.default_scene(), 96, 64)
+    renderer = GpuRenderer(scene)
+    target = renderer.new_target(96, 64)
+
+    def tile_programs() -> set:
+        return {c for c in renderer._programs if replace(c, **asdict(FULL_CLASS)) != c}
+
+    try:
+        front, top = FlyCamera.from_scene(scene.camera), FlyCamera(np.array([0.0, 5.0, 1.0]), -90.0, 0.0, 60.0)
+        top.rotate(0.0, -80.0)
+        seen = set()
+        for cam in (front, top):  # two still views with different classes
+            renderer.prepare(cam, 96, 64)
+            seen |= tile_programs()
+            culled, whole = _draw_both(renderer, cam, scene.lights_at(0.0), target)
+            np.testing.assert_array_equal(culled, whole)
+        drawn = {p.config for p, _ in renderer._tile_draws(cam, 96, 64)}
+        assert seen - drawn, "the views should differ in their classes for this test to mean anything"
+        assert tile_programs() <= drawn  # the front view's own classes are gone
+        assert renderer.active.config in renderer._programs
+    finally:
+        target.delete()
+        renderer.delete()
