@@ -5,6 +5,7 @@ image bit for bit as the full tracer alone draws it."""
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import asdict, replace
 from pathlib import Path
 
@@ -241,6 +242,20 @@ def test_classes_of_random_scenes_test_what_their_rays_meet():
     assert kinds == {"sky", "full", "lean"}  # the check saw every kind
 
 
+@contextmanager
+def drawing(scene, width: int, height: int, **options):
+    """A GpuRenderer for `scene` and a target of its own, deleted afterwards."""
+    from raytracer.renderer import GpuRenderer
+
+    renderer = GpuRenderer(scene, **options)
+    target = renderer.new_target(width, height)
+    try:
+        yield renderer, target
+    finally:
+        target.delete()
+        renderer.delete()
+
+
 def _draw_both(renderer, camera, lights, target, **kw):
     """The image drawn class by class, once every class has its own program, and the full tracer's."""
     renderer.prepare(camera, target.width, target.height)
@@ -252,14 +267,11 @@ def _draw_both(renderer, camera, lights, target, **kw):
 
 @pytest.mark.parametrize("view", ["shaded", "normals", "id", "distance", "bounces", "fresnel"])
 def test_drawing_tiles_class_by_class_changes_no_pixel(gl, view):
-    from raytracer.renderer import GpuRenderer
     from raytracer.sampling import Bands, Sampling
 
     for path in SCENES if view == "shaded" else SCENES[-1:]:
         scene = load_scene(path)
-        renderer = GpuRenderer(scene, view=view)
-        target = renderer.new_target(150, 100)
-        try:
+        with drawing(scene, 150, 100, view=view) as (renderer, target):
             cam = FlyCamera.from_scene(scene.camera)
             lights = scene.lights_at(1.5)
             culled, whole = _draw_both(renderer, cam, lights, target)
@@ -267,15 +279,10 @@ def test_drawing_tiles_class_by_class_changes_no_pixel(gl, view):
             np.testing.assert_array_equal(culled, whole, err_msg=f"{path.stem}, {view}")
             culled, whole = _draw_both(renderer, cam, lights, target, sampling=Sampling(0, seed=2, jitter=True))
             np.testing.assert_array_equal(culled, whole, err_msg=f"{path.stem}, {view}, jittered")
-        finally:
-            target.delete()
-            renderer.delete()
     if view == "shaded":  # and the window's bands, and a camera inside a sphere (nothing skipped)
         scene = bs.with_size(bs.default_scene(), 150, 100)
         inside = replace(scene, camera=Camera(position=scene.spheres[0].position, yaw=-90.0, pitch=0.0, fov=60.0))
-        renderer = GpuRenderer(scene)
-        target = renderer.new_target(150, 100)
-        try:
+        with drawing(scene, 150, 100) as (renderer, target):
             for s in (scene, inside):
                 renderer.set_scene(s)
                 cam = FlyCamera.from_scene(s.camera)
@@ -288,38 +295,26 @@ def test_drawing_tiles_class_by_class_changes_no_pixel(gl, view):
                     cam, s.lights_at(2.0), target, None, clip_rows([(0, 0, 150, 100)], Bands(1, 3, 8).rows(100))
                 )
                 np.testing.assert_array_equal(culled, target.read(4))
-        finally:
-            target.delete()
-            renderer.delete()
 
 
 def test_a_bvh_scene_draws_its_sky_tiles_without_the_bvh(gl):
     """A BVH tracer tests every sphere it meets, so BVH scenes get sky and FULL tiles only; the sky
     tiles' tracer skips the traversal and must still equal the full tracer."""
-    from raytracer.renderer import GpuRenderer
 
     scene = bs.with_size(bs.sphere_grid(64), 150, 100)
-    renderer = GpuRenderer(scene)
-    target = renderer.new_target(150, 100)
-    try:
+    with drawing(scene, 150, 100) as (renderer, target):
         assert renderer.active.config.bvh
         cam = FlyCamera.from_scene(scene.camera)
         cam.rotate(0.0, 20.0)  # some sky above the grid
         assert set(renderer.tiles_for(cam, 150, 100).classes) == {SKY, FULL}
         culled, whole = _draw_both(renderer, cam, scene.lights_at(0.0), target)
         np.testing.assert_array_equal(culled, whole)
-    finally:
-        target.delete()
-        renderer.delete()
 
 
 def test_class_programs_compile_only_for_a_view_that_stays(gl):
-    from raytracer.renderer import GpuRenderer
 
     scene = bs.with_size(bs.default_scene(), 96, 64)
-    renderer = GpuRenderer(scene)
-    target = renderer.new_target(96, 64)
-    try:
+    with drawing(scene, 96, 64) as (renderer, target):
         cam = FlyCamera.from_scene(scene.camera)
         classes = len(renderer.tiles_for(cam, 96, 64).classes)
         assert classes >= 3
@@ -334,9 +329,6 @@ def test_class_programs_compile_only_for_a_view_that_stays(gl):
             moved.rotate(3.0, 0.0)
             renderer.draw(moved, scene.lights_at(0.0), target)
             assert not renderer.compiled_last_draw
-    finally:
-        target.delete()
-        renderer.delete()
 
 
 def test_indirect_light_needs_the_full_tracer_without_bounces_too():
@@ -372,7 +364,6 @@ def test_an_eye_on_a_plane_within_float32_world_rounding_sees_it_everywhere():
 
 @pytest.mark.parametrize("case", ["indirect at max_bounces 0", "far eye by a plane, not rebased"])
 def test_stiff_options_change_no_pixel(gl, case):
-    from raytracer.renderer import GpuRenderer
 
     if case == "indirect at max_bounces 0":
         base = bs.default_scene()
@@ -380,26 +371,18 @@ def test_stiff_options_change_no_pixel(gl, case):
         cam = FlyCamera.from_scene(scene.camera)
     else:
         (scene, cam), options = _far_eye_below_a_tilted_plane(), {"rebase": False}
-    renderer = GpuRenderer(scene, **options)
-    target = renderer.new_target(96, 64)
-    try:
+    with drawing(scene, 96, 64, **options) as (renderer, target):
         culled, whole = _draw_both(renderer, cam, scene.lights_at(0.5), target)
         np.testing.assert_array_equal(culled, whole)
-    finally:
-        target.delete()
-        renderer.delete()
 
 
 def test_a_compiled_class_draws_the_tiles_it_covers_before_their_own_program_exists(gl):
     from functools import reduce
 
-    from raytracer.renderer import GpuRenderer
     from raytracer.screen_tiles import TileClass
 
     scene = bs.with_size(bs.default_scene(), 300, 200)
-    renderer = GpuRenderer(scene)
-    target = renderer.new_target(300, 200)
-    try:
+    with drawing(scene, 300, 200) as (renderer, target):
         cam = FlyCamera.from_scene(scene.camera)
         lean = [c for c in renderer.tiles_for(cam, 300, 200).classes if c not in (FULL, SKY)]
         assert len(lean) >= 2
@@ -415,25 +398,18 @@ def test_a_compiled_class_draws_the_tiles_it_covers_before_their_own_program_exi
         culled = target.read(4)
         renderer.active.draw(cam, scene.lights_at(0.3), target)
         np.testing.assert_array_equal(culled, target.read(4))
-    finally:
-        target.delete()
-        renderer.delete()
 
 
 def test_tile_programs_beyond_the_cap_are_deleted_least_recent_first(gl, monkeypatch):
     import raytracer.renderer as renderer_module
-    from raytracer.renderer import FULL as FULL_CLASS
-    from raytracer.renderer import GpuRenderer, asdict
 
     monkeypatch.setattr(renderer_module, "MAX_TILE_PROGRAMS", 0)  # keep only what the last draw used
     scene = bs.with_size(bs.default_scene(), 96, 64)
-    renderer = GpuRenderer(scene)
-    target = renderer.new_target(96, 64)
+    with drawing(scene, 96, 64) as (renderer, target):
 
-    def tile_programs() -> set:
-        return {c for c in renderer._programs if replace(c, **asdict(FULL_CLASS)) != c}
+        def tile_programs() -> set:
+            return {c for c in renderer._programs if replace(c, **asdict(FULL)) != c}
 
-    try:
         front, top = FlyCamera.from_scene(scene.camera), FlyCamera(np.array([0.0, 5.0, 1.0]), -90.0, 0.0, 60.0)
         top.rotate(0.0, -80.0)
         seen = set()
@@ -446,6 +422,3 @@ def test_tile_programs_beyond_the_cap_are_deleted_least_recent_first(gl, monkeyp
         assert seen - drawn, "the views should differ in their classes for this test to mean anything"
         assert tile_programs() <= drawn  # the front view's own classes are gone
         assert renderer.active.config in renderer._programs
-    finally:
-        target.delete()
-        renderer.delete()
