@@ -312,7 +312,6 @@ def test_a_bvh_scene_draws_its_sky_tiles_without_the_bvh(gl):
 
 
 def test_class_programs_compile_only_for_a_view_that_stays(gl):
-
     scene = bs.with_size(bs.default_scene(), 96, 64)
     with drawing(scene, 96, 64) as (renderer, target):
         cam = FlyCamera.from_scene(scene.camera)
@@ -364,7 +363,6 @@ def test_an_eye_on_a_plane_within_float32_world_rounding_sees_it_everywhere():
 
 @pytest.mark.parametrize("case", ["indirect at max_bounces 0", "far eye by a plane, not rebased"])
 def test_stiff_options_change_no_pixel(gl, case):
-
     if case == "indirect at max_bounces 0":
         base = bs.default_scene()
         scene, options = replace(base, render=replace(base.render, max_bounces=0, indirect=True)), {}
