@@ -47,9 +47,19 @@ ALL_UNIFORMS = [
 MAX_TILE_PROGRAMS = 24  # compiled screen-tile programs kept per renderer; the least recently drawn go first
 
 
+def tile_class_of(config: ShaderConfig) -> TileClass:
+    """The class of screen tiles a tracer configuration is compiled for (FULL: every tile's)."""
+    return TileClass(*(getattr(config, field) for field in asdict(FULL)))
+
+
+def full_config(config: ShaderConfig) -> ShaderConfig:
+    """The scene's full tracer of which `config` draws a class of tiles."""
+    return replace(config, **asdict(FULL))
+
+
 def _required_uniforms(config: ShaderConfig) -> list[str]:
     """The uniforms this configuration must have; any the compiler removed are reported."""
-    if replace(config, **asdict(FULL)) != config:  # a class of screen tiles: it may use little of the scene
+    if tile_class_of(config) != FULL:  # a class of screen tiles: it may use little of the scene
         return []  # (the same shader drawing the other tiles checks them)
     camera = ["uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution"]
     camera += ["uRayOrigin"] if config.spheres or config.planes else []  # an empty scene only needs directions
@@ -376,7 +386,7 @@ class GpuRenderer:
     def _evict(self, keep) -> None:
         """Delete the least recently drawn tile programs beyond MAX_TILE_PROGRAMS (a long session's
         still views would otherwise keep every class program they ever compiled)."""
-        tile = [c for c, p in self._programs.items() if replace(c, **asdict(FULL)) != c and c not in keep]
+        tile = [c for c in self._programs if tile_class_of(c) != FULL and c not in keep]
         for config in sorted(tile, key=lambda c: self._drawn_at.get(c, 0))[: max(0, len(tile) - MAX_TILE_PROGRAMS)]:
             self._programs.pop(config).delete()
             self._drawn_at.pop(config, None)
@@ -393,10 +403,7 @@ class GpuRenderer:
         if program is None:
             self._wanted.add(config)
             covering = [
-                p
-                for c, p in self._programs.items()
-                if replace(c, **asdict(FULL)) == base
-                and TileClass(*(getattr(c, k) for k in asdict(FULL))).covers(tile_class)
+                p for c, p in self._programs.items() if full_config(c) == base and tile_class_of(c).covers(tile_class)
             ]
             program = min(covering, key=lambda p: p.config == base) if covering else self.active  # the full one last
         if program.scene is not self.scene:

@@ -400,13 +400,14 @@ def test_a_compiled_class_draws_the_tiles_it_covers_before_their_own_program_exi
 
 def test_tile_programs_beyond_the_cap_are_deleted_least_recent_first(gl, monkeypatch):
     import raytracer.renderer as renderer_module
+    from raytracer.renderer import tile_class_of
 
     monkeypatch.setattr(renderer_module, "MAX_TILE_PROGRAMS", 0)  # keep only what the last draw used
     scene = bs.with_size(bs.default_scene(), 96, 64)
     with drawing(scene, 96, 64) as (renderer, target):
 
         def tile_programs() -> set:
-            return {c for c in renderer._programs if replace(c, **asdict(FULL)) != c}
+            return {c for c in renderer._programs if tile_class_of(c) != FULL}
 
         front, top = FlyCamera.from_scene(scene.camera), FlyCamera(np.array([0.0, 5.0, 1.0]), -90.0, 0.0, 60.0)
         top.rotate(0.0, -80.0)
