@@ -11,13 +11,13 @@ Importing the package imports no OpenGL: the context (and PyOpenGL's platform) i
 first GPU render asks for one.
 """
 
-from . import platform as _platform  # noqa: F401  (must run before any OpenGL import)
 from . import resources  # noqa: F401  (resources.DEFAULT_SCENE: the bundled default scene)
 from .api import Renderer, render, save_image, to_srgb8
+from .core.loader import load_scene, parse_scene
+from .core.scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
+from .core.writer import save_scene, scene_to_dict
 from .errors import GLEnvironmentError, RaytracerError, SceneError, UserError
-from .scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
-from .scene_loader import load_scene, parse_scene
-from .scene_writer import save_scene, scene_to_dict
+from .gl import platform as _platform  # noqa: F401  (must run before any OpenGL import)
 
 __all__ = [
     "Camera",

@@ -26,16 +26,15 @@ from typing import Any
 
 import numpy as np
 
-from . import scene_rules as rules
-from .errors import GLEnvironmentError, UserError, gl_failure, path_argument
-from .scene import Camera, Scene
+from .core import rules
+from .core.rules import MAX_SEED, MAX_SPP, VIEWS
+from .core.scene import Camera, Scene
+from .errors import GLEnvironmentError, RaytracerError, UserError, path_argument
+from .gl.failure import gl_failure
 
 __all__ = ["RENDERERS", "VIEWS", "Renderer", "render", "save_image", "to_srgb8"]
 
-VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel")  # shader_source.VIEWS (tested equal)
 RENDERERS = ("gpu", "reference")
-MAX_SPP = 1 << 16  # the CLI's --spp range
-MAX_SEED = 2**32 - 1
 
 
 def _check(where: str, key: str, rule: rules.Rule, value: Any) -> Any:
@@ -96,6 +95,8 @@ def _typed_gl_errors():
     library that did not load) becomes a GLEnvironmentError with the command line's text."""
     try:
         yield
+    except RaytracerError:
+        raise  # typed already (a ShaderCompileError keeps its mapped log)
     except Exception as e:
         message = gl_failure(e)
         if message is None:
@@ -113,7 +114,10 @@ class Renderer:
     (shaded, normals, id, distance, bounces, fresnel); `renderer` is "gpu" (the shader) or
     "reference" (the float64 CPU renderer, no context).  `gl_backend` and `gpu` choose the headless
     context as --gl-backend and --gpu do (default: RAYTRACER_GL_BACKEND / RAYTRACER_EGL_DEVICE, else
-    auto).  Use it as a context manager, or call close().
+    auto).  `general_shader`, `naive_intersect` and `double` are the shader switches of the flags of
+    the same names (GPU only).  Use it as a context manager, or call close().
+
+    The command line's headless render (--output) is this class: one headless path.
     """
 
     def __init__(
@@ -127,25 +131,31 @@ class Renderer:
         renderer: str = "gpu",
         gl_backend: str | None = None,
         gpu: int | None = None,
+        general_shader: bool = False,
+        naive_intersect: bool = False,
+        double: bool = False,
     ) -> None:
         """Check the arguments, open the context and compile the scene's program (GPU only)."""
         self._context = self._gpu = None
         self._overrides = (width, height, max_bounces)
         self.scene, self.view, self.renderer = _setup("Renderer", scene, width, height, max_bounces, view, renderer)
+        self._switches = {"general": general_shader, "naive_intersect": naive_intersect, "double": double}
+        if renderer == "reference" and any(self._switches.values()):
+            raise UserError("Renderer: general_shader, naive_intersect and double are switches of the GPU shader")
         if renderer == "gpu":
             self._open(gl_backend, gpu)
 
     def _open(self, gl_backend: str | None, gpu: int | None) -> None:
         """Open the headless context and compile the scene's program; a GL failure is typed."""
-        from .gl_context import HeadlessContext, load_gl
+        from .gl import load_gl, open_context
 
-        load_gl(gl_backend, gpu)  # PyOpenGL's platform before renderer.py imports OpenGL.GL
-        self._context = HeadlessContext(gl_backend, gpu)
+        load_gl(gl_backend, gpu)  # PyOpenGL's platform before gpu/renderer.py imports OpenGL.GL
+        self._context = open_context(gl_backend, gpu)
         try:
-            from .renderer import GpuRenderer
+            from .gpu.renderer import GpuRenderer
 
             with _typed_gl_errors():
-                self._gpu = GpuRenderer(self.scene, view=self.view)
+                self._gpu = GpuRenderer(self.scene, view=self.view, **self._switches)
         except Exception:
             self._context.close()
             self._context = None
@@ -160,6 +170,10 @@ class Renderer:
         self._context.make_current()
         return self._context.info()
 
+    def software_warning(self) -> str | None:
+        """The line saying a GPU was listed but this context is a software rasteriser, or None."""
+        return self._context.software_warning() if self._context is not None else None
+
     def set_scene(self, scene: Scene) -> None:
         """Render `scene` from now on, with this renderer's width, height and max_bounces arguments
         applied to it as well; a scene with the same features reuses the compiled program."""
@@ -170,27 +184,41 @@ class Renderer:
                 self._gpu.set_scene(new)
         self.scene = new
 
-    def render(self, *, camera: Camera | None = None, time: float = 0.0, spp: int = 1, seed: int = 0) -> np.ndarray:
+    def render(
+        self,
+        *,
+        camera: Camera | None = None,
+        time: float = 0.0,
+        spp: int = 1,
+        seed: int = 0,
+        progressive: bool = False,
+    ) -> np.ndarray:
         """One image: float32 (H, W, 3), linear radiance, row 0 at the top.
 
         camera: a raytracer.Camera (default: the scene's); time: seconds of light orbiting;
         spp: samples per pixel (jittered inside the pixel when > 1, as the CLI's --spp); seed: the
-        Monte Carlo seed (--seed).
+        Monte Carlo seed (--seed); progressive: sample as the window does (--progressive: sample 0
+        through the pixel centres, the rest jittered; GPU only).
         """
         camera, time, spp, seed = _frame("Renderer.render", self.scene, camera, time, spp, seed)
         if self.renderer == "reference":
             from .reference import render_reference
 
+            if progressive:
+                raise UserError("Renderer.render: progressive is the window's sampling, a GPU-only switch")
             scene = dataclasses.replace(self.scene, camera=camera)
             return np.asarray(render_reference(scene, time=time, spp=spp, seed=seed), dtype=np.float32)
         if self._gpu is None:
             raise UserError("Renderer.render: the renderer is closed")
-        from .camera import FlyCamera
+        from .core.fly_camera import FlyCamera
 
         self._context.make_current()
         w, h = self.scene.render.width, self.scene.render.height
         with _typed_gl_errors():
-            image = self._gpu.render(FlyCamera.from_scene(camera), self.scene.lights_at(time), w, h, spp=spp, seed=seed)
+            lights = self.scene.lights_at(time)
+            image = self._gpu.render(
+                FlyCamera.from_scene(camera), lights, w, h, spp=spp, seed=seed, progressive=progressive
+            )
         return np.asarray(image, dtype=np.float32)
 
     def close(self) -> None:
@@ -258,7 +286,7 @@ def _image(where: str, img: Any) -> np.ndarray:
 def to_srgb8(img: np.ndarray) -> np.ndarray:
     """Linear radiance (H, W, 3) as 8-bit sRGB (H, W, 3) uint8: clamped to [0, 1], IEC 61966-2-1 curve,
     rounded; the pixels of a .png the CLI writes (NaN becomes 0)."""
-    from .image_io import to_srgb8 as encode
+    from .core.image_io import to_srgb8 as encode
 
     return encode(_image("to_srgb8", img))
 
@@ -266,6 +294,6 @@ def to_srgb8(img: np.ndarray) -> np.ndarray:
 def save_image(img: np.ndarray, path: str | os.PathLike[str]) -> None:
     """Write linear radiance (H, W, 3) by suffix, as --output does: .png (8-bit sRGB), .npy (float32)
     or .pfm; atomically (a reader sees the old file or the whole new one, never a part)."""
-    from .image_io import write_image
+    from .core.image_io import write_image
 
     write_image(path_argument("save_image", path), _image("save_image", img), flag="save_image")

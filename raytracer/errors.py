@@ -4,6 +4,7 @@
     +-- UserError                  bad input: a flag, an output path, an argument   (exit 2)
     |   +-- SceneError             a scene value or file breaks a rule              (exit 2)
     +-- GLEnvironmentError         no usable OpenGL: driver, display, EGL, OSMesa   (exit 1)
+        +-- ShaderCompileError     the driver rejected a shader; the mapped log     (exit 1)
 
 The Python API raises these; the command lines turn them into `error: ...` and the exit code.
 """
@@ -39,6 +40,11 @@ class GLEnvironmentError(RaytracerError, RuntimeError):
     exit_code = 1
 
 
+class ShaderCompileError(GLEnvironmentError):
+    """A shader failed to compile or link: no program can be had.  The message carries the driver's log
+    mapped to shaders/ file:line, several lines on purpose (the one exception to the one-line rule)."""
+
+
 def path_argument(where: str, path: object, error: type[UserError] = UserError) -> object:
     """`path` if it is a file path (str, bytes or os.PathLike), else `error` naming `where`: the API's
     functions raise typed errors, not the TypeError that os and pathlib would."""
@@ -55,40 +61,6 @@ def report(e: RaytracerError) -> int:
 
     print(f"error: {one_line(str(e))}", file=sys.stderr)
     return e.exit_code
-
-
-# fmt: off
-_GL_ERRORS = {0x500: "GL_INVALID_ENUM", 0x501: "GL_INVALID_VALUE", 0x502: "GL_INVALID_OPERATION",
-              0x505: "GL_OUT_OF_MEMORY", 0x506: "GL_INVALID_FRAMEBUFFER_OPERATION"}
-# fmt: on
-
-
-def gl_failure(e: BaseException) -> str | None:
-    """The message for an unexpected exception that came from OpenGL (a shader compile error, a
-    library that did not load, a GL error), or None if it is not one; the command lines print it."""
-    import sys
-
-    from .shader_source import ShaderCompileError
-
-    if isinstance(e, ShaderCompileError):
-        return str(e)  # the mapped driver log: several lines on purpose
-    platform = getattr(sys.modules.get("OpenGL.platform"), "PLATFORM", None)
-    if platform is not None and (getattr(platform, "EGL", 0) is None or getattr(platform, "GL", 0) is None):
-        # PyOpenGL could not load libEGL/libGL and failed later, wherever OpenGL was first imported.
-        from . import platform as gl_platform
-        from .gl_backends.hints import install_hint
-
-        on = gl_platform.effective()
-        hint = install_hint("egl" if on == "egl" else "osmesa" if on == "osmesa" else "glfw")  # per system
-        return one_line(f"cannot load the EGL or OpenGL library ({type(e).__name__}: {e}); {hint}")
-    gl_error = getattr(sys.modules.get("OpenGL.error"), "Error", None)
-    if gl_error is not None and isinstance(e, gl_error):
-        op = getattr(getattr(e, "baseOperation", None), "__name__", "a GL call")
-        err = getattr(e, "err", None)
-        what = _GL_ERRORS.get(err, repr(err)) if isinstance(err, int) else str(err or type(e).__name__)
-        hint = " (the image is too large for this driver: use a smaller --width/--height)" if err == 0x505 else ""
-        return one_line(f"OpenGL error in {op}: {what}{hint}")
-    return None
 
 
 def one_line(text: str, limit: int = 2000) -> str:

@@ -22,8 +22,8 @@ import sys
 import time
 
 import raytracer
+from raytracer.core.scene import Camera
 from raytracer.resources import DEFAULT_SCENE
-from raytracer.scene import Camera
 
 FRAMES, WIDTH, HEIGHT = 36, 320, 200
 
@@ -59,15 +59,15 @@ def time_one_shot(scene, cams) -> float:
 def time_draws(scene, cams) -> float:
     from OpenGL import GL
 
-    from raytracer.camera import FlyCamera
-    from raytracer.gl_context import HeadlessContext
-    from raytracer.gl_objects import RenderTarget
-    from raytracer.renderer import GpuRenderer
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.gl import open_context
+    from raytracer.gpu.objects import RenderTarget
+    from raytracer.gpu.renderer import GpuRenderer
 
     sized = scene.with_overrides(WIDTH, HEIGHT)
     lights = sized.lights_at(0.0)
     flys = [FlyCamera.from_scene(c) for c in cams]
-    with HeadlessContext():
+    with open_context():
         gpu = GpuRenderer(sized)
         target = RenderTarget(WIDTH, HEIGHT)
         gpu.draw(flys[0], lights, target)  # warm-up: the first draw of a program costs extra on llvmpipe
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     print(json.dumps(result, indent=1))
     if args.json:
-        from raytracer.image_io import write_atomic
+        from raytracer.core.image_io import write_atomic
 
         write_atomic(args.json, (json.dumps(result, indent=1) + "\n").encode(), "--json")
     return 0

@@ -16,9 +16,9 @@ import raytracer  # noqa: E402,F401  (chooses PyOpenGL's EGL platform before any
 
 @pytest.fixture(scope="session")
 def gl_context():
-    from raytracer.gl_context import HeadlessContext
+    from raytracer.gl import open_context
 
-    ctx = HeadlessContext()
+    ctx = open_context()
     yield ctx
     ctx.close()
 
@@ -37,8 +37,8 @@ def gl(gl_context):
 @pytest.fixture
 def render_gpu(gl):
     """render_gpu(scene, time, general, naive, prune, spp, seed) -> float32 (H, W, 3) from the shader."""
-    from raytracer.camera import FlyCamera
-    from raytracer.renderer import GpuRenderer
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.gpu.renderer import GpuRenderer
 
     renderers = []
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from OpenGL import GL
 
-from raytracer.gl_objects import FullscreenQuad, RenderTarget
-from raytracer.gl_program import Uniforms, link_program
-from raytracer.shader_source import assemble
+from raytracer.gpu.objects import FullscreenQuad, RenderTarget
+from raytracer.gpu.program import Uniforms, link_program
+from raytracer.gpu.shader_source import assemble
 
 # The GLSL function each kernel evaluates (shaders/kernels.frag); its float64 twin is the snake_case name.
 KERNELS = {

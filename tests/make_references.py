@@ -41,7 +41,7 @@ class Case:
     time: float = 0.0
 
     def load(self):
-        from raytracer.scene_loader import load_scene
+        from raytracer.core.loader import load_scene
 
         return load_scene(SCENES / self.scene).with_overrides(max_bounces=self.max_bounces)
 
@@ -112,9 +112,9 @@ def time_gpu(case: Case, frames: int = 5) -> tuple[np.ndarray, float]:
     """
     from OpenGL import GL
 
-    from raytracer.camera import FlyCamera
-    from raytracer.gl_objects import RenderTarget
-    from raytracer.renderer import GpuRenderer
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.gpu.objects import RenderTarget
+    from raytracer.gpu.renderer import GpuRenderer
 
     scene = case.load()
     renderer = GpuRenderer(scene)
@@ -148,7 +148,7 @@ class Row:
 
 
 def table(rows: list[Row]) -> str:
-    from raytracer.compare import P99_BOUND
+    from raytracer.tools.compare import P99_BOUND
 
     b = f"{P99_BOUND:g}"
     lines = [
@@ -178,13 +178,13 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"unknown case(s) {', '.join(unknown)}; known: {', '.join(known)}")
     cases = [known[n] for n in args.cases] if args.cases else list(CASES)
 
-    from raytracer.compare import P99_BOUND, image_metrics, pixel_error
-    from raytracer.gl_context import HeadlessContext
-    from raytracer.image_io import write_image
+    from raytracer.core.image_io import write_image
+    from raytracer.gl import open_context
+    from raytracer.tools.compare import P99_BOUND, image_metrics, pixel_error
 
     REFERENCES.mkdir(exist_ok=True)
-    ctx = HeadlessContext()
-    from OpenGL import GL  # after the context: raytracer.platform has chosen EGL by then
+    ctx = open_context()
+    from OpenGL import GL  # after the context: raytracer.gl.platform has chosen EGL by then
 
     renderer_name = GL.glGetString(GL.GL_RENDERER).decode()
     rows = []

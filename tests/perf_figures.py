@@ -18,8 +18,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from raytracer.core.image_io import write_atomic
 from raytracer.errors import UserError, report
-from raytracer.image_io import write_atomic
 
 ROOT = Path(__file__).resolve().parent.parent  # a checkout: docs/ is not in the wheel
 DATA = ROOT / "docs" / "data"

@@ -30,14 +30,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--time", type=float, default=0.0, help="light time in seconds")
     args = p.parse_args(argv)
 
-    from raytracer import bench_scenes as bs
-    from raytracer.gl_context import HeadlessContext
+    from raytracer.gl import open_context
+    from raytracer.tools import bench_scenes as bs
 
-    ctx = HeadlessContext()
+    ctx = open_context()
     from OpenGL import GL
 
-    from raytracer.camera import FlyCamera
-    from raytracer.renderer import GpuRenderer, RenderTarget
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.gpu.renderer import GpuRenderer, RenderTarget
 
     scene = bs.with_size(bs.default_scene(), args.width, args.height)
     scenes = {f"follow_lights = {on}": replace(scene, sky=replace(scene.sky, follow_lights=on)) for on in (False, True)}

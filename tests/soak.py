@@ -293,10 +293,10 @@ def soak_headless(
     import numpy as np
     from OpenGL import GL
 
-    from raytracer.camera import FlyCamera
-    from raytracer.gl_objects import RenderTarget
-    from raytracer.renderer import GpuRenderer
-    from raytracer.scene_loader import load_scene
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.core.loader import load_scene
+    from raytracer.gpu.objects import RenderTarget
+    from raytracer.gpu.renderer import GpuRenderer
 
     scene = load_scene(scene_path or ROOT / "scenes" / "default.toml")
     counter = GLCounter().install()
@@ -397,14 +397,14 @@ def _window_child(stats_path: str, cli_args: list[str]) -> int:
     import glfw
 
     from raytracer import cli
-    from raytracer.gl_context import load_gl
+    from raytracer.gl import load_gl
 
     load_gl()
     counter = GLCounter().install()
     frames = [0]
     swap = glfw.swap_buffers
 
-    def counted_swap(handle) -> None:  # raytracer.window calls glfw.swap_buffers once per frame
+    def counted_swap(handle) -> None:  # raytracer.window.glfw_window calls glfw.swap_buffers once per frame
         swap(handle)
         frames[0] += 1
 
@@ -576,9 +576,9 @@ def main(argv: list[str] | None = None) -> int:
         p.error("give --frames N and/or --window-seconds S")
     failures: list[str] = []
     if args.frames:
-        from raytracer.gl_context import HeadlessContext
+        from raytracer.gl import open_context
 
-        with HeadlessContext():
+        with open_context():
             report = soak_headless(
                 args.frames,
                 args.width or 64,

@@ -12,8 +12,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from raytracer import reference
-from raytracer.scene import Scene
-from raytracer.scene_loader import parse_scene
+from raytracer.core.loader import parse_scene
+from raytracer.core.scene import Scene
 
 W, H = 160, 100
 LIGHT = {"position": [4.0, 6.0, 5.0], "color": [0.9, 0.85, 0.8]}
@@ -257,9 +257,9 @@ def guard_band(ids: np.ndarray) -> np.ndarray:
 
 def gpu_render(scene: Scene, view: str = "shaded", naive: bool = False, rebase: bool = True) -> np.ndarray:
     """(H, W, 4) float32 from the shader in the current GL context: RGB and the view's alpha."""
-    from raytracer.camera import FlyCamera
-    from raytracer.gl_objects import RenderTarget
-    from raytracer.renderer import GpuRenderer
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.gpu.objects import RenderTarget
+    from raytracer.gpu.renderer import GpuRenderer
 
     r = GpuRenderer(scene, naive_intersect=naive, rebase=rebase, view=view)
     target = RenderTarget(scene.render.width, scene.render.height)
@@ -303,7 +303,7 @@ def table() -> str:
 
 
 if __name__ == "__main__":
-    from raytracer.gl_context import HeadlessContext
+    from raytracer.gl import open_context
 
-    with HeadlessContext():
+    with open_context():
         print(table())

@@ -164,7 +164,7 @@ def test_save_image_writes_the_clis_formats_atomically(tmp_path):
     assert same_bits(np.load(tmp_path / "a.npy"), img)
     png = np.asarray(Image.open(tmp_path / "a.png"))
     assert png.dtype == np.uint8 and np.array_equal(png, raytracer.to_srgb8(img))
-    from raytracer.image_io import read_pfm
+    from raytracer.core.image_io import read_pfm
 
     assert same_bits(read_pfm(tmp_path / "a.pfm"), img)
     # to_srgb8 against the sRGB curve written out (IEC 61966-2-1), 0 and >1 clamped
@@ -178,9 +178,12 @@ def test_save_image_writes_the_clis_formats_atomically(tmp_path):
 
 
 def test_the_api_lists_the_shaders_views_and_every_name_has_a_docstring():
-    from raytracer.shader_source import VIEWS
+    import re
 
-    assert raytracer.api.VIEWS == VIEWS
+    from raytracer.resources import SHADER_DIR
+
+    defines = re.findall(r"^#define VIEW_(\w+) (\d+)$", (SHADER_DIR / "lib" / "views.glsl").read_text(), re.M)
+    assert raytracer.api.VIEWS == tuple(name.lower() for name, index in sorted(defines, key=lambda d: int(d[1])))
     for name in raytracer.__all__:
         obj = getattr(raytracer, name)
         assert obj.__doc__ and obj.__doc__.strip(), name
@@ -228,8 +231,8 @@ def test_a_framebuffer_the_driver_refuses_is_a_gl_environment_error(monkeypatch,
 
 @pytest.mark.gl
 def test_a_shader_the_driver_rejects_on_set_scene_is_a_gl_environment_error(monkeypatch):
-    from raytracer import renderer
-    from raytracer.shader_source import ShaderCompileError
+    from raytracer.errors import ShaderCompileError
+    from raytracer.gpu import tracer_program
 
     def rejected(*_):
         raise ShaderCompileError("raytrace.frag failed to compile:\nlib/surface.glsl:3:1: error: driver says no")
@@ -237,7 +240,7 @@ def test_a_shader_the_driver_rejects_on_set_scene_is_a_gl_environment_error(monk
     glass = raytracer.Scene(spheres=(raytracer.Sphere((0, 0, 0), 1, transparency=1.0),), render=_scene().render)
     with raytracer.Renderer(_scene()) as r:
         before = r.render()
-        monkeypatch.setattr(renderer, "link_program", rejected)  # the glass scene needs a program of its own
+        monkeypatch.setattr(tracer_program, "link_program", rejected)  # the glass scene needs a program of its own
         with pytest.raises(GLEnvironmentError, match="driver says no"):
             r.set_scene(glass)
         monkeypatch.undo()

@@ -10,12 +10,14 @@ import numpy as np
 import pytest
 
 from raytracer.app import Application, AppOptions
-from raytracer.errors import UserError
-from raytracer.input_map import MOUSE_SENSITIVITY, MOVE_SPEED, InputState
-from raytracer.recording import Frame, LiveFrames, NullWindow, Recorder, ReplayFrames, read_record
-from raytracer.scene_loader import parse_scene
-from raytracer.shader_source import ShaderCompileError
-from raytracer.title_status import FrameClock
+from raytracer.app.frame_sources import LiveFrames, Recorder, ReplayFrames
+from raytracer.app.input_map import MOUSE_SENSITIVITY, MOVE_SPEED, InputState
+from raytracer.app.protocols import Frame
+from raytracer.app.record_file import read_record
+from raytracer.app.title_status import FrameClock
+from raytracer.core.loader import parse_scene
+from raytracer.errors import ShaderCompileError, UserError
+from raytracer.window.null import NullWindow
 
 
 class FakeWindow:
@@ -311,7 +313,7 @@ def test_title_shows_view_pause_and_speed(make_app):
     a = make_app()
     a.view, a.paused, a.speed_level = "id", True, -1
     a.title.line = "Raytracer - 1.0 ms/frame (1000 fps) - 1 sample"
-    a._show_title()
+    a.status.show(a)
     assert a.window.titles[-1] == (
         "Raytracer - 1.0 ms/frame (1000 fps) - 1 sample - view id - lights paused - speed x0.5"
     )
@@ -368,8 +370,8 @@ def test_nonfinite_pixels_are_counted_once_a_second_and_reported(make_app, capsy
 
 
 def test_scene_reload_keeps_the_last_good_scene_on_a_broken_edit(make_app, tmp_path, capsys):
-    from raytracer.hot_reload import Reloader
-    from raytracer.scene_loader import load_scene
+    from raytracer.app.hot_reload import Reloader
+    from raytracer.core.loader import load_scene
 
     path = tmp_path / "s.toml"
     good = "[camera]\nposition = [0, 1, 5]\n[[sphere]]\nposition = [0, 1, 0]\nradius = 1.0\n"
@@ -414,7 +416,7 @@ def test_scene_reload_keeps_the_last_good_scene_on_a_broken_edit(make_app, tmp_p
 def test_shader_reload_swaps_in_a_new_renderer_or_keeps_the_old_one(make_app, tmp_path, capsys):
     import os
 
-    from raytracer.hot_reload import Reloader
+    from raytracer.app.hot_reload import Reloader
 
     (tmp_path / "s.toml").write_text("")
     shaders = tmp_path / "shaders"
@@ -695,7 +697,7 @@ def test_log_state_and_title_name_the_reduced_render_size_while_moving(make_app)
     assert full["size"] == full["render_size"] == [640, 400]
     assert moving["size"] == [640, 400] and moving["render_size"] == [213, 133]
     assert minimised["render_size"] == [0, 0]
-    a._show_title()
+    a.status.show(a)
     assert "moving: drawn at 213x133" in a.window.titles[-1]
 
 
@@ -707,15 +709,15 @@ def _methods(protocol) -> list[str]:
 
 
 def test_the_window_the_headless_window_and_the_fake_share_one_interface():
-    from raytracer.protocols import WindowLike
-    from raytracer.window import Window
+    from raytracer.app.protocols import WindowLike
+    from raytracer.window.glfw_window import Window
 
     assert isinstance(NullWindow(), WindowLike) and isinstance(FakeWindow([]), WindowLike)
     assert all(callable(getattr(Window, name, None)) for name in _methods(WindowLike))
 
 
 def test_the_three_frame_sources_share_one_interface(tmp_path):
-    from raytracer.protocols import FrameSource
+    from raytracer.app.protocols import FrameSource
 
     path = tmp_path / "r.jsonl"
     path.write_text('{"format": "raytracer-record", "version": 1}\n{"dt": 0.1}\n')
@@ -735,7 +737,7 @@ def test_the_application_imports_no_opengl_and_no_glfw():
 
 
 def test_start_settings_take_the_flag_then_the_recording_then_the_default(tmp_path, capsys):
-    from raytracer.recording import Record, start_settings
+    from raytracer.app.record_file import Record, start_settings
 
     header = {
         "scene": str(tmp_path / "recorded.toml"),

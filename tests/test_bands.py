@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from raytracer import bench_scenes as bs
-from raytracer.sampling import Bands
+from raytracer.core.schedule import Bands
+from raytracer.tools import bench_scenes as bs
 
 
 def test_bands_cover_every_row_once_over_their_phases():
@@ -19,8 +19,8 @@ def test_bands_cover_every_row_once_over_their_phases():
 
 
 def test_a_banded_pass_writes_its_rows_only(gl):
-    from raytracer.camera import FlyCamera
-    from raytracer.renderer import GpuRenderer
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.gpu.renderer import GpuRenderer
 
     scene = bs.with_size(bs.default_scene(), 64, 40)
     renderer = GpuRenderer(scene)

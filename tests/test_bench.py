@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from raytracer import bench, bench_scenes
-from raytracer.shader_source import BVH_MIN_SPHERES
+from raytracer.gpu.shader_source import BVH_MIN_SPHERES
+from raytracer.tools import bench, bench_scenes
 
 from .util import assert_one_line_error
 

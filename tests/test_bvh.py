@@ -8,9 +8,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from raytracer import bench_scenes as bs
 from raytracer import reference
-from raytracer.bvh import LEAF_SIZE, MAX_DEPTH, build_bvh
+from raytracer.gpu.bvh import LEAF_SIZE, MAX_DEPTH, build_bvh
+from raytracer.tools import bench_scenes as bs
 
 
 def random_spheres(n, seed=0, spread=50.0):
@@ -38,10 +38,10 @@ def test_every_sphere_is_in_exactly_one_leaf_whose_box_contains_it(n):
 
 @pytest.mark.gl
 def test_bvh_path_equals_the_array_path(gl):
-    from raytracer.camera import FlyCamera
-    from raytracer.gl_objects import FullscreenQuad, RenderTarget
-    from raytracer.renderer import TracerProgram
-    from raytracer.shader_source import ShaderConfig
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.gpu.objects import FullscreenQuad, RenderTarget
+    from raytracer.gpu.renderer import TracerProgram
+    from raytracer.gpu.shader_source import ShaderConfig
 
     scene = bs.with_size(bs.sphere_grid(48), 160, 100)
     config = ShaderConfig.for_scene(scene)

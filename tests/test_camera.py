@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from raytracer.camera import FlyCamera
-from raytracer.scene import Camera
+from raytracer.core.fly_camera import FlyCamera
+from raytracer.core.scene import Camera
 from tests.util import primary_rays
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from raytracer.image_io import read_pfm, to_srgb8
+from raytracer.core.image_io import read_pfm, to_srgb8
 from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -93,7 +93,7 @@ def test_output_into_a_directory_exits_2(tmp_path):
 
 
 def test_unwritable_folder_is_refused_before_rendering(tmp_path, monkeypatch):
-    from raytracer import image_io
+    from raytracer.core import image_io
     from raytracer.errors import UserError
 
     monkeypatch.setattr(image_io.os, "access", lambda path, mode: False)  # as for a read-only folder
@@ -103,7 +103,7 @@ def test_unwritable_folder_is_refused_before_rendering(tmp_path, monkeypatch):
 
 @pytest.mark.gl
 def test_failed_write_keeps_existing_file_and_leaves_no_temp(tmp_path, monkeypatch):
-    from raytracer import image_io
+    from raytracer.core import image_io
     from raytracer.errors import UserError
 
     good = tmp_path / "img.npy"
@@ -147,7 +147,7 @@ def test_double_flag_and_its_sphere_limit(tmp_path):
 def test_the_options_dataclass_holds_every_flag_and_is_frozen():
     import dataclasses
 
-    from raytracer.cli import RunOptions, build_parser, parse_options
+    from raytracer.cli.options import RunOptions, build_parser, parse_options
 
     dests = {a.dest for a in build_parser()._actions if a.dest != "help"}
     assert {f.name for f in dataclasses.fields(RunOptions)} == dests

@@ -69,11 +69,11 @@ def test_camera_flags_override_the_scene_camera_exactly(tmp_path, scene):
 
 @pytest.mark.gl
 def test_progressive_samples_as_the_window_does(gl, tmp_path, scene):
-    from raytracer.camera import FlyCamera
-    from raytracer.gl_objects import RenderTarget
-    from raytracer.renderer import GpuRenderer
-    from raytracer.sampling import Sampling
-    from raytracer.scene_loader import load_scene
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.core.loader import load_scene
+    from raytracer.core.schedule import Sampling
+    from raytracer.gpu.objects import RenderTarget
+    from raytracer.gpu.renderer import GpuRenderer
 
     out, one, plain = tmp_path / "p.npy", tmp_path / "one.npy", tmp_path / "plain.npy"
     r = run("--scene", str(scene), "--progressive", "--spp", "4", "--seed", "7", "--output", str(out))

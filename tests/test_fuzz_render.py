@@ -14,8 +14,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from raytracer.scene_loader import MAX_MAGNITUDE, MIN_POSITIVE, parse_scene
-from raytracer.shader_source import BVH_MIN_SPHERES, ShaderConfig, ray_tracer_source
+from raytracer.core.loader import MAX_MAGNITUDE, MIN_POSITIVE, parse_scene
+from raytracer.gpu.shader_source import BVH_MIN_SPHERES, ShaderConfig, ray_tracer_source
 from tests.fuzz_support import COLOUR, examples, log_uniform, scene_dicts, signed, sphere, vec3
 
 SMALL = {"width": 16, "height": 12}
@@ -49,7 +49,7 @@ def test_fuzzed_scenes_render_finite_through_the_bvh(render_gpu, doc):
 
 @pytest.fixture
 def general_renderer(gl):
-    from raytracer.renderer import GpuRenderer
+    from raytracer.gpu.renderer import GpuRenderer
 
     r = GpuRenderer(parse_scene({}), general=True)
     yield r
@@ -57,7 +57,7 @@ def general_renderer(gl):
 
 
 def _render(renderer, scene) -> np.ndarray:
-    from raytracer.camera import FlyCamera
+    from raytracer.core.fly_camera import FlyCamera
 
     renderer.set_scene(scene)
     return renderer.render(FlyCamera.from_scene(scene.camera), scene.lights_at(0.0), 16, 12)

@@ -18,9 +18,9 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from raytracer import scene_loader
+from raytracer.core import loader as scene_loader
+from raytracer.core.loader import MAX_LIGHTS, MAX_PLANES, MAX_SPHERES, load_scene, parse_scene
 from raytracer.errors import UserError, one_line
-from raytracer.scene_loader import MAX_LIGHTS, MAX_PLANES, MAX_SPHERES, load_scene, parse_scene
 from tests.fuzz_support import ARRAYS, KINDS, REQUIRED, examples, scene_dicts, to_toml
 from tests.util import assert_one_line_error
 

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from raytracer import gl_backends
+from raytracer import gl as gl_backends
 from raytracer.errors import GLEnvironmentError, UserError
-from raytracer.gl_backends import GL_FIELDS, auto_order, is_software, resolve
-from raytracer.gl_backends.base import software_warning
-from raytracer.gl_backends.egl_device import Device, order
-from raytracer.gl_backends.hints import install_hint
+from raytracer.gl import GL_FIELDS, auto_order, is_software, resolve
+from raytracer.gl.base import software_warning
+from raytracer.gl.egl_device import Device, order
+from raytracer.gl.hints import install_hint
 
 ROOT = Path(__file__).resolve().parent.parent
 SOFTWARE = ("EGL_MESA_device_software", "EGL_EXT_device_drm_render_node")
@@ -55,7 +55,7 @@ def test_gpu_n_is_egls_own_numbering_and_a_missing_one_is_a_usage_error():
 
 
 def test_a_gpu_that_fails_to_initialise_falls_back_to_the_software_device_and_says_so(monkeypatch):
-    from raytracer.gl_backends import egl_device
+    from raytracer.gl import egl_device
 
     devices = [fake(0, *SOFTWARE), fake(1, "EGL_EXT_device_drm", path="/dev/dri/card1")]
     tried = []
@@ -68,7 +68,7 @@ def test_a_gpu_that_fails_to_initialise_falls_back_to_the_software_device_and_sa
             base.Context.__init__(self)
             self.device = device.describe()
 
-    from raytracer.gl_backends import base
+    from raytracer.gl import base
 
     monkeypatch.setattr(egl_device, "enumerate_devices", lambda: devices)
     monkeypatch.setattr(egl_device, "DeviceContext", FakeContext)
@@ -244,11 +244,12 @@ def test_every_benchmark_row_records_the_context(tmp_path):
 
 def test_gl_backend_flags_are_usage_errors_where_they_mean_nothing():
     from raytracer import cli
+    from raytracer.cli.options import check_combinations
 
     with pytest.raises(UserError, match="window's context comes from GLFW"):
-        cli._check_combinations(cli.parse_options(["--gl-backend", "osmesa"]))
+        check_combinations(cli.parse_options(["--gl-backend", "osmesa"]))
     with pytest.raises(UserError, match="--gpu: chooses an EGL device for headless renders"):
-        cli._check_combinations(cli.parse_options(["--gpu", "0"]))
+        check_combinations(cli.parse_options(["--gpu", "0"]))
 
 
 _TWO_GLFW = """

@@ -1,6 +1,6 @@
 """The key table and the movement it implies, without a window."""
 
-from raytracer.input_map import BINDINGS, action_for_key, help_text, movement
+from raytracer.app.input_map import BINDINGS, action_for_key, help_text, movement
 
 
 def test_paper_controls():
@@ -27,7 +27,7 @@ def test_help_lists_every_binding():
 
 
 def test_keys_beyond_the_paper():
-    from raytracer.shader_source import VIEWS
+    from raytracer.core.rules import VIEWS
 
     assert action_for_key("F12") == "screenshot" and action_for_key("P") == "pause"
     assert action_for_key("R") == "reset" and action_for_key("F") == "fullscreen" and action_for_key("H") == "help"
@@ -48,7 +48,7 @@ def test_every_key_is_bound_once_and_is_a_glfw_key():
 def test_readme_shows_the_same_key_table():
     from pathlib import Path
 
-    from raytracer.input_map import markdown_table
+    from raytracer.app.input_map import markdown_table
 
     readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    assert markdown_table() in readme, "README.md's Controls table differs from raytracer/input_map.py"
+    assert markdown_table() in readme, "README.md's Controls table differs from raytracer/app/input_map.py"

@@ -82,7 +82,7 @@ def test_the_wheel_carries_every_shader_and_scene(wheel):
         for f in (ROOT / folder).rglob("*"):
             if f.is_file():
                 assert f"raytracer/{f.relative_to(ROOT).as_posix()}" in names, f
-    assert "raytracer/gl_backends/egl_device.py" in names and "raytracer/reference/__init__.py" in names
+    assert "raytracer/gl/egl_device.py" in names and "raytracer/reference/__init__.py" in names
     assert not any(n.startswith(("tests/", "shaders/", "scenes/")) for n in names)  # only inside the package
 
 
@@ -130,7 +130,7 @@ def test_installed_wheel_renders_from_another_folder(wheel, tmp_path):
     where = run(
         str(python),
         "-c",
-        "import raytracer.resources as r, raytracer.cli as c; print(r.INSTALLED, "
+        "import raytracer.resources as r, raytracer.cli.run as c; print(r.INSTALLED, "
         "r.SHADER_DIR); print(c._reload_targets(str(r.DEFAULT_SCENE))[1])",
     )
     installed, shader_dir = where.stdout.splitlines()[0].split()
@@ -140,7 +140,7 @@ def test_installed_wheel_renders_from_another_folder(wheel, tmp_path):
 
 def test_a_checkout_reloads_its_shaders():
     from raytracer import resources
-    from raytracer.cli import _reload_targets
+    from raytracer.cli.run import _reload_targets
 
     assert not resources.INSTALLED and resources.SHADER_DIR == ROOT / "shaders"
     assert _reload_targets(str(ROOT / "scenes" / "default.toml")) == (ROOT / "shaders", None)

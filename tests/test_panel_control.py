@@ -11,10 +11,14 @@ import json
 import pytest
 
 from raytracer.app import Application, AppOptions
-from raytracer.panel_control import PanelControl
-from raytracer.panel_model import SceneEditor
-from raytracer.recording import Frame, NullWindow, Recorder, ReplayFrames, read_record
-from raytracer.scene_loader import load_scene
+from raytracer.app.frame_sources import Recorder, ReplayFrames
+from raytracer.app.hot_reload import reload_scene
+from raytracer.app.panel_control import PanelControl
+from raytracer.app.panel_model import SceneEditor
+from raytracer.app.protocols import Frame
+from raytracer.app.record_file import read_record
+from raytracer.core.loader import load_scene
+from raytracer.window.null import NullWindow
 from tests.test_app import FakeRenderer, FakeWindow, ScriptedFrames, still_scene
 
 
@@ -137,13 +141,13 @@ def test_revert_and_hot_reload_with_unsaved_edits(make, capsys):
     a = make()
     step(a, ["edit", "sphere[0].radius", 0.5])
     on_disk = still_scene(render={"ambient": [0.3, 0.3, 0.3]})
-    a.reload_scene(lambda: on_disk)
+    reload_scene(a, lambda: on_disk)
     assert a.scene.spheres[0].radius == 0.5 and a.scene.render.ambient != (0.3, 0.3, 0.3), "the edits stay"
     assert "changed on disk; keeping your unsaved edits" in capsys.readouterr().err
     step(a, ["revert"])
     assert a.scene == on_disk and a.renderer.scene == on_disk and not a.panel.editor.dirty
     newer = still_scene(render={"ambient": [0.4, 0.4, 0.4]})
-    a.reload_scene(lambda: newer)
+    reload_scene(a, lambda: newer)
     assert a.scene == newer, "without edits a change on disk is loaded"
 
 
@@ -151,7 +155,7 @@ def test_a_screenshot_of_an_edited_scene_points_at_a_saved_copy(make, tmp_path):
     a = make()
     a.output.headless_flags = ("--scene", "/x/scene.toml", "--max-bounces", "2", "--naive-intersect")
     step(a, ["edit", "sphere[0].position", [0.5, 1.0, 0.0]], ["set", "general_shader", True])
-    a._screenshot()
+    a.keys.act(a, "screenshot")
     step(a)
     side = json.loads((tmp_path / "screenshot-0001.json").read_text())
     args = side["headless"]
@@ -162,7 +166,7 @@ def test_a_screenshot_of_an_edited_scene_points_at_a_saved_copy(make, tmp_path):
     assert "--max-bounces" not in args, "the copy holds the edited max_bounces; the flag would override it"
     b = make()
     b.output.headless_flags = ("--scene", "/x/scene.toml")
-    b._screenshot()
+    b.keys.act(b, "screenshot")
     step(b)
     assert json.loads((tmp_path / "screenshot-0002.json").read_text())["headless"][:2] == ["--scene", "/x/scene.toml"]
     assert not (tmp_path / "screenshot-0002.toml").exists(), "an unedited scene needs no copy"
@@ -229,8 +233,8 @@ def test_a_replayed_edit_draws_exactly_the_edited_scene(tmp_path):
     import numpy as np
     from PIL import Image
 
-    from raytracer.panel_model import apply_edit
-    from raytracer.scene_writer import save_scene
+    from raytracer.app.panel_model import apply_edit
+    from raytracer.core.writer import save_scene
     from tests.test_cli_replay import SCENE, record_lines, run
 
     (tmp_path / "scene.toml").write_text(SCENE)
@@ -298,8 +302,8 @@ def test_mrays_per_second_count_the_rays_the_last_frame_traced(make):
 
 @pytest.mark.gl
 def test_the_gpu_renderer_knows_when_an_edit_needs_another_shader_variant(gl):
-    from raytracer.panel_model import apply_edit
-    from raytracer.renderer import GpuRenderer
+    from raytracer.app.panel_model import apply_edit
+    from raytracer.gpu.renderer import GpuRenderer
 
     scene = still_scene()
     glass = apply_edit(scene, "sphere[0].transparency", 1.0)

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from raytracer import reference
+from raytracer.app.fresnel_plot import critical_angle, fresnel_curves
+from raytracer.app.panel_model import SceneEditor, Selection, apply_edit, check_event, parse_key, value_of
+from raytracer.app.picking import pick
+from raytracer.core.loader import load_scene, parse_scene
 from raytracer.errors import SceneError, UserError
-from raytracer.fresnel_plot import critical_angle, fresnel_curves
-from raytracer.panel_model import SceneEditor, Selection, apply_edit, check_event, parse_key, value_of
-from raytracer.picking import pick
-from raytracer.scene_loader import load_scene, parse_scene
 
 DOC = {
     "camera": {"position": [0.0, 1.6, 6.0], "yaw": -90.0, "pitch": -8.0},

@@ -15,7 +15,7 @@ from tests.test_window_e2e import SCENE, Session, headless, png
 
 pytestmark = [pytest.mark.window, pytest.mark.slow]
 SIZE = (800, 520)
-# Where the panel's widgets are (screen pixels; Dear ImGui's default font and style, raytracer/panel.py)
+# Where the panel's widgets are (screen pixels; Dear ImGui's default font and style, raytracer/window/panel.py)
 REFLECTIVITY_ROW = 401  # sphere 0's reflectivity slider, from x = 8 to 253
 SAVE_AS = (274, 179)
 
@@ -50,9 +50,9 @@ def grab(display: str, window: str, s: Session) -> np.ndarray:
 
 def _pixel_of(scene_file, state: dict, wanted: tuple[str, int]) -> tuple[int, int]:
     """A pixel right of the panel where the reference's primary ray hits `wanted` (the middle one)."""
-    from raytracer.picking import pick
-    from raytracer.scene import Camera
-    from raytracer.scene_loader import load_scene
+    from raytracer.app.picking import pick
+    from raytracer.core.loader import load_scene
+    from raytracer.core.scene import Camera
 
     scene = load_scene(scene_file)
     camera = Camera(tuple(state["position"]), state["yaw"], state["pitch"], scene.camera.fov)
@@ -145,7 +145,7 @@ def test_panel_edits_show_save_render_headless_and_replay(display, tmp_path):
         assert r.returncode == 0, r.stderr
         assert np.array_equal(png(shots / side["image"]), png(side["headless"][-1])), side["image"]
 
-    from raytracer.scene_loader import load_scene
+    from raytracer.core.loader import load_scene
 
     edited_scene = load_scene(saved)
     assert 0.3 < edited_scene.spheres[0].reflectivity < 1.0 and edited_scene == load_scene(

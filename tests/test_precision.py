@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from raytracer import bench_scenes as bs
 from raytracer import reference
-from raytracer.shader_source import VIEWS
+from raytracer.core.rules import VIEWS
+from raytracer.tools import bench_scenes as bs
 from tests.stability_cases import CASES
 
 pytestmark = pytest.mark.gl
@@ -24,8 +24,8 @@ pytestmark = pytest.mark.gl
     ids=["default", "small-far-sphere", "far-from-origin"],
 )
 def test_double_shader_matches_the_float64_reference(gl, name, scene):
-    from raytracer.camera import FlyCamera
-    from raytracer.renderer import GpuRenderer
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.gpu.renderer import GpuRenderer
 
     ref = reference.render_reference(scene)
     images = {}
@@ -44,7 +44,7 @@ def test_double_shader_matches_the_float64_reference(gl, name, scene):
 
 @pytest.mark.parametrize("general", [False, True], ids=["specialised", "general"])
 def test_double_variant_compiles_for_every_view(gl, general):
-    from raytracer.renderer import GpuRenderer
+    from raytracer.gpu.renderer import GpuRenderer
 
     r = GpuRenderer(bs.full_featured(), double=True, general=general)
     try:

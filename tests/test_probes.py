@@ -8,16 +8,16 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from raytracer import bench_scenes as bs
-from raytracer.probes import PROBES
+from raytracer.tools import bench_scenes as bs
+from raytracer.tools.stage_probes import PROBES
 
 W, H = 120, 80
 
 
 def _probe_image(name, scene):
-    from raytracer.camera import FlyCamera
-    from raytracer.gl_objects import FullscreenQuad, RenderTarget
-    from raytracer.probes import ProbeProgram
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.gpu.objects import FullscreenQuad, RenderTarget
+    from raytracer.tools.stage_probes import ProbeProgram
 
     quad = FullscreenQuad()
     program = ProbeProgram(name, scene, quad)

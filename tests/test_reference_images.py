@@ -13,7 +13,7 @@ import json
 import numpy as np
 import pytest
 
-from raytracer.compare import MEAN_BOUND, P99_BOUND, image_metrics, write_comparison
+from raytracer.tools.compare import MEAN_BOUND, P99_BOUND, image_metrics, write_comparison
 from tests.make_references import CASES, HERE, Case
 
 OUTPUT = HERE / "_output"

@@ -14,6 +14,8 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+from raytracer.core.loader import parse_scene
+from raytracer.core.scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
 from raytracer.reference import (
     beer_lambert,
     branch_weights,
@@ -29,8 +31,6 @@ from raytracer.reference import (
     sph_occludes,
     trace_rays,
 )
-from raytracer.scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
-from raytracer.scene_loader import parse_scene
 
 ETA_GLASS = 1.5
 
@@ -654,8 +654,8 @@ def test_chunking_does_not_change_the_image(monkeypatch: pytest.MonkeyPatch) -> 
 
 
 def test_default_scene_is_finite() -> None:
+    from raytracer.core.loader import load_scene
     from raytracer.resources import DEFAULT_SCENE
-    from raytracer.scene_loader import load_scene
 
     image = render_reference(load_scene(DEFAULT_SCENE).with_overrides(width=96, height=64))
     assert image.shape == (64, 96, 3) and np.all(np.isfinite(image)) and image.min() >= 0.0

@@ -17,8 +17,8 @@ import math
 import numpy as np
 import pytest
 
+from raytracer.core.scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
 from raytracer.reference import integrator, primary_rays, render_reference, trace_rays
-from raytracer.scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
 from tests.make_references import CASES
 
 Z = 4.0  # standard errors allowed

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from raytracer.scene_loader import parse_scene
+from raytracer.core.loader import parse_scene
 from tests.util import primary_rays, sphere_hits
 
 pytestmark = pytest.mark.gl

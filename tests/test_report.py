@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from raytracer.scene_loader import parse_scene
+from raytracer.core.loader import parse_scene
 
 ROOT = Path(__file__).resolve().parent.parent
 pytestmark = pytest.mark.gl
@@ -102,8 +102,8 @@ def test_truncation_error_falls_with_max_bounces_as_the_model_predicts(render_gp
 def test_shader_converged_reference_is_checked_against_the_cpu_reference(gl):
     """The check the report runs: the float64 shader agrees with the CPU reference at the crop's pixel
     centres, its converged crop agrees with an independent CPU estimate, and a wrong image is refused."""
-    from raytracer import bench_scenes as bs
-    from raytracer import report
+    from raytracer.tools import bench_scenes as bs
+    from raytracer.tools import report
 
     scene = bs.with_size(bs.full_featured(), 48, 32, 3)
     converged = report.converged_reference(scene, 32, 5, seed=0)
@@ -167,7 +167,7 @@ def test_cpu_converged_reference_option(tmp_path):
 )
 def test_bad_flags_are_one_line_errors_before_anything_runs(tmp_path, capsys, flags, problem):
     """No traceback (a negative seed reached the reference's ValueError), no report of NaN times, no folder."""
-    from raytracer import report
+    from raytracer.tools import report
 
     out = tmp_path / "rep"
     assert report.main(["--scene", str(ROOT / "scenes" / "default.toml"), "--out", str(out), *flags]) == 2

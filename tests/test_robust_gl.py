@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from raytracer import cli
-from raytracer.gl_context import INSTALL_HINT
+from raytracer.gl.hints import LINUX_EGL as INSTALL_HINT
 from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -103,7 +103,7 @@ sys.exit(cli.main(sys.argv[1:]))
 
 _OUT_OF_MEMORY = """
 from OpenGL import GL, error
-from raytracer import renderer
+from raytracer.gpu import renderer
 def fail(self, width, height):
     raise error.GLError(err=GL.GL_OUT_OF_MEMORY, baseOperation=GL.glTexImage2D)
 renderer.RenderTarget.__init__ = fail
@@ -121,9 +121,10 @@ def test_gl_out_of_memory_is_one_line_exit_1(tmp_path):
 
 _BROKEN_SHADER = """
 from pathlib import Path
-from raytracer import renderer, shader_source
+from raytracer.gpu import tracer_program
+from raytracer.gpu import shader_source
 folder = Path(os.environ["BROKEN_SHADERS"])
-renderer.ray_tracer_source = lambda config: shader_source.assemble("f.frag", shader_dir=folder)
+tracer_program.ray_tracer_source = lambda config: shader_source.assemble("f.frag", shader_dir=folder)
 """
 
 
@@ -152,7 +153,7 @@ def test_unexpected_errors_are_one_line_unless_debugging(monkeypatch, capsys, tm
     def broken(path):
         raise ZeroDivisionError("a bug, not bad input")
 
-    monkeypatch.setattr("raytracer.scene_loader.load_scene", broken)
+    monkeypatch.setattr("raytracer.core.loader.load_scene", broken)
     assert cli.main(["--output", str(tmp_path / "x.png")]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "internal error: ZeroDivisionError: a bug, not bad input" in err
@@ -165,6 +166,6 @@ def test_memory_error_is_one_line(monkeypatch, capsys, tmp_path):
     def huge(path):
         raise MemoryError
 
-    monkeypatch.setattr("raytracer.scene_loader.load_scene", huge)
+    monkeypatch.setattr("raytracer.core.loader.load_scene", huge)
     assert cli.main(["--output", str(tmp_path / "x.png")]) == 1
     assert capsys.readouterr().err == "error: out of memory (try a smaller --width/--height)\n"

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from raytracer import image_io
+from raytracer.core import image_io
 from raytracer.errors import UserError
 from tests.util import assert_one_line_error
 
@@ -162,7 +162,8 @@ def run_main(*args: str, env: dict | None = None, code: str | None = None) -> su
 _FULL_DISK = """
 import errno, os, sys
 sys.path.insert(0, os.getcwd())
-from raytracer import cli, image_io
+from raytracer import cli
+from raytracer.core import image_io
 def fsync(fd):
     raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 image_io.os.fsync = fsync

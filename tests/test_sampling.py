@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from raytracer.scene_loader import parse_scene
+from raytracer.core.loader import parse_scene
 
 pytestmark = pytest.mark.gl
 SKY = [0.6, 0.7, 0.9]

@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
+from raytracer.core.loader import load_scene, parse_scene
 from raytracer.errors import UserError
-from raytracer.scene_loader import load_scene, parse_scene
 
 ROOT = Path(__file__).resolve().parent.parent
 

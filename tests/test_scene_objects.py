@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from hypothesis import given
 
+from raytracer.core.loader import load_scene, parse_scene
+from raytracer.core.scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
+from raytracer.core.writer import save_scene, scene_to_dict, scene_to_toml
 from raytracer.errors import GLEnvironmentError, RaytracerError, SceneError, UserError
-from raytracer.scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
-from raytracer.scene_loader import load_scene, parse_scene
-from raytracer.scene_writer import save_scene, scene_to_dict, scene_to_toml
 from tests.fuzz_support import examples, scene_dicts
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -1,4 +1,4 @@
-"""Screen tiles (raytracer/screen_tiles.py): a tile's class must test every primitive its pixels' primary
+"""Screen tiles (raytracer/gpu/tiles.py): a tile's class must test every primitive its pixels' primary
 rays and plane reflections can hit, and be FULL where the tree can go deeper, checked against float64 ray
 casting written from docs/model.md's camera; and drawing each class with its own tracer must leave every
 image bit for bit as the full tracer alone draws it."""
@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from raytracer import bench_scenes as bs
-from raytracer.camera import FlyCamera
-from raytracer.scene import Camera
-from raytracer.scene_loader import load_scene
-from raytracer.scene_upload import SceneArrays
-from raytracer.screen_tiles import FULL, SKY, TILE, ScreenTiles, clip_rows, screen_tiles
+from raytracer.core.fly_camera import FlyCamera
+from raytracer.core.loader import load_scene
+from raytracer.core.scene import Camera
+from raytracer.gpu.scene_upload import SceneArrays
+from raytracer.gpu.tiles import FULL, SKY, TILE, ScreenTiles, clip_rows, screen_tiles
+from raytracer.tools import bench_scenes as bs
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = sorted((ROOT / "tests" / "scenes").glob("*.toml")) + [ROOT / "scenes" / "default.toml"]
@@ -245,7 +245,7 @@ def test_classes_of_random_scenes_test_what_their_rays_meet():
 @contextmanager
 def drawing(scene, width: int, height: int, **options):
     """A GpuRenderer for `scene` and a target of its own, deleted afterwards."""
-    from raytracer.renderer import GpuRenderer
+    from raytracer.gpu.renderer import GpuRenderer
 
     renderer = GpuRenderer(scene, **options)
     target = renderer.new_target(width, height)
@@ -267,7 +267,7 @@ def _draw_both(renderer, camera, lights, target, **kw):
 
 @pytest.mark.parametrize("view", ["shaded", "normals", "id", "distance", "bounces", "fresnel"])
 def test_drawing_tiles_class_by_class_changes_no_pixel(gl, view):
-    from raytracer.sampling import Bands, Sampling
+    from raytracer.core.schedule import Bands, Sampling
 
     for path in SCENES if view == "shaded" else SCENES[-1:]:
         scene = load_scene(path)
@@ -377,7 +377,7 @@ def test_stiff_options_change_no_pixel(gl, case):
 def test_a_compiled_class_draws_the_tiles_it_covers_before_their_own_program_exists(gl):
     from functools import reduce
 
-    from raytracer.screen_tiles import TileClass
+    from raytracer.gpu.tiles import TileClass
 
     scene = bs.with_size(bs.default_scene(), 300, 200)
     with drawing(scene, 300, 200) as (renderer, target):
@@ -399,8 +399,8 @@ def test_a_compiled_class_draws_the_tiles_it_covers_before_their_own_program_exi
 
 
 def test_tile_programs_beyond_the_cap_are_deleted_least_recent_first(gl, monkeypatch):
-    import raytracer.renderer as renderer_module
-    from raytracer.renderer import tile_class_of
+    import raytracer.gpu.renderer as renderer_module
+    from raytracer.gpu.renderer import tile_class_of
 
     monkeypatch.setattr(renderer_module, "MAX_TILE_PROGRAMS", 0)  # keep only what the last draw used
     scene = bs.with_size(bs.default_scene(), 96, 64)

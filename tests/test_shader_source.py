@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from raytracer.scene_loader import load_scene
-from raytracer.shader_source import ShaderConfig, assemble, ray_tracer_source
+from raytracer.core.loader import load_scene
+from raytracer.gpu.shader_source import ShaderConfig, assemble, ray_tracer_source
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -38,7 +38,8 @@ def test_driver_log_maps_to_file_and_line(tmp_path):
 
 @pytest.mark.gl
 def test_compile_error_names_the_glsl_file_line(gl, tmp_path):
-    from raytracer.gl_program import ShaderCompileError, link_program
+    from raytracer.errors import ShaderCompileError
+    from raytracer.gpu.program import link_program
 
     (tmp_path / "v.vert").write_text("#version 330 core\nvoid main() { gl_Position = vec4(0.0); }\n")
     (tmp_path / "lib").mkdir()
@@ -53,7 +54,7 @@ def test_compile_error_names_the_glsl_file_line(gl, tmp_path):
 @pytest.mark.gl
 @pytest.mark.parametrize("general", [False, True], ids=["specialised", "general"])
 def test_default_scene_finds_every_uniform(gl, general, capsys):
-    from raytracer.renderer import GpuRenderer
+    from raytracer.gpu.renderer import GpuRenderer
 
     r = GpuRenderer(load_scene(ROOT / "scenes" / "default.toml"), general=general)
     try:
@@ -77,7 +78,7 @@ _NO_BOUNCES = "[render]\nmax_bounces = 0\n"
     ids=["empty", "sphere", "plane", "clear glass, no bounces", "absorbing glass, no bounces"],
 )
 def test_sparse_scenes_find_every_required_uniform(gl, tmp_path, body, view, capsys):
-    from raytracer.renderer import GpuRenderer
+    from raytracer.gpu.renderer import GpuRenderer
 
     (tmp_path / "s.toml").write_text(body)
     r = GpuRenderer(load_scene(tmp_path / "s.toml"), view=view)

@@ -14,13 +14,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from raytracer.core.loader import load_scene, parse_scene
+from raytracer.core.scene import Sky
+from raytracer.core.writer import scene_to_dict
 from raytracer.errors import SceneError, UserError
-from raytracer.pruning import radiance_bound, sky_bound
+from raytracer.gpu.pruning import radiance_bound, sky_bound
+from raytracer.gpu.shader_source import ShaderConfig
 from raytracer.reference import render_reference, trace_rays
-from raytracer.scene import Sky
-from raytracer.scene_loader import load_scene, parse_scene
-from raytracer.scene_writer import scene_to_dict
-from raytracer.shader_source import ShaderConfig
 from tests.util import primary_rays, sphere_hits
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parent.parent
@@ -323,8 +323,8 @@ def test_gpu_sky_is_the_closed_form(render_gpu, general):
 
 @pytest.mark.gl
 def test_gpu_double_shader_follows_the_lights(render_gpu, gl):
-    from raytracer.camera import FlyCamera
-    from raytracer.renderer import GpuRenderer
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.gpu.renderer import GpuRenderer
 
     sc = load_scene(ROOT / "tests" / "scenes" / "sky_follow.toml").with_overrides(width=80, height=60)
     r = GpuRenderer(sc, double=True, prune=False)
@@ -418,7 +418,7 @@ def test_gpu_indirect_light_sees_the_dynamic_sky(render_gpu, general):
 def test_gpu_sky_uniforms_exist_only_where_the_sky_follows(gl):
     from OpenGL import GL
 
-    from raytracer.renderer import GpuRenderer
+    from raytracer.gpu.renderer import GpuRenderer
 
     lit = [light_at(10.0)]
     for sc, general, present in (

@@ -8,9 +8,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from raytracer import bench_scenes as bs
-from raytracer.image_io import to_srgb8
-from raytracer.shader_source import ShaderConfig
+from raytracer.core.image_io import to_srgb8
+from raytracer.gpu.shader_source import ShaderConfig
+from raytracer.tools import bench_scenes as bs
 
 pytestmark = pytest.mark.gl
 
@@ -34,7 +34,7 @@ def test_specialised_equals_general(render_gpu, kind):
 def test_unused_features_are_compiled_out(gl, kind, absent, general_has):
     from OpenGL import GL
 
-    from raytracer.renderer import GpuRenderer
+    from raytracer.gpu.renderer import GpuRenderer
 
     r = GpuRenderer(bs.reduced(kind))
     try:
@@ -79,9 +79,9 @@ def test_thirty_one_glass_spheres_use_the_whole_mask(render_gpu):
     """All 31 bits set (the largest positive int literal); a 32nd sphere makes the mask unknown. Past 14
     spheres the BVH path is the default, so the array path is compiled explicitly (as the float64
     variant does)."""
-    from raytracer.camera import FlyCamera
-    from raytracer.gl_objects import FullscreenQuad, RenderTarget
-    from raytracer.renderer import TracerProgram
+    from raytracer.core.fly_camera import FlyCamera
+    from raytracer.gpu.objects import FullscreenQuad, RenderTarget
+    from raytracer.gpu.renderer import TracerProgram
 
     grid = bs.sphere_grid(32)
     glass = replace(grid, spheres=tuple(replace(o, transparency=0.9) for o in grid.spheres))
@@ -102,12 +102,13 @@ def test_thirty_one_glass_spheres_use_the_whole_mask(render_gpu):
 
 
 def test_programs_compile_once_per_feature_set(gl, monkeypatch):
-    import raytracer.renderer as renderer_module
-    from raytracer.camera import FlyCamera
+    import raytracer.gpu.renderer as renderer_module
+    import raytracer.gpu.tracer_program as tracer_program
+    from raytracer.core.fly_camera import FlyCamera
 
     links = []
-    real_link = renderer_module.link_program
-    monkeypatch.setattr(renderer_module, "link_program", lambda *a: links.append(1) or real_link(*a))
+    real_link = tracer_program.link_program
+    monkeypatch.setattr(tracer_program, "link_program", lambda *a: links.append(1) or real_link(*a))
     full, no_glass = bs.with_size(bs.reduced("full"), 32, 24), bs.with_size(bs.reduced("no glass"), 32, 24)
     r = renderer_module.GpuRenderer(full)
     try:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from raytracer import reference
-from raytracer.scene_loader import parse_scene
+from raytracer.core.loader import parse_scene
 from tests.gl_kernels import run_kernel
 from tests.stability_cases import CASES, make, measure
 

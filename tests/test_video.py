@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from raytracer.video import VideoWriter, default_fps, scale_as_shown
+from raytracer.app.video import VideoWriter, default_fps, scale_as_shown
 from tests.test_cli_replay import SCENE, record_lines, run
 from tests.util import assert_one_line_error
 
@@ -116,8 +116,8 @@ def test_bad_video_flags_exit_2_with_one_line_and_write_nothing(flight, extra, n
 def test_a_missing_package_of_the_video_extra_is_named_before_anything_is_written(
     tmp_path, monkeypatch, module, package
 ):
+    from raytracer.app.video import check_video_path
     from raytracer.errors import UserError
-    from raytracer.video import check_video_path
 
     monkeypatch.setitem(sys.modules, module, None)  # without tqdm the writer left its temporary file behind
     with pytest.raises(UserError, match=f"needs the {package} package"):

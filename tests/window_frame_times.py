@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from raytracer.image_io import write_atomic
+from raytracer.core.image_io import write_atomic
 from tests.xvfb import start_xvfb, xdotool
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -17,12 +17,12 @@ import os
 import re
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 
-from .errors import UserError, one_line
-from .image_io import write_atomic, write_image
+from ..core.image_io import write_atomic, write_image
+from ..errors import UserError, one_line
 
 _NAME = re.compile(r"screenshot-(\d+)(?:-headless)?\.(?:png|json|toml)")
 
@@ -74,7 +74,7 @@ def save(folder: Path, image: np.ndarray, state: dict[str, Any], flags: tuple[st
     path = next_path(folder)
     headless = (folder.resolve() / f"{path.stem}-headless.png").as_posix()
     if scene is not None:
-        from .scene_writer import save_scene
+        from ..core.writer import save_scene
 
         copy = path.with_suffix(".toml")
         save_scene(scene, copy)
@@ -145,3 +145,83 @@ class FrameOutput:
             write_image(self.output_dir / f"frame-{frame_index:06d}.png", image)
         if self.video is not None:
             self.video.write(image)
+
+    def after_draw(self, app: Any, target: Any) -> None:
+        """Screenshot, frame output and the periodic NaN check, sharing one read-back."""
+        image = None
+        if self.screenshot_wanted:
+            image = target.read()
+            state = {**camera_state(app), "width": target.width, "height": target.height}
+            state["nonfinite_pixels"] = _check(app, image)
+            flags, edited = app.panel.screenshot_source(self.headless_flags) if app.panel else (None, None)
+            self.take_screenshot(image, state, flags, edited)
+        if self.writes(app.frame_index):
+            if image is None:
+                image = target.read()
+                _check(app, image)
+            self.write(image, app.frame_index)
+        elif image is None and app.nan.due(app.clock):
+            if app.panel is not None and app.panel.shown:  # the shaded view's alpha counts each pixel's rays
+                rgba = target.read(channels=4)
+                p = app.progressive  # a banded frame traced only some of the target's rows
+                app.panel.count_rays(rgba, app.view, app.frame_dt, p.last_fraction if p.last_scale == 1 else 1.0)
+                _check(app, rgba[..., :3])
+            else:
+                _check(app, target.read())
+
+
+def camera_state(app: Any) -> dict:
+    """The camera state of this frame, as the screenshot sidecars write it."""
+    cam = app.camera
+    return {
+        "frame": app.frame_index,
+        "time": app.clock,
+        "position": [float(c) for c in cam.position],
+        "yaw": cam.yaw,
+        "pitch": cam.pitch,
+        "fov": cam.fov,
+        "light_time": app.light_time,
+        "view": app.view,
+        "samples": app.progressive.samples,
+        "seed": app.options.seed,
+    }
+
+
+def _check(app: Any, image: np.ndarray) -> int:
+    """The NaN/Inf check of one read-back; the number of non-finite pixels."""
+    context = f"view {app.view}, {app.progressive.samples} samples"
+    return app.nan.check(image, app.clock, app.frame_index, context)
+
+
+class StateLog:
+    """--log-state: one JSON line per frame (time, camera, fps, sizes, samples, view, ...) to `file`."""
+
+    def __init__(self, file: TextIO) -> None:
+        self.file = file
+
+    def write(self, app: Any, frame: Any) -> None:
+        cam, progressive = app.camera, app.progressive
+        line = {
+            "time": app.clock,
+            "position": [float(c) for c in cam.position],
+            "yaw": cam.yaw,
+            "pitch": cam.pitch,
+            "fps": round(1.0 / frame.dt, 1) if frame.dt > 0 else None,
+            "frame": app.frame_index,
+            "dt": frame.dt,
+            "size": list(frame.size),
+            "render_size": list(app.render_size),
+            "samples": progressive.samples,
+            "view": app.view,
+            "light_time": app.light_time,
+            "paused": app.paused,
+            "speed": app.move_speed,
+            "captured": app.window.mouse_captured,
+            "held": sorted(app.input.held),
+            "nonfinite": app.nan.total,
+            "nan_checks": app.nan.checks,
+        }
+        if app.panel is not None:
+            line.update(app.panel.log_fields())
+        self.file.write(json.dumps(line) + "\n")
+        self.file.flush()

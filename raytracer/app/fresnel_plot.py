@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .reference import fr_dielectric, fr_schlick, sin2_theta_t
+from ..reference import fr_dielectric, fr_schlick, sin2_theta_t
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .shader_source import VIEWS
+from ..core.rules import VIEWS
 
 MOVE_SPEED = 3.0  # scene units per second
 MOUSE_SENSITIVITY = 0.1  # degrees of yaw/pitch per screen pixel of mouse motion
@@ -64,7 +64,7 @@ _ACTION_OF_KEY = {key: b.action for b in BINDINGS for key in b.keys}
 class InputState:
     """What happened since the last frame: held actions, presses, mouse motion, clicks.
 
-    The window's callbacks fill it, a replay (raytracer/recording.py) refills it from a record.
+    The window's callbacks fill it, a replay (raytracer/app/record_file.py) refills it from a record.
     """
 
     held: set[str] = field(default_factory=set)
@@ -88,7 +88,7 @@ class InputState:
             self.log.append(("release", action))
 
     def push_panel(self, event: list) -> None:
-        """A panel edit or setting (raytracer/panel_model.py), applied at the start of the next frame."""
+        """A panel edit or setting (raytracer/app/panel_model.py), applied at the start of the next frame."""
         self.panel.append(event)
         if self.log is not None:
             self.log.append(tuple(event))

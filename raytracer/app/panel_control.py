@@ -1,5 +1,5 @@
 """What the application does with the control panel's events: the one collaborator between the
-panel (drawn by raytracer/panel.py, or replayed from a recording) and the Application.
+panel (drawn by raytracer/window/panel.py, or replayed from a recording) and the Application.
 
 Each event of panel_model is applied at the start of a frame, the same way live and in a replay:
 an edit goes through the SceneEditor (the dataclasses' rules) and then to the renderer; a setting
@@ -15,10 +15,9 @@ import time
 from collections.abc import Callable
 from typing import Any, Protocol
 
-from .errors import UserError, one_line
+from ..core.scene import Scene
+from ..errors import ShaderCompileError, UserError, one_line
 from .panel_model import SceneEditor
-from .scene import Scene
-from .shader_source import ShaderCompileError
 
 INSTALL_HINT = "the control panel needs imgui-bundle: pip install imgui-bundle (or pip install '.[gui]')"
 

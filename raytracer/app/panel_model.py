@@ -3,10 +3,10 @@ copies, save-as / revert / changed-on-disk, and the panel's events as a recordin
 
 An edit names its value as the loader names a key (`sphere[0].radius`, `plane[1].checker_color`,
 `light[0].orbit_speed`, `sky.zenith`, `render.max_bounces`) and goes through
-`dataclasses.replace`, so the scene dataclasses' own rules (raytracer/scene_rules.py) validate it:
+`dataclasses.replace`, so the scene dataclasses' own rules (raytracer/core/rules.py) validate it:
 a rejected edit leaves the scene as it was and says why in one line.
 
-Panel events are input events like key presses (raytracer/recording.py records and replays them):
+Panel events are input events like key presses (raytracer/app/record_file.py records and replays them):
 
     ["edit", "sphere[0].radius", 1.25]     a scene value (JSON: tuples as lists, no colour as null)
     ["set", "max_samples", 64]             an application setting (SETTINGS)
@@ -25,9 +25,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .errors import SceneError, UserError, one_line
-from .scene import Scene
-from .shader_source import VIEWS
+from ..core.rules import MAX_SPP, VIEWS
+from ..core.scene import Scene
+from ..errors import SceneError, UserError, one_line
 
 # What the panel shows and edits of each kind of object (issue 14), in the order it shows them.
 FIELDS: dict[str, tuple[str, ...]] = {
@@ -54,7 +54,7 @@ SETTINGS: dict[str, tuple[Any, str]] = {
     "view": (lambda v: v in VIEWS, f"one of {', '.join(VIEWS)}"),
     "paused": (lambda v: isinstance(v, bool), "true or false"),
     "speed_level": _int_in(-5, 5),
-    "max_samples": _int_in(1, 1 << 16),
+    "max_samples": _int_in(1, MAX_SPP),
     "motion_frame_ms": (lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
                         and 0 <= v <= 1000, "milliseconds in [0, 1000] (0: always full resolution)"),
     "double": (lambda v: isinstance(v, bool), "true or false"),
@@ -200,7 +200,7 @@ class SceneEditor:
     def save_as(self, path: str | Path, overwrite: bool = False) -> SaveResult:
         """Write the edited scene as TOML (atomically, through save_scene); an existing file only
         with `overwrite`.  Saving to the scene's own file makes the edits the disk's scene."""
-        from .scene_writer import save_scene
+        from ..core.writer import save_scene
 
         p = Path(path)
         shown = one_line(str(p), 200)

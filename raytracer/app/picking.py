@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from .reference import camera_basis, pla_intersect, sph_intersect
-from .scene import Camera, Scene
+from ..core.scene import Camera, Scene
+from ..reference import camera_basis, pla_intersect, sph_intersect
 
 
 def pixel_ray(camera: Camera, width: int, height: int, x: float, y: float) -> np.ndarray:

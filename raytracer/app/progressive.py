@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import math
 
-from .camera import FlyCamera
+from ..core.fly_camera import FlyCamera
+from ..core.scene import Vec3
+from ..core.schedule import Bands, Sampling, window_sampling
 from .protocols import FrameRenderer, Target
-from .sampling import Bands, Sampling, window_sampling
-from .scene import Vec3
 
 MAX_SAMPLES = 4096  # progressive refinement stops here; the converged image is shown as it is
 MOTION_FRAME_MS = 25.0  # while the view moves, render at 1/s of the size so a frame takes about this long

@@ -3,21 +3,30 @@ and the GPU renderer satisfy them structurally, and so do the tests' fakes."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 if TYPE_CHECKING:
     import numpy as np
 
-    from .camera import FlyCamera
+    from ..core.fly_camera import FlyCamera
+    from ..core.scene import Scene, Vec3
+    from ..core.schedule import Bands, Sampling
     from .input_map import InputState
-    from .recording import Frame
-    from .sampling import Bands, Sampling
-    from .scene import Scene, Vec3
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One frame's input: its time step, the size to draw at (0 x 0: nothing), where to show it."""
+
+    dt: float
+    size: tuple[int, int]
+    present_size: tuple[int, int] | None  # None: nowhere (headless)
 
 
 @runtime_checkable
 class WindowLike(Protocol):
-    """What the application needs of a window: window.Window, recording.NullWindow (headless)."""
+    """What the application needs of a window: window.glfw_window.Window, window.null.NullWindow (headless)."""
 
     input: InputState
     mouse_captured: bool
@@ -37,7 +46,7 @@ class WindowLike(Protocol):
 
 @runtime_checkable
 class FrameSource(Protocol):
-    """Where each frame's time step and input come from: recording.LiveFrames, Recorder, ReplayFrames."""
+    """Where each frame's time step and input come from: frame_sources.LiveFrames, Recorder, ReplayFrames."""
 
     def start(self) -> None: ...
     def next(self) -> Frame | None: ...  # None: no more frames (the replay is over)

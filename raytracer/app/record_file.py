@@ -1,4 +1,4 @@
-"""Where each frame's time and input come from: the live window, or a recording replayed.
+"""The --record file: its format, its reader, and the start settings a run takes from it.
 
 `--record FILE` writes JSON lines: a header (the start state), then one line per frame with its
 frame time `dt` and the input events that arrived before it, in order:
@@ -11,7 +11,7 @@ frame time `dt` and the input events that arrived before it, in order:
 Events: ["press", ACTION] / ["release", ACTION] (action names of input_map.BINDINGS), ["mouse", DX, DY]
 (the frame's summed motion while the mouse was captured), ["click"], ["resize", W, H] (the
 framebuffer size from this frame on; 0 x 0 is minimised), and the control panel's ["edit", KEY,
-VALUE], ["set", NAME, VALUE] and ["revert"] (raytracer/panel_model.py; version 2 added them, and a
+VALUE], ["set", NAME, VALUE] and ["revert"] (raytracer/app/panel_model.py; version 2 added them, and a
 version 1 recording replays as it did).  Floats are written with Python's
 shortest round-trip repr, so a replay feeds Application.process_input the same InputState with
 the same dt and reproduces every camera state bit for bit.  Changes to the scene or shader files
@@ -23,124 +23,21 @@ from __future__ import annotations
 import json
 import math
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
-from .errors import UserError, one_line
-from .input_map import ACTIONS, InputState
+from ..core.rules import MAX_PIXELS, MAX_SEED, MAX_SPP, VIEWS
+from ..errors import UserError, one_line
+from .input_map import ACTIONS
 from .panel_model import EVENT_KINDS
 from .panel_model import check_event as check_panel_event
 from .progressive import MOTION_FRAME_MS
-from .scene_rules import MAX_PIXELS
-from .shader_source import VIEWS
 
 FORMAT = "raytracer-record"
 VERSION = 2  # 2: panel events
 READ_VERSIONS = (1, 2)
 MAX_SIZE = MAX_PIXELS  # per side, the largest render the scene allows
-
-
-@dataclass(frozen=True)
-class Frame:
-    """One frame's input: its time step, the size to draw at (0 x 0: nothing), where to show it."""
-
-    dt: float
-    size: tuple[int, int]
-    present_size: tuple[int, int] | None  # None: nowhere (headless)
-
-
-class StateLog:
-    """--log-state: one JSON line per frame (time, camera, fps, sizes, samples, view, ...) to `file`."""
-
-    def __init__(self, file: TextIO) -> None:
-        self.file = file
-
-    def write(self, app: Any, frame: Frame) -> None:
-        cam, progressive = app.camera, app.progressive
-        line = {
-            "time": app.clock,
-            "position": [float(c) for c in cam.position],
-            "yaw": cam.yaw,
-            "pitch": cam.pitch,
-            "fps": round(1.0 / frame.dt, 1) if frame.dt > 0 else None,
-            "frame": app.frame_index,
-            "dt": frame.dt,
-            "size": list(frame.size),
-            "render_size": list(app.render_size),
-            "samples": progressive.samples,
-            "view": app.view,
-            "light_time": app.light_time,
-            "paused": app.paused,
-            "speed": app.move_speed,
-            "captured": app.window.mouse_captured,
-            "held": sorted(app.input.held),
-            "nonfinite": app.nan.total,
-            "nan_checks": app.nan.checks,
-        }
-        if app.panel is not None:
-            line.update(app.panel.log_fields())
-        self.file.write(json.dumps(line) + "\n")
-        self.file.flush()
-
-
-class LiveFrames:
-    """Frames as the window delivers them: events polled, dt from the window clock, framebuffer size."""
-
-    def __init__(self, window) -> None:
-        self.window = window
-        self.last = 0.0
-
-    def start(self) -> None:
-        self.last = self.window.time()
-
-    def next(self) -> Frame | None:
-        self.window.poll()
-        now = self.window.time()
-        dt, self.last = now - self.last, now
-        size = self.window.framebuffer_size()
-        return Frame(dt, size, size)
-
-    def close(self) -> None:
-        pass
-
-
-class Recorder:
-    """Wraps a frame source and writes, per frame, its dt and the events the application will see."""
-
-    def __init__(self, frames, input_state: InputState, file: TextIO, header: dict[str, Any]) -> None:
-        self.frames, self.input, self.file = frames, input_state, file
-        self.size: tuple[int, int] | None = None
-        input_state.log = []
-        file.write(json.dumps({"format": FORMAT, "version": VERSION, **header}) + "\n")
-
-    def start(self) -> None:
-        self.frames.start()
-
-    def next(self) -> Frame | None:
-        frame = self.frames.next()
-        if frame is None:
-            return None
-        s = self.input
-        events: list[list] = [list(e) for e in s.log]
-        s.log.clear()
-        if s.mouse_dx or s.mouse_dy:
-            events.append(["mouse", s.mouse_dx, s.mouse_dy])
-        if s.clicked:
-            events.append(["click"])
-        if frame.size != self.size:
-            self.size = frame.size
-            events.append(["resize", *frame.size])
-        line: dict[str, Any] = {"dt": frame.dt}
-        if events:
-            line["events"] = events
-        self.file.write(json.dumps(line) + "\n")
-        return frame
-
-    def close(self) -> None:
-        self.frames.close()
-        self.file.close()
 
 
 @dataclass(frozen=True)
@@ -219,8 +116,8 @@ def read_record(path: str | Path) -> Record:
     if "view" in header and header["view"] not in VIEWS:
         fail(1, f"'view' must be one of {', '.join(VIEWS)}")
     for key, lo, hi in (
-        ("seed", 0, 2**32 - 1),
-        ("max_samples", 1, 1 << 16),
+        ("seed", 0, MAX_SEED),
+        ("max_samples", 1, MAX_SPP),
         ("width", 1, MAX_SIZE),
         ("height", 1, MAX_SIZE),
     ):
@@ -291,111 +188,16 @@ def start_settings(
     )
 
 
-class ReplayFrames:
-    """Frames from a Record: each one's events applied to `input` exactly as the window's callbacks
-    applied them, and its recorded dt.
-
-    With a live `window` (replay in the window) its events are polled and dropped (Esc stops the
-    replay), frames are paced to the recorded times, and each is shown at the window's own size.
-    `size`, when given, replaces the recorded sizes (except 0 x 0) for a headless image sequence.
-    """
-
-    def __init__(self, record: Record, window=None, pace: bool = False, size: tuple[int, int] | None = None) -> None:
-        self.record = record
-        self.window = window
-        self.pace = pace
-        self.size_override = size
-        self.input = InputState()
-        h = record.header
-        self.size = (int(h.get("width", 0)), int(h.get("height", 0)))
-        self.index = 0
-        self._elapsed = 0.0
-        self._t0 = 0.0
-
-    def start(self) -> None:
-        self._t0 = time.monotonic()
-
-    def next(self) -> Frame | None:
-        present = None
-        if self.window is not None:
-            self.window.poll()
-            pressed, *_ = self.window.input.take_events()
-            if "escape" in pressed:
-                return None
-            present = self.window.framebuffer_size()
-        if self.index >= len(self.record.frames):
-            return None
-        dt, events = self.record.frames[self.index]
-        self.index += 1
-        s = self.input
-        for ev in events:
-            kind = ev[0]
-            if kind == "press":
-                s.press(ev[1])
-            elif kind == "release":
-                s.release(ev[1])
-            elif kind == "mouse":
-                s.mouse_dx, s.mouse_dy = s.mouse_dx + ev[1], s.mouse_dy + ev[2]
-            elif kind == "click":
-                s.clicked = True
-            elif kind == "resize":
-                self.size = (ev[1], ev[2])
-            elif kind in EVENT_KINDS:
-                s.push_panel(list(ev))
-        if self.pace:
-            self._elapsed += dt
-            ahead = self._elapsed - (time.monotonic() - self._t0)
-            if ahead > 0:
-                time.sleep(min(ahead, 1.0))
-        size = self.size
-        if self.size_override is not None and size[0] and size[1]:
-            size = self.size_override
-        return Frame(dt, size, present)
-
-    def close(self) -> None:
-        pass
-
-
-class NullWindow:
-    """The window's stand-in for a headless replay: no display; the input comes from the record."""
-
-    grab_cursor = False
-
-    def __init__(self, input_state: InputState | None = None) -> None:
-        self.input = input_state or InputState()
-        self.mouse_captured = False
-        self._close = False
-
-    def capture_mouse(self, captured: bool) -> None:
-        self.mouse_captured = captured
-
-    def request_close(self) -> None:
-        self._close = True
-
-    def should_close(self) -> bool:
-        return self._close
-
-    def poll(self) -> None:
-        pass
-
-    def wait(self, seconds: float) -> None:
-        pass
-
-    def swap(self) -> None:
-        pass
-
-    def set_title(self, title: str) -> None:
-        pass
-
-    def toggle_fullscreen(self) -> None:
-        pass
-
-    @staticmethod
-    def time() -> float:
-        return 0.0
-
-    def framebuffer_size(self) -> tuple[int, int]:
-        return (0, 0)
-
-    def close(self) -> None:
-        pass
+def header_for(scene: str, start: StartSettings, max_samples: int, size: tuple[int, int]) -> dict[str, Any]:
+    """The header a --record file starts with: the start state a replay needs (the format and version
+    are added by the recorder)."""
+    return {
+        "scene": str(Path(scene).resolve()),
+        "time": start.time,
+        "view": start.view,
+        "seed": start.seed,
+        "max_samples": max_samples,
+        "width": size[0],
+        "height": size[1],
+        "motion_frame_ms": start.motion_frame_ms or 0,
+    }

@@ -3,7 +3,10 @@ size; or the last failed reload's error until it is fixed (dm_control's viewer `
 
 from __future__ import annotations
 
-from .errors import one_line
+import sys
+from typing import Any
+
+from ..errors import ShaderCompileError, one_line
 from .input_map import SPEED_STEP
 
 TITLE = "Raytracer"
@@ -66,3 +69,25 @@ class TitleStatus:
         if reduced_size is not None:
             parts.append(f"moving: drawn at {reduced_size[0]}x{reduced_size[1]}")
         return " - ".join(parts)
+
+
+class StatusReport:
+    """Says on stderr and in the window title what failed (a scene or shader edit, a view) and what
+    works again; a driver log keeps its lines."""
+
+    def __init__(self, window: Any, title: TitleStatus) -> None:
+        self.window, self.title = window, title
+
+    def failed(self, app: Any, what: str, e: Exception, doing: str) -> None:
+        self.title.failed(what, e)
+        text = str(e) if isinstance(e, ShaderCompileError) else one_line(str(e))
+        print(f"error: {doing}: {text}", file=sys.stderr, flush=True)
+        self.show(app)
+
+    def recovered(self, app: Any, what: str, message: str) -> None:
+        self.title.recovered(what)
+        print(message, file=sys.stderr, flush=True)
+        self.show(app)
+
+    def show(self, app: Any) -> None:
+        self.window.set_title(self.title.text(app.view, app.paused, app.speed_level, app.progressive.reduced_size))

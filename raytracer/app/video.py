@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UserError, one_line
-from .image_io import _umask, check_output_path, to_srgb8
+from ..core.image_io import _umask, check_output_path, to_srgb8
+from ..errors import UserError, one_line
 
 MAX_FPS = 240.0
 MIN_FPS = 0.01  # imageio-ffmpeg passes the rate as a fraction of denominator <= 1e6: far below, it is 0/1
@@ -64,7 +64,7 @@ def one_size(sizes: Iterable[tuple[int, int]], source: str) -> tuple[int, int]:
 def planned_sizes(record, every: int, size: tuple[int, int] | None, max_frames: int | None) -> list[tuple[int, int]]:
     """The sizes of the frames a headless replay will write, in order: its own ReplayFrames run dry
     (no drawing), so the count and sizes come from the same code that feeds the Application."""
-    from .recording import ReplayFrames
+    from .frame_sources import ReplayFrames
 
     frames, sizes, index, drawn = ReplayFrames(record, size=size), [], 0, 0
     while (frame := frames.next()) is not None and (max_frames is None or drawn < max_frames):

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UserError, one_line
+from ..errors import UserError, one_line
 
 SUFFIXES = (".png", ".npy", ".pfm")
 

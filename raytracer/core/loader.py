@@ -18,10 +18,9 @@ import tomllib
 from pathlib import Path
 from typing import Any, NoReturn, TypeVar
 
-from . import scene_rules as rules
-from .errors import SceneError, one_line, path_argument
-from .scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
-from .scene_rules import (  # noqa: F401  (the limits, importable from here as before)
+from ..errors import SceneError, one_line, path_argument
+from . import rules
+from .rules import (  # noqa: F401  (the limits, importable from here as before)
     MAX_BOUNCES,
     MAX_LIGHTS,
     MAX_MAGNITUDE,
@@ -30,6 +29,7 @@ from .scene_rules import (  # noqa: F401  (the limits, importable from here as b
     MAX_SPHERES,
     MIN_POSITIVE,
 )
+from .scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
 
 # A 256-sphere scene is ~20 KiB (10,000 spheres ~0.75 MiB).  tomllib parses 1-3 MB/s, so the
 # slowest 16 MiB document (one long array of "1,") takes ~20 s: slow, but never a hang.

@@ -1,6 +1,6 @@
 """What a valid scene value is: one rule per kind of field, shared by the dataclasses and the loader.
 
-The scene dataclasses (raytracer/scene.py) run these rules on construction, so a Scene built in
+The scene dataclasses (raytracer/core/scene.py) run these rules on construction, so a Scene built in
 Python, edited with `dataclasses.replace` or read from TOML obeys the same limits and gets the
 same problem text.  A rule takes (key, value) and returns the value normalised (ints to float,
 lists to tuples) or raises `Invalid(key, problem)`; the caller adds where the value came from:
@@ -24,6 +24,9 @@ MAX_PIXELS = 16384  # per side; GL_MAX_TEXTURE_SIZE on llvmpipe
 # Every number's magnitude: squares of camera-relative positions (1e18) stay far inside float32
 # (3.4e38) in the shader, and orbit_speed * --time (both <= 1e9) stays a finite angle.
 MAX_MAGNITUDE = 1e9
+MAX_SPP = 1 << 16  # samples per pixel: --spp, the window's --max-samples, the API's spp
+MAX_SEED = 2**32 - 1  # the Monte Carlo seed: --seed, a record's seed, the API's seed
+VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel")  # index = VIEW define in views.glsl
 MIN_POSITIVE = 1e-9  # radius, ior, checker_size: 1 / MIN_POSITIVE is within float32 as well
 
 Rule = Callable[[str, Any], Any]

@@ -1,7 +1,7 @@
 """The scene: one frozen description that the loader fills, the GPU uploads and the CPU reference reads.
 
 Units are arbitrary scene units; colours are linear RGB; angles are degrees.  Every dataclass checks
-its fields on construction (the rules of raytracer/scene_rules.py, shared with the loader), so an
+its fields on construction (the rules of raytracer/core/rules.py, shared with the loader), so an
 object built in Python or changed with `dataclasses.replace` is as valid as one read from a file:
 `replace(sphere, radius=-1)` raises `SceneError("Sphere.radius: must be > 0, got -1.0")`.
 Numbers are normalised on the way in (ints to float, lists to tuples), so equal scenes compare equal.
@@ -13,8 +13,8 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from . import scene_rules as rules
-from .errors import SceneError
+from ..errors import SceneError
+from . import rules
 
 Vec3 = tuple[float, float, float]
 
@@ -158,7 +158,7 @@ class Scene:
         return tuple(light.position_at(time) for light in self.lights)
 
 
-# Each field's rule (raytracer/scene_rules.py); the loader's TOML keys are these field names.
+# Each field's rule (raytracer/core/rules.py); the loader's TOML keys are these field names.
 # fmt: off
 _CAMERA_RULES: dict[str, rules.Rule] = {
     "position": rules.vec3, "yaw": rules.number, "pitch": rules.number, "fov": rules.fov,

@@ -15,7 +15,7 @@ from typing import Any
 
 import tomli_w
 
-from .errors import UserError, path_argument
+from ..errors import UserError, path_argument
 from .scene import Scene
 
 # Scene field -> the TOML array-of-tables name the loader reads.

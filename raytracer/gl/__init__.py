@@ -3,7 +3,7 @@
     egl-device   EGL on an enumerated device, hardware first (egl_device.py)   Linux
     surfaceless  EGL on Mesa's surfaceless platform (surfaceless.py)            Linux
     osmesa       Mesa's off-screen library (osmesa.py)                          Linux with Mesa < 25.1
-    glfw         a hidden GLFW window (glfw_window.py)                          any desktop
+    glfw         a hidden GLFW window (glfw_context.py)                         any desktop
 
 `--gl-backend NAME` or RAYTRACER_GL_BACKEND=NAME picks one; `auto` (the default) tries egl-device,
 surfaceless, osmesa and glfw in that order on Linux, and glfw elsewhere.  PyOpenGL's platform is
@@ -43,7 +43,7 @@ __all__ = [
 BACKENDS = ("egl-device", "surfaceless", "osmesa", "glfw")
 CHOICES = ("auto", *BACKENDS)
 ENV_BACKEND, ENV_DEVICE = "RAYTRACER_GL_BACKEND", "RAYTRACER_EGL_DEVICE"
-_MODULES = {"egl-device": "egl_device", "surfaceless": "surfaceless", "osmesa": "osmesa", "glfw": "glfw_window"}
+_MODULES = {"egl-device": "egl_device", "surfaceless": "surfaceless", "osmesa": "osmesa", "glfw": "glfw_context"}
 # The PyOpenGL platform each backend needs on Linux (glfw also runs on GLX, when EGL is broken).
 _PLATFORM = {"egl-device": "egl", "surfaceless": "egl", "osmesa": "osmesa", "glfw": "egl"}
 
@@ -102,7 +102,7 @@ def auto_order() -> tuple[str, ...]:
 
 def _platform_for(backend: str) -> str | None:
     """The PyOpenGL platform `backend` needs here (None: PyOpenGL's native one, Windows and macOS)."""
-    from .. import platform
+    from . import platform
 
     if system() != "linux":
         if backend != "glfw":
@@ -118,8 +118,8 @@ _probe_notes: list[str] = []  # what auto's probe found, kept for the context's 
 
 def _auto_platform() -> str | None:
     """The platform auto puts PyOpenGL on (Linux): EGL if a display initialises, else OSMesa, else GLX."""
-    from .. import platform
-    from .probe import egl_problem, osmesa_problem
+    from . import platform
+    from .preflight import egl_problem, osmesa_problem
 
     if system() != "linux":
         return None
@@ -152,7 +152,7 @@ def load_gl(backend: str | None = None, gpu: int | None = None) -> Choice:
     Everything that draws imports OpenGL.GL, so callers run this first.  Without a loadable libEGL,
     PyOpenGL fails inside `import OpenGL.GL`; that and any other failure is a GLEnvironmentError.
     """
-    from .. import platform
+    from . import platform
 
     choice = resolve(backend, gpu)
     wanted = _auto_platform() if choice.backend == "auto" else _platform_for(choice.backend)
@@ -175,7 +175,7 @@ def load_gl(backend: str | None = None, gpu: int | None = None) -> Choice:
 
 def hardware_listed(known: tuple[str, ...] = ()) -> tuple[str, ...]:
     """GPUs this machine shows, for the software-fallback warning: EGL's hardware devices, NVIDIA's node."""
-    from .. import platform
+    from . import platform
 
     found: list[str] = list(known)
     if not found and platform.effective() == "egl":
@@ -192,7 +192,7 @@ def hardware_listed(known: tuple[str, ...] = ()) -> tuple[str, ...]:
 
 def egl_device_list() -> list[str]:
     """EGL's devices as `--gpu N` numbers them ('EGL device 0 (software)', ...); [] where PyOpenGL is not on EGL."""
-    from .. import platform
+    from . import platform
 
     if platform.effective() != "egl":
         return []
@@ -215,7 +215,7 @@ def open_context(backend: str | None = None, gpu: int | None = None) -> Context:
     An explicit backend is tried alone; auto tries auto_order() and keeps what it skipped or saw
     fail in `notes`.  When nothing works the GLEnvironmentError names every backend's reason.
     """
-    from .. import platform
+    from . import platform
 
     choice = load_gl(backend, gpu)
     if choice.backend == "auto":

@@ -1,7 +1,7 @@
 """What the two EGL backends share: initialise a display, pick a config, make a core context current.
 
 egl_device.py and surfaceless.py differ only in where their display comes from.  PyOpenGL must be on
-its EGL platform (raytracer/platform.py chose it before OpenGL was first imported).
+its EGL platform (raytracer/gl/platform.py chose it before OpenGL was first imported).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """`osmesa`: Mesa's off-screen library (libOSMesa) through PyOpenGL's OSMesa platform.
 
 For machines with Mesa but no usable EGL.  PyOpenGL fixes its platform at first import, so
-raytracer/platform.py sets PYOPENGL_PLATFORM=osmesa before OpenGL is imported.  OSMesa wants a
+raytracer/gl/platform.py sets PYOPENGL_PLATFORM=osmesa before OpenGL is imported.  OSMesa wants a
 colour buffer to make a context current; a 1x1 one suffices, since rendering goes into FBOs.
 Mesa 25.1 removed OSMesa (its release notes point to EGL's surfaceless and device platforms).
 """

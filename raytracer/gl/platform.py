@@ -4,7 +4,7 @@ PyOpenGL picks its platform once, at first import (OpenGL/platform/__init__.py r
 ``PYOPENGL_PLATFORM``).  On Linux every backend but osmesa runs on EGL, the window's GLFW context
 included (it is created through EGL), so importing raytracer sets ``egl`` -- or ``osmesa`` when
 RAYTRACER_GL_BACKEND=osmesa asks for it.  `choose` changes that later, as long as OpenGL has not
-been imported yet; `auto` (raytracer/gl_backends) uses it to fall back from a broken EGL to OSMesa
+been imported yet; `auto` (raytracer/gl/__init__.py) uses it to fall back from a broken EGL to OSMesa
 or GLX.  Windows and macOS have no EGL: PyOpenGL's native platform there is left untouched.
 """
 
@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 import sys
 
-from .errors import GLEnvironmentError
+from ..errors import GLEnvironmentError
 
 
 def current() -> str | None:
@@ -31,9 +31,13 @@ def effective() -> str | None:
     return current() or os.environ.get("PYOPENGL_PLATFORM") or None
 
 
+def uses_egl() -> bool:
+    """Whether PyOpenGL is (or will be) on EGL: then the window creates its GLFW context through EGL too."""
+    return effective() == "egl"
+
+
 def choose(name: str) -> str:
     """Make PyOpenGL use platform `name`; once OpenGL is imported only the platform it has will do."""
-    global USE_EGL
     have = current()
     if have is not None and have != name:
         raise GLEnvironmentError(
@@ -43,11 +47,8 @@ def choose(name: str) -> str:
         )
     if have is None:
         os.environ["PYOPENGL_PLATFORM"] = name
-    USE_EGL = name == "egl"
     return name
 
 
 if sys.platform.startswith("linux") and current() is None:
     os.environ["PYOPENGL_PLATFORM"] = "osmesa" if os.environ.get("RAYTRACER_GL_BACKEND") == "osmesa" else "egl"
-
-USE_EGL = effective() == "egl"  # the window creates its GLFW context through EGL when PyOpenGL is on EGL

@@ -7,7 +7,7 @@ import ctypes
 import numpy as np
 from OpenGL import GL
 
-from .errors import GLEnvironmentError
+from ..errors import GLEnvironmentError
 
 _F32 = np.float32
 

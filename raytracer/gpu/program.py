@@ -6,7 +6,8 @@ import sys
 
 from OpenGL import GL
 
-from .shader_source import ShaderCompileError, Source
+from ..errors import ShaderCompileError
+from .shader_source import Source
 
 
 def _compile(kind: int, source: Source) -> int:

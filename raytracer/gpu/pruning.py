@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .scene import Scene
+from ..core.scene import Scene
 
 PRUNE_RADIANCE = 2.0**-13  # a pruned branch changes its pixel by less than this (linear radiance)
 

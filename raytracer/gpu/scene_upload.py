@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .gl_objects import BufferTexture
-from .scene import Scene
+from ..core.scene import Scene
+from .objects import BufferTexture
 
 
 @dataclass(frozen=True)

@@ -11,12 +11,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from .resources import SHADER_DIR  # inside the package when installed, beside it in a checkout
-
-
-class ShaderCompileError(Exception):
-    """A shader failed to compile or link; the message carries the mapped driver log."""
-
+from ..resources import SHADER_DIR  # inside the package when installed, beside it in a checkout
 
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
 _MESA_LOCATION = re.compile(r"^(\d+):(\d+)\((\d+)\)")  # source:line(column)
@@ -96,7 +91,6 @@ BVH_MIN_SPHERES = 14  # more spheres than this: traverse a BVH (the measured bre
 # (GLSL 3.30 rejects an int literal too large for a signed int, so bit 31 stays unused).
 GLASS_MASK_BITS = 31
 MAX_ARRAY_SPHERES = 256  # spheres that fit the uniform arrays (the float64 variant's limit)
-VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel")  # index = VIEW define in views.glsl
 
 
 def _glass_mask(spheres) -> int:
@@ -162,7 +156,7 @@ class ShaderConfig:
 
     @classmethod
     def general(cls, naive_intersect: bool = False, view: int = 0, double: bool = False) -> ShaderConfig:
-        from .scene_loader import MAX_BOUNCES, MAX_LIGHTS, MAX_PLANES, MAX_SPHERES
+        from ..core.rules import MAX_BOUNCES, MAX_LIGHTS, MAX_PLANES, MAX_SPHERES
 
         spheres = MAX_SPHERES if not double else MAX_ARRAY_SPHERES
         return cls(

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .scene import Scene, Vec3
+from ..core.scene import Scene, Vec3
 
 GLOW_HALF = 2.0 ** (2.0 / 3.0) - 1.0  # (1 + a x)^(-3/2) = 1/2 where a x = 2^(2/3) - 1
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ..scene import Camera
+from ..core.scene import Camera
 from .vectors import normalize
 
 

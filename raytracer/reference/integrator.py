@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..scene import Scene
+from ..core.scene import Scene
 from .camera import jittered_rays, primary_rays
 from .lights import local_term
 from .physics import beer_lambert, fr_dielectric, fr_schlick, reflect, refract_dir

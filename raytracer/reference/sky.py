@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..scene import Scene
+from ..core.scene import Scene
 
 HALF_POWER = 2.0 ** (2.0 / 3.0) - 1.0  # g(x) = (1 + a x)^(-3/2) = 1/2  <=>  a x = 2^(2/3) - 1
 

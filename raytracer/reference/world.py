@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..scene import Scene
+from ..core.scene import Scene
 from .sky import SkyFrame
 
 NO_PRIMITIVE = -1  # `source` of a primary ray: no surface to ignore

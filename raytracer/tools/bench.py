@@ -23,11 +23,11 @@ from functools import partial
 
 import numpy as np
 
+from ..core.image_io import check_output_path, write_atomic
+from ..core.scene import Scene
+from ..errors import GLEnvironmentError, UserError, report
+from ..gl import GL_FIELDS, add_gl_flags
 from . import bench_scenes as bs
-from .errors import GLEnvironmentError, UserError, report
-from .gl_backends import GL_FIELDS, add_gl_flags
-from .image_io import check_output_path, write_atomic
-from .scene import Scene
 
 
 @dataclass(frozen=True)
@@ -46,10 +46,10 @@ def default_cases() -> list[Case]:
 
 
 def measure(case: Case, frames: int = 20, warmup: int = 3, general: bool = False, prune: bool = True) -> dict:
-    from .camera import FlyCamera
-    from .gl_objects import RenderTarget
-    from .gpu_timer import time_frames
-    from .renderer import GpuRenderer
+    from ..core.fly_camera import FlyCamera
+    from ..gpu.objects import RenderTarget
+    from ..gpu.renderer import GpuRenderer
+    from ..gpu.timer import time_frames
 
     scene = case.scene
     w, h = scene.render.width, scene.render.height
@@ -106,11 +106,11 @@ def crossover_rows(frames: int) -> list[dict]:
     interleaved frame by frame: the measurement behind shader_source.BVH_MIN_SPHERES."""
     from dataclasses import replace
 
-    from .camera import FlyCamera
-    from .gl_objects import FullscreenQuad, RenderTarget
-    from .gpu_timer import time_interleaved
-    from .renderer import TracerProgram
-    from .shader_source import ShaderConfig
+    from ..core.fly_camera import FlyCamera
+    from ..gpu.objects import FullscreenQuad, RenderTarget
+    from ..gpu.renderer import TracerProgram
+    from ..gpu.shader_source import ShaderConfig
+    from ..gpu.timer import time_interleaved
 
     rows, quad = [], FullscreenQuad()
     try:
@@ -138,10 +138,10 @@ def crossover_rows(frames: int) -> list[dict]:
 def probe_rows(frames: int) -> list[dict]:
     """Each profile stage (and the full-featured scene) timed against its probe shader, interleaved
     frame by frame in this process; ratio = tracer / probe."""
-    from .camera import FlyCamera
-    from .gpu_timer import time_interleaved
-    from .probes import ProbeProgram
-    from .renderer import GpuRenderer, RenderTarget
+    from ..core.fly_camera import FlyCamera
+    from ..gpu.renderer import GpuRenderer, RenderTarget
+    from ..gpu.timer import time_interleaved
+    from .stage_probes import ProbeProgram
 
     rows = []
     for label, scene, probe in bs.probe_stages():
@@ -208,9 +208,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.json:  # fail before the minutes of measuring, not after
             check_output_path(args.json, "--json", suffixes=(".json",), kind="JSON")
-        from .gl_context import HeadlessContext
+        from ..gl import open_context
 
-        with HeadlessContext(args.gl_backend, args.gpu) as ctx:
+        with open_context(args.gl_backend, args.gpu) as ctx:
             gl = ctx.info()  # every row records the context it was measured on (docs/gpu.md)
             print(f"OpenGL: {gl['backend']}, {gl['gl_renderer']}, {gl['gl_version']}", file=sys.stderr)
             if warning := ctx.software_warning():
@@ -224,7 +224,7 @@ def main(argv: list[str] | None = None) -> int:
                 rows = probe_rows(args.frames)
             else:
                 if args.scene:
-                    from .scene_loader import load_scene
+                    from ..core.loader import load_scene
 
                     scene = load_scene(args.scene).with_overrides(args.width, args.height)
                     cases = [Case(scene, args.scene)]

@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from .resources import DEFAULT_SCENE
-from .scene import Render, Scene, Sphere
-from .scene_loader import load_scene
+from ..core.loader import load_scene
+from ..core.scene import Render, Scene, Sphere
+from ..resources import DEFAULT_SCENE
 
 FULL_FEATURED_SCENE = DEFAULT_SCENE.with_name("full-featured.toml")
 
@@ -81,7 +81,7 @@ def profile_stages() -> list[tuple[str, Scene]]:
     ]
 
 
-# The probe (shaders/probes/, raytracer/probes.py) that does the bare work of each profile stage.
+# The probe (shaders/probes/, raytracer/tools/stage_probes.py) that does the bare work of each profile stage.
 STAGE_PROBES = ("sky", "closest_hit", "occlusion", "tree", "tree")
 
 

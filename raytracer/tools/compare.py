@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .image_io import srgb_encode, to_srgb8
+from ..core.image_io import srgb_encode, to_srgb8
 
 # Bounds of the GPU-vs-reference tests (docs/accuracy.md), linear radiance; P99 is also the heat-map's white.
 P99_BOUND = 2e-3  # on p99_abs

@@ -26,13 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .api import MAX_SEED
+from ..core.image_io import write_atomic
+from ..core.rules import MAX_BOUNCES, MAX_SEED
+from ..core.scene import Scene
+from ..errors import GLEnvironmentError, UserError, report
+from ..gl import add_gl_flags
 from .compare import image_metrics
-from .errors import GLEnvironmentError, UserError, report
-from .gl_backends import add_gl_flags
-from .image_io import write_atomic
-from .scene import Scene
-from .scene_rules import MAX_BOUNCES
 
 COLUMNS = ("knob", "renderer", "precision", "max_bounces", "spp", "gpu_ms", "wall_ms", "rmse", "p99_abs", "flip")
 
@@ -82,8 +81,8 @@ def _chunk_seed(seed: int, chunk: int) -> int:
 def converged_reference(scene: Scene, spp: int, max_bounces: int, seed: int, progress=None) -> np.ndarray:
     """The float64 shader, unpruned, `spp` jittered samples per pixel: chunks of REFERENCE_CHUNK samples
     are averaged on the GPU and summed in float64 here. Needs a current GL context."""
-    from .camera import FlyCamera
-    from .renderer import GpuRenderer
+    from ..core.fly_camera import FlyCamera
+    from ..gpu.renderer import GpuRenderer
 
     s = _with(scene, max_bounces)
     w, h = s.render.width, s.render.height
@@ -105,7 +104,7 @@ def converged_reference(scene: Scene, spp: int, max_bounces: int, seed: int, pro
 
 def cpu_converged_reference(scene: Scene, spp: int, max_bounces: int, seed: int, progress=None) -> np.ndarray:
     """The float64 CPU reference over the whole image (`--cpu-reference`), one sample at a time."""
-    from .reference import render_reference
+    from ..reference import render_reference
 
     s = _with(scene, max_bounces)
     total = np.zeros((s.render.height, s.render.width, 3))
@@ -119,7 +118,7 @@ def cpu_converged_reference(scene: Scene, spp: int, max_bounces: int, seed: int,
 def _cpu_sample(scene: Scene, index: int, seed: int, pixels: np.ndarray | None = None, count: int = 1) -> np.ndarray:
     """Sum of `count` jittered samples (index, index + 1, ...) of the CPU reference, at every pixel or at
     the flat indices `pixels`; the samples are traced as one batch (numpy's cost is per batch)."""
-    from .reference import jittered_rays, trace_rays
+    from ..reference import jittered_rays, trace_rays
 
     w, h = scene.render.width, scene.render.height
     d = []
@@ -147,9 +146,9 @@ def check_reference(scene: Scene, converged: np.ndarray, spp: int, max_bounces: 
     crop_rmse: the converged crop against an independent CPU estimate with as many samples. Needs a
     current GL context.
     """
-    from .camera import FlyCamera
-    from .reference import primary_rays, trace_rays
-    from .renderer import GpuRenderer
+    from ..core.fly_camera import FlyCamera
+    from ..gpu.renderer import GpuRenderer
+    from ..reference import primary_rays, trace_rays
 
     s = _with(scene, max_bounces)
     w, h = s.render.width, s.render.height
@@ -209,11 +208,11 @@ def validate(check: dict, rows: list[dict], reference: np.ndarray) -> str:
 
 def _gpu(scene: Scene, setting: Setting, frames: int, seed: int) -> tuple[np.ndarray, float, float]:
     """Image, median GPU-query ms and median wall ms of rendering one whole image at `setting`."""
-    from .camera import FlyCamera
-    from .gl_objects import RenderTarget
-    from .gpu_timer import time_frames
-    from .renderer import GpuRenderer
-    from .sampling import passes
+    from ..core.fly_camera import FlyCamera
+    from ..core.schedule import passes
+    from ..gpu.objects import RenderTarget
+    from ..gpu.renderer import GpuRenderer
+    from ..gpu.timer import time_frames
 
     s = _with(scene, setting.max_bounces)
     renderer = GpuRenderer(s, double=setting.precision == "float64")
@@ -235,7 +234,7 @@ def _gpu(scene: Scene, setting: Setting, frames: int, seed: int) -> tuple[np.nda
 
 
 def _cpu(scene: Scene, setting: Setting, seed: int) -> tuple[np.ndarray, float]:
-    from .reference import render_reference
+    from ..reference import render_reference
 
     t0 = time.perf_counter()
     image = render_reference(_with(scene, setting.max_bounces), spp=setting.spp, seed=seed)
@@ -363,8 +362,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         from tqdm import tqdm
 
-        from .gl_context import HeadlessContext
-        from .scene_loader import load_scene
+        from ..core.loader import load_scene
+        from ..gl import open_context
 
         if args.width < 1 or args.height < 1 or args.max_spp < 1 or args.max_spp & (args.max_spp - 1):
             raise UserError("--width/--height must be >= 1 and --max-spp a power of two")
@@ -390,7 +389,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         settings = ladder(scene, top, args.max_spp, args.reference_spp // 4)
         with (
-            HeadlessContext(args.gl_backend, args.gpu) as ctx,
+            open_context(args.gl_backend, args.gpu) as ctx,
             tqdm(total=len(settings), desc="report", unit="setting", file=sys.stderr) as bar,
         ):
             gl = ctx.info()

@@ -9,13 +9,13 @@ from __future__ import annotations
 import numpy as np
 from OpenGL import GL
 
-from .camera import FlyCamera
-from .gl_objects import FullscreenQuad, RenderTarget
-from .gl_program import link_program
-from .pruning import prune_weight
-from .scene import Scene, Vec3
-from .scene_upload import SceneArrays
-from .shader_source import assemble
+from ..core.fly_camera import FlyCamera
+from ..core.scene import Scene, Vec3
+from ..gpu.objects import FullscreenQuad, RenderTarget
+from ..gpu.program import link_program
+from ..gpu.pruning import prune_weight
+from ..gpu.scene_upload import SceneArrays
+from ..gpu.shader_source import assemble
 
 PROBES = ("sky", "closest_hit", "occlusion", "tree")
 

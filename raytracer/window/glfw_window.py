@@ -6,59 +6,17 @@ import sys
 
 import glfw
 
-from . import platform
-from .errors import GLEnvironmentError
-from .gl_backends.hints import install_hint
-from .input_map import InputState, action_for_key
+from ..app.input_map import InputState, action_for_key
+from ..gl.glfw_context import close_window, open_window
 
 __all__ = ["InputState", "Window"]
 
 _KEY_NAMES = {getattr(glfw, name): name[4:] for name in dir(glfw) if name.startswith("KEY_")}
-_last_glfw_error = [""]  # GLFW's own description of its latest error, so a failure can say why
-
-
-def _on_glfw_error(_code: int, description: bytes) -> None:
-    _last_glfw_error[0] = description.decode(errors="replace")
-
-
-# glfw.terminate() destroys every window, so it runs only when the last of ours closes (a hidden
-# window of the `glfw` backend, e.g. two raytracer.Renderer, or one beside the interactive window).
-_open_windows = [0]
-
-
-def _why() -> str:
-    return f" (GLFW: {_last_glfw_error[0]})" if _last_glfw_error[0] else ""
 
 
 class Window:
     def __init__(self, width: int, height: int, title: str, visible: bool = True) -> None:
-        glfw.set_error_callback(_on_glfw_error)
-        _last_glfw_error[0] = ""  # only this window's errors explain its failure
-        if not glfw.init():
-            raise GLEnvironmentError(
-                "cannot open a window: GLFW found no display (set DISPLAY, or render headless with --output FILE)"
-                + _why()
-            )
-        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
-        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
-        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
-        glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
-        glfw.window_hint(glfw.RESIZABLE, True)
-        glfw.window_hint(glfw.SCALE_TO_MONITOR, True)
-        glfw.window_hint(glfw.VISIBLE, visible)
-        if platform.USE_EGL:  # PyOpenGL is on EGL, so the window's context must be too
-            glfw.window_hint(glfw.CONTEXT_CREATION_API, glfw.EGL_CONTEXT_API)
-        self.handle = glfw.create_window(width, height, title, None, None)
-        if not self.handle:
-            if not _open_windows[0]:
-                glfw.terminate()
-            through = " through EGL" if platform.USE_EGL else ""
-            raise GLEnvironmentError(
-                f"cannot create an OpenGL 3.3 core window context{through}; {install_hint('glfw')}" + _why()
-            )
-        _open_windows[0] += 1
-        glfw.make_context_current(self.handle)
-        glfw.swap_interval(0)  # no vsync: the title shows what a frame really costs
+        self.handle = open_window(width, height, title, visible)
         self.input = InputState()
         self.mouse_captured = False
         self.grab_cursor = True  # False while replaying: capture_mouse then only keeps the flag
@@ -174,8 +132,5 @@ class Window:
     def close(self) -> None:
         if self.handle is None:
             return
-        glfw.destroy_window(self.handle)
+        close_window(self.handle)
         self.handle = None
-        _open_windows[0] -= 1
-        if not _open_windows[0]:
-            glfw.terminate()

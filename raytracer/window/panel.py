@@ -2,7 +2,7 @@
 
 It is drawn into the window's framebuffer after the traced image has been presented and is never
 part of the image: F12 screenshots, --output-dir frames and the NaN counter read the float target,
-which the panel never touches.  Every change it makes is a panel event (raytracer/panel_model.py)
+which the panel never touches.  Every change it makes is a panel event (raytracer/app/panel_model.py)
 pushed into the window's InputState; the Application applies it at the start of the next frame, so
 it shows on the next frame and a recording replays it.  Saving is a file operation and acts at once.
 
@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from .fresnel_plot import fresnel_curves
-from .panel_model import FIELDS, SETTINGS, Selection, key_of, to_json
-from .picking import pick
-from .scene import Camera
-from .shader_source import VIEWS
+from ..app.fresnel_plot import fresnel_curves
+from ..app.panel_model import FIELDS, SETTINGS, Selection, key_of, to_json
+from ..app.picking import pick
+from ..core.rules import VIEWS
+from ..core.scene import Camera
 
 WIDTH = 380  # the panel's width in screen coordinates
 
@@ -52,14 +52,14 @@ def available() -> bool:
 
 
 class Panel:
-    """The ImGui context, its GLFW backend (fed by raytracer/window.py's callbacks) and the panel."""
+    """The ImGui context, its GLFW backend (fed by raytracer/window/glfw_window.py's callbacks) and the panel."""
 
     def __init__(self, window) -> None:
         from imgui_bundle import imgui, implot
         from imgui_bundle.python_backends.glfw_backend import GlfwRenderer
         from OpenGL import GL
 
-        from .gl_backends.base import is_software
+        from ..gl.base import is_software
 
         self.imgui, self.implot = imgui, implot
         self.window = window
