@@ -171,9 +171,7 @@ def tri_normal(v0: np.ndarray, v1: np.ndarray, v2: np.ndarray) -> np.ndarray:
     return n / np.sqrt(dot(n, n))[..., None]
 
 
-def tri_hit_point(
-    bary: np.ndarray, v0: np.ndarray, v1: np.ndarray, v2: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def tri_hit_point(bary: np.ndarray, v0: np.ndarray, v1: np.ndarray, v2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(p, p_error): p = b0 v0 + b1 v1 + b2 v2 from the barycentrics (not ro + t rd, whose error grows
     with the ray's length) and pbrt-v4's bound |p - fl(p)| <= gamma_7 sum |b_i v_i| (sec. 6.8.5)."""
     b = np.asarray(bary, float)
