@@ -523,3 +523,215 @@ def test_spawned_shadow_rays_do_not_hit_their_own_surface(scale):
     t_in, slot_in, _ = mesh_closest_hit(bvh, po, w)
     assert np.all(slot_in >= 0) and np.all(slot_in != slot[hit])
     np.testing.assert_allclose(t_in, cyrus_beck(po, w, np.inf, vl, f), rtol=1e-9)
+
+
+# ---------------------------------------------------------------- on the GPU (shaders/mesh_kernels.frag)
+
+KERNEL_CLOSEST, KERNEL_ANY, KERNEL_INSIDE, KERNEL_SPAWN_SHADOW = 0, 1, 2, 3
+ROW = 256  # fragments per row of the input textures
+
+
+def f32(a) -> np.ndarray:
+    """Rounded to float32 and back: the values both sides get."""
+    return np.asarray(a, np.float32).astype(np.float64)
+
+
+def run_mesh_kernel(kernel: int, bvh: MeshBVH, in0: np.ndarray, in1: np.ndarray, in2: np.ndarray | None = None):
+    """(N, 4) float32 from one fragment per row of the (N, 4) inputs, with the BVH in buffer textures."""
+    from OpenGL import GL
+
+    from raytracer.gl_objects import BufferTexture, FullscreenQuad, RenderTarget
+    from raytracer.gl_program import Uniforms, link_program
+    from raytracer.shader_source import assemble
+
+    n = len(in0)
+    width, height = min(n, ROW), -(-n // ROW)
+    blocks = []
+    for data in (in0, in1, in2):
+        block = np.zeros((width * height, 4), np.float32)
+        if data is not None:
+            block[:n] = np.asarray(data, np.float32)
+        blocks.append(block)
+    program = link_program(assemble("fullscreen.vert"), assemble("mesh_kernels.frag", {"KERNEL": kernel}))
+    names = ["uIn0", "uIn1", "uIn2", "uMeshNodes", "uMeshTris"]
+    uniforms = Uniforms(program, names, "mesh_kernels.frag", required=[])
+    quad, target = FullscreenQuad(), RenderTarget(width, height)
+    nodes, tris = BufferTexture(bvh.nodes), BufferTexture(bvh.triangles)
+    textures = list(GL.glGenTextures(3))
+    try:
+        for tex, block in zip(textures, blocks, strict=True):
+            GL.glBindTexture(GL.GL_TEXTURE_2D, tex)
+            GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA32F, width, height, 0, GL.GL_RGBA, GL.GL_FLOAT, block)
+            GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER, GL.GL_NEAREST)
+            GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAG_FILTER, GL.GL_NEAREST)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, target.fbo)
+        GL.glViewport(0, 0, width, height)
+        GL.glUseProgram(program)
+        for unit_, tex in enumerate(textures):
+            GL.glActiveTexture(GL.GL_TEXTURE0 + unit_)
+            GL.glBindTexture(GL.GL_TEXTURE_2D, tex)
+        GL.glActiveTexture(GL.GL_TEXTURE0)
+        nodes.bind(3)
+        tris.bind(4)
+        for unit_, name in enumerate(names):
+            if uniforms[name] >= 0:
+                GL.glUniform1i(uniforms[name], unit_)
+        quad.draw()
+        GL.glUseProgram(0)
+        out = target.read(channels=4)[::-1].reshape(-1, 4)  # undo read()'s flip: texel order
+    finally:
+        for unit_ in range(5):
+            GL.glActiveTexture(GL.GL_TEXTURE0 + unit_)
+            GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
+            GL.glBindTexture(GL.GL_TEXTURE_BUFFER, 0)
+        GL.glActiveTexture(GL.GL_TEXTURE0)
+        GL.glDeleteTextures(3, textures)
+        nodes.delete()
+        tris.delete()
+        target.delete()
+        quad.delete()
+        GL.glDeleteProgram(program)
+    return out[:n]
+
+
+def gpu_rays(ro: np.ndarray, rd: np.ndarray, t_max) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Float32 rays (ro, unit rd, t_max) as both sides see them, and the kernel's two inputs."""
+    ro, rd = f32(ro), f32(unit(f32(rd)))
+    t_max = f32(np.broadcast_to(np.asarray(t_max, float), (len(ro),)))
+    return ro, rd, t_max, (np.column_stack([ro, t_max]), np.column_stack([rd, np.zeros(len(ro))]))
+
+
+def gamma32(n: int) -> float:
+    return n * U32 / (1.0 - n * U32)
+
+
+def float32_t_bound(bvh: MeshBVH, ro: np.ndarray, rd: np.ndarray, slot: np.ndarray) -> np.ndarray:
+    """pbrt-v4's bound (PBR 4th ed. sec. 6.8.7) on the float32 rounding error of the watertight t of each
+    ray's triangle, evaluated in float64 with float32's gamma: the tolerance of GPU-against-float64 t."""
+    m = tri_ray(rd)
+    sheared = [np.einsum("nij,nj->ni", m, v - ro) for v in mesh_triangle(bvh, slot)]
+    x, y, z = (np.abs(np.stack([p[:, i] for p in sheared])).max(axis=0) for i in range(3))
+    a, b, c = sheared
+    e = np.stack([c[:, 0] * b[:, 1] - c[:, 1] * b[:, 0], a[:, 0] * c[:, 1] - a[:, 1] * c[:, 0]])
+    e = np.concatenate([e, [b[:, 0] * a[:, 1] - b[:, 1] * a[:, 0]]])
+    max_e, det = np.abs(e).max(axis=0), e.sum(axis=0)
+    dz, dx, dy = gamma32(3) * z, gamma32(5) * (x + z), gamma32(5) * (y + z)
+    de = 2.0 * (gamma32(2) * x * y + dy * x + dx * y)
+    return 3.0 * (gamma32(3) * max_e * z + de * z + dz * max_e) / np.abs(det)
+
+
+def crossing_bound(bvh: MeshBVH, ro: np.ndarray, rd: np.ndarray, t_max: np.ndarray) -> np.ndarray:
+    """The tolerance of a GPU l: the float32 t bounds of the float64 crossings in (0, t_max], plus
+    gamma_k (sum |t| + t_max) for the k float32 additions that sum them and t_max (Higham, eq. 3.5)."""
+    m = bvh.triangle_count
+    v0, v1, v2 = mesh_triangle(bvh, np.arange(m))
+    t, _ = tri_intersect(ro[:, None], tri_ray(rd)[:, None], v0[None], v1[None], v2[None])
+    crossed = (t > 0.0) & (t <= t_max[:, None])
+    rows, slots = np.nonzero(crossed)
+    total = np.zeros(len(ro))
+    np.add.at(total, rows, float32_t_bound(bvh, ro[rows], rd[rows], slots))
+    k = crossed.sum(axis=1) + 2
+    sums = np.where(crossed, t, 0.0).sum(axis=1) + t_max
+    return total + (k * U32 / (1.0 - k * U32)) * sums
+
+
+@pytest.mark.gl
+def test_gpu_closest_and_any_hit_match_float64_brute_force(gl):
+    v, f = soup(2000, 7, offset=300.0)
+    bvh = build_mesh_bvh(v, f)
+    ro, rd, t_max, ins = gpu_rays(*_random_rays(bvh, 4096, 7, 10.0), 1e30)
+    out = run_mesh_kernel(KERNEL_CLOSEST, bvh, *ins)
+    t_bf, slot_bf = brute_closest(bvh, ro, rd)
+    hit = slot_bf >= 0
+    assert 1000 < hit.sum() and np.array_equal(out[:, 1] >= 0, hit)
+    assert np.array_equal(out[hit, 1], mesh_face(bvh, slot_bf[hit]))
+    assert np.all(np.abs(out[hit, 0] - t_bf[hit]) <= float32_t_bound(bvh, ro[hit], rd[hit], slot_bf[hit]))
+    v0, v1, v2 = mesh_triangle(bvh, slot_bf[hit])
+    _, bary = tri_intersect(ro[hit], tri_ray(rd[hit]), v0, v1, v2)
+    np.testing.assert_allclose(out[hit, 2:], bary[:, 1:3], atol=1e-3)  # barycentrics of the same hit
+    # any hit against segments that end before, near and after the nearest hit
+    t_seg = f32(np.where(hit, t_bf * np.random.default_rng(1).uniform(0.5, 1.5, len(ro)), 5.0))
+    occluded = run_mesh_kernel(KERNEL_ANY, bvh, np.column_stack([ro, t_seg]), ins[1])[:, 0] == 1.0
+    bound = np.where(hit, float32_t_bound(bvh, ro, rd, np.maximum(slot_bf, 0)), 0.0)
+    clear = np.abs(t_seg - t_bf) > bound  # not within rounding of the hit
+    assert clear.sum() > 4000 and np.array_equal(occluded[clear], (t_bf < t_seg)[clear])
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("name", ["icosphere", "cube", "hull"])
+def test_gpu_rays_through_every_vertex_and_edge_of_a_closed_mesh_hit_once(gl, name):
+    v, f = closed_meshes()[name]
+    bvh = build_mesh_bvh(v, f)
+    vl = local(bvh, v)
+    centre = f32(vl.mean(axis=0))
+    targets = _edge_and_vertex_targets(vl, f, seed=2)
+    ro, rd, t_max, ins = gpu_rays(np.tile(centre, (len(targets), 1)), targets - centre, 1e30)
+    out = run_mesh_kernel(KERNEL_CLOSEST, bvh, *ins)
+    assert np.all(out[:, 1] >= 0), f"{np.sum(out[:, 1] < 0)} of {len(ro)} rays through edges and vertices escaped"
+    t_bf, slot_bf = brute_closest(bvh, ro, rd)
+    assert np.all(slot_bf >= 0)
+    assert np.all(np.abs(out[:, 0] - t_bf) <= float32_t_bound(bvh, ro, rd, slot_bf))
+    t_seg = f32(3.0 * t_bf)
+    inside = run_mesh_kernel(KERNEL_INSIDE, bvh, np.column_stack([ro, t_seg]), ins[1])
+    assert np.all(inside[:, 1] == 1.0), np.unique(inside[:, 1], return_counts=True)  # one exit, counted once
+    assert np.all(np.abs(inside[:, 0] - t_bf) <= float32_t_bound(bvh, ro, rd, slot_bf))
+    ro_out, rd_out, _, ins_out = gpu_rays(targets + 3.0 * unit(targets - centre), centre - targets, 1e30)
+    out = run_mesh_kernel(KERNEL_CLOSEST, bvh, *ins_out)
+    assert np.all(out[:, 1] >= 0), f"{np.sum(out[:, 1] < 0)} of {len(ro)} rays onto edges and vertices missed"
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("name", ["icosphere", "cube", "hull"])
+def test_gpu_inside_length_matches_clipping(gl, name):
+    v, f = closed_meshes()[name]
+    bvh = build_mesh_bvh(v, f)
+    vl = local(bvh, v)
+    rng = np.random.default_rng(9)
+    start = rng.uniform(-2.5, 2.5, (2048, 3))
+    ro, rd, t_max, ins = gpu_rays(start, rng.uniform(-1.0, 1.0, (2048, 3)) - start, rng.uniform(0.0, 6.0, 2048))
+    out = run_mesh_kernel(KERNEL_INSIDE, bvh, *ins)
+    expected = cyrus_beck(ro, rd, t_max, vl, f)
+    assert 500 < (expected > 0).sum() < 1900
+    assert np.all(np.abs(out[:, 0] - expected) <= crossing_bound(bvh, ro, rd, t_max) + 1e-30)
+    assert np.array_equal(out[:, 1], (expected > 0).astype(np.float32))
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("scale", [1e-3, 1e-1, 1.0, 1e2, 1e4])
+def test_gpu_spawned_shadow_rays_do_not_hit_their_own_surface(gl, scale):
+    bvh, vl, f, ro0, rd0, rng = _spawn_case(scale, seed=int(math.log10(scale)) + 20, n=2048)
+    ro, rd, t_max, ins = gpu_rays(ro0, rd0, 1e30)
+    t, slot, bary = mesh_closest_hit(bvh, ro, rd)
+    hit = slot >= 0
+    v0, v1, v2 = mesh_triangle(bvh, np.maximum(slot, 0))
+    n = tri_normal(v0, v1, v2)
+    p = np.where(hit[:, None], ro + t[:, None] * rd, 0.0)
+    tangent = unit(np.cross(n, rng.normal(size=n.shape)))
+    centre = vl.mean(axis=0)
+    for light in (
+        p + scale * (tangent + 1e-3 * n),
+        p + scale * (tangent + n),
+        p + 30.0 * scale * n,
+        np.broadcast_to(centre, p.shape),
+    ):
+        out = run_mesh_kernel(KERNEL_SPAWN_SHADOW, bvh, *ins, np.column_stack([light, np.zeros(len(p))]))
+        assert np.array_equal(out[:, 0] == 1.0, hit) and hit.sum() > 1500
+        lit = hit & (out[:, 3] != 0.0)  # the light off the face's plane as the GPU computed it
+        assert lit.sum() > 0.95 * hit.sum()
+        assert not np.any(out[lit, 1] == 1.0), f"{np.sum(out[lit, 1] == 1.0)} false occlusions at scale {scale}"
+
+
+@pytest.mark.gl
+def test_gpu_exact_edge_and_vertex_hits_of_the_cube_are_owned_once(gl):
+    """The float64 test's axis rays (exactly zero edge functions) on the GPU: crossed once in and once out."""
+    bvh = build_mesh_bvh(*cube())
+    coords = [-1.0, -0.5, 0.0, 0.25, 0.5, 1.0]
+    rays = [_axis_rays(coords, axis, sign) for axis in range(3) for sign in (1.0, -1.0)]
+    ro, rd = np.concatenate([r[0] for r in rays]), np.concatenate([r[1] for r in rays])
+    inside = run_mesh_kernel(
+        KERNEL_INSIDE, bvh, np.column_stack([ro, np.full(len(ro), 20.0)]), np.column_stack([rd, 0 * ro[:, 0]])
+    )
+    others = np.abs(np.where(rd != 0.0, 0.0, ro))
+    strictly_inside = np.sort(others, axis=1)[:, 2] < 1.0
+    assert np.all(inside[strictly_inside][:, :2] == [2.0, 1.0])
+    assert np.all((inside[:, 1] == 0.0) & (inside[:, 0] == 0.0) | (inside[:, 1] == 1.0) & (inside[:, 0] == 2.0))
