@@ -5,7 +5,7 @@ taken exactly into float64) and traverse them the same way: nearest child first 
 tested at their parent. Rays are in the BVH's frame (world minus `MeshBVH.origin`), one per row; the
 traversal is per ray in plain Python floats, so these are for tests and references, not for speed.
 
-- `mesh_closest_hit`: nearest t in (deltaT, t_max] (the intersector's deltaT, triangle.py).
+- `mesh_closest_hit`: nearest t in (deltaT, t_max) (the intersector's deltaT, triangle.py).
 - `mesh_any_hit`: is there a hit with t < t_max (shadow rays of opaque meshes).
 - `mesh_inside_length`: for a closed mesh, the length l of [0, t_max] inside it and the number c of
   inside pieces, so a transparent mesh transmits tau^c exp(-sigma l) (`mesh_transmittance`): entries

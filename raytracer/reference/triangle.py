@@ -33,7 +33,7 @@ EPS = 2.0**-53  # unit roundoff of float64 (GLSL: 2^-24)
 
 
 def tri_gamma(n: int) -> float:
-    """pbrt's gamma_n = n u / (1 - n u), the bound on n chained roundings (PBR 4th ed. eq. 6.34)."""
+    """pbrt's gamma_n = n u / (1 - n u), the bound on n chained roundings (PBR 4th ed. sec. 6.8.1)."""
     return n * EPS / (1.0 - n * EPS)
 
 

@@ -13,7 +13,7 @@
 
 #define TRI_EPS 5.9604644775390625e-8  // unit roundoff of float32, 2^-24
 
-// pbrt's gamma_n = n u / (1 - n u), the bound on n chained roundings (PBR 4th ed. eq. 6.34).
+// pbrt's gamma_n = n u / (1 - n u), the bound on n chained roundings (PBR 4th ed. sec. 6.8.1).
 float triGamma(float n) {
     return n * TRI_EPS / (1.0 - n * TRI_EPS);
 }
