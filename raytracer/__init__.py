@@ -15,7 +15,8 @@ from . import platform as _platform  # noqa: F401  (must run before any OpenGL i
 from . import resources  # noqa: F401  (resources.DEFAULT_SCENE: the bundled default scene)
 from .api import Renderer, render, save_image, to_srgb8
 from .errors import GLEnvironmentError, RaytracerError, SceneError, UserError
-from .scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
+from .mesh import MeshGeometry
+from .scene import Camera, Light, Mesh, Plane, Render, Scene, Sky, Sphere
 from .scene_loader import load_scene, parse_scene
 from .scene_writer import save_scene, scene_to_dict
 
@@ -23,6 +24,8 @@ __all__ = [
     "Camera",
     "GLEnvironmentError",
     "Light",
+    "Mesh",
+    "MeshGeometry",
     "Plane",
     "RaytracerError",
     "Render",

@@ -10,11 +10,15 @@ Numbers are normalised on the way in (ints to float, lists to tuples), so equal 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numpy as np
+
 from . import scene_rules as rules
-from .errors import SceneError
+from .errors import SceneError, one_line
+from .mesh import MeshGeometry, read_geometry, rotation_matrix, vertex_normals
 
 Vec3 = tuple[float, float, float]
 
@@ -133,6 +137,99 @@ class Light:
 
 
 @dataclass(frozen=True)
+class Mesh:
+    """A triangle mesh (docs/model.md, "Meshes"): model-space `geometry`, placed by
+    world = position + Rz(rz) Ry(ry) Rx(rx) (scale * v), with the sphere's material.
+
+    `Mesh(file="models/teapot.obj", ...)` reads the file (relative to the working folder; the loader
+    resolves a scene's `file` against the scene's folder); `Mesh.from_arrays(vertices, faces, ...)` takes
+    arrays.  `geometry` always holds the file's content when `file` is set: `replace(mesh, color=...)`
+    keeps it, `replace(mesh, file=other)` reads the other file.  `file` is not compared (as Scene.source):
+    equal geometry and values are equal meshes.  A transparent mesh must be closed, consistently wound and
+    outward (MeshGeometry.closed_defect), or construction fails naming `transparency`.
+    """
+
+    file: str | None = field(default=None, compare=False)
+    position: Vec3 = (0.0, 0.0, 0.0)
+    scale: Vec3 = (1.0, 1.0, 1.0)  # a number in a file means it on every axis; negative mirrors
+    rotation: Vec3 = (0.0, 0.0, 0.0)  # degrees about x, then y, then z
+    color: Vec3 = (0.8, 0.8, 0.8)
+    reflectivity: float = 0.0  # Schlick F0, k_r
+    transparency: float = 0.0  # tau; > 0 needs a closed mesh
+    ior: float = 1.5  # eta
+    absorption: Vec3 = (0.0, 0.0, 0.0)  # sigma_a per unit length (Beer-Lambert)
+    smooth: bool = False  # shade with interpolated vertex normals; inside/outside stays the face normal's
+    geometry: MeshGeometry | None = field(default=None, repr=False, metadata={"key": False})  # no TOML key
+
+    def __post_init__(self) -> None:
+        _validate(self, _MESH_RULES)
+        geometry = self.geometry
+        if geometry is not None and not isinstance(geometry, MeshGeometry):
+            problem = f"must be a MeshGeometry, got {rules.kind(geometry)}"
+            raise SceneError(f"Mesh.geometry: {problem}", key="geometry", problem=problem)
+        if self.file is not None and (geometry is None or geometry.source != self.file):
+            try:
+                geometry = read_geometry(self.file)
+            except SceneError as e:
+                raise SceneError(f"Mesh.file: {e}", key="file", problem=str(e)) from None
+        if geometry is None:
+            problem = "a mesh needs a file or geometry (Mesh.from_arrays)"
+            raise SceneError(f"Mesh.geometry: {problem}", key="geometry", problem=problem)
+        object.__setattr__(self, "geometry", geometry)
+        if self.transparency > 0.0 and (defect := geometry.closed_defect()) is not None:
+            what = one_line(geometry.source, 300) if geometry.source is not None else "the mesh"
+            problem = f"a transparent mesh must be closed and consistently wound, but {what}: {defect}"
+            raise SceneError(f"Mesh.transparency: {problem}", key="transparency", problem=problem)
+
+    @classmethod
+    def from_arrays(cls, vertices: Any, faces: Any, normals: Any = None, **values: Any) -> Mesh:
+        """A mesh of model-space vertices (n, 3), faces (m, 3) and optional vertex normals (n, 3);
+        `values` are the other fields (position, scale, color, ...)."""
+        return cls(geometry=MeshGeometry(vertices, faces, normals), **values)
+
+    def with_file(self, path: str | os.PathLike[str]) -> Mesh:
+        """Write the geometry to `path` (.ply or .obj, exact) and return this mesh read back from it:
+        a mesh save_scene can write (it refers to a file, never embeds arrays)."""
+        from .mesh import write_geometry
+
+        write_geometry(self.geometry, path)
+        return replace(self, file=os.fsdecode(path), geometry=None)
+
+    def matrix(self) -> np.ndarray:
+        """M = Rz Ry Rx diag(scale): world = position + M v."""
+        return rotation_matrix(self.rotation) @ np.diag(self.scale)
+
+    @property
+    def mirrored(self) -> bool:
+        """det(M) < 0: an odd number of negative scale components turns the winding, so faces flip."""
+        return self.scale[0] * self.scale[1] * self.scale[2] < 0.0
+
+    def world_vertices(self) -> np.ndarray:
+        """World-space vertices (n, 3) float64."""
+        return self.geometry.vertices @ self.matrix().T + np.asarray(self.position)
+
+    def world_faces(self) -> np.ndarray:
+        """Faces (m, 3) for world_vertices: (v0, v2, v1) when mirrored, so that
+        normalize((v1 - v0) x (v2 - v0)) still faces outward."""
+        return self.geometry.faces[:, [0, 2, 1]] if self.mirrored else self.geometry.faces
+
+    def face_normals(self) -> np.ndarray:
+        """World-space face normals normalize((v1 - v0) x (v2 - v0)) of world_faces (zero-area faces: NaN)."""
+        v = self.world_vertices()[self.world_faces()]
+        n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+    def world_normals(self) -> np.ndarray:
+        """World-space unit vertex normals (n, 3): the file's, by the inverse transpose n' = M^-T n, else
+        area-weighted from the world faces."""
+        if self.geometry.normals is None:
+            return vertex_normals(self.world_vertices(), self.world_faces())
+        n = self.geometry.normals @ np.linalg.inv(self.matrix())  # rows: (M^-T n)^T = n^T M^-1
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+@dataclass(frozen=True)
 class Scene:
     camera: Camera = field(default_factory=Camera)
     render: Render = field(default_factory=Render)
@@ -140,6 +237,7 @@ class Scene:
     spheres: tuple[Sphere, ...] = ()
     planes: tuple[Plane, ...] = ()
     lights: tuple[Light, ...] = ()
+    meshes: tuple[Mesh, ...] = ()
     source: str = field(default="<scene>", compare=False)  # the file it came from, for messages
 
     def __post_init__(self) -> None:
@@ -183,9 +281,15 @@ _LIGHT_RULES: dict[str, rules.Rule] = {
     "position": rules.vec3, "color": rules.colour, "orbit_speed": rules.number, "orbit_center": rules.vec3,
     "radius": rules.nonnegative,
 }
+_MESH_RULES: dict[str, rules.Rule] = {
+    "file": rules.optional(rules.file_name), "position": rules.vec3, "scale": rules.scale, "rotation": rules.vec3,
+    "color": rules.colour, "reflectivity": rules.unit, "transparency": rules.unit, "ior": rules.positive,
+    "absorption": rules.scalar_or_colour, "smooth": rules.boolean,
+}
 _SCENE_RULES: dict[str, rules.Rule] = {
     "camera": rules.instance(Camera), "render": rules.instance(Render), "sky": rules.instance(Sky),
     "spheres": rules.objects(Sphere, rules.MAX_SPHERES), "planes": rules.objects(Plane, rules.MAX_PLANES),
-    "lights": rules.objects(Light, rules.MAX_LIGHTS), "source": rules.text,
+    "lights": rules.objects(Light, rules.MAX_LIGHTS), "meshes": rules.objects(Mesh, rules.MAX_MESHES),
+    "source": rules.text,
 }
 # fmt: on

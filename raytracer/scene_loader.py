@@ -20,11 +20,12 @@ from typing import Any, NoReturn, TypeVar
 
 from . import scene_rules as rules
 from .errors import SceneError, one_line, path_argument
-from .scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
+from .scene import Camera, Light, Mesh, Plane, Render, Scene, Sky, Sphere
 from .scene_rules import (  # noqa: F401  (the limits, importable from here as before)
     MAX_BOUNCES,
     MAX_LIGHTS,
     MAX_MAGNITUDE,
+    MAX_MESHES,
     MAX_PIXELS,
     MAX_PLANES,
     MAX_SPHERES,
@@ -85,8 +86,9 @@ def _required(f: dataclasses.Field) -> bool:
 
 
 def _keys(cls: type) -> tuple[str, ...]:
-    """A table's TOML keys: its dataclass's fields (the Scene's own `source` is no key)."""
-    return tuple(f.name for f in dataclasses.fields(cls) if f.name != "source")
+    """A table's TOML keys: its dataclass's fields (the Scene's own `source` and a Mesh's loaded
+    `geometry`, marked metadata={"key": False}, are no keys)."""
+    return tuple(f.name for f in dataclasses.fields(cls) if f.name != "source" and f.metadata.get("key", True))
 
 
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]{1,64}")
@@ -100,18 +102,22 @@ def _key_text(name: str) -> str:
     return '"' + one_line(short).replace('"', '\\"') + '"'
 
 
-_TOP_KEYS = ("camera", "render", "sky", "sphere", "plane", "light")
+_TOP_KEYS = ("camera", "render", "sky", "sphere", "plane", "light", "mesh")
 _CAMERA_KEYS = _keys(Camera)
 _RENDER_KEYS = _keys(Render)
 _SKY_KEYS = _keys(Sky)
 _SPHERE_KEYS = _keys(Sphere)
 _PLANE_KEYS = _keys(Plane)
 _LIGHT_KEYS = _keys(Light)
+_MESH_KEYS = _keys(Mesh)
 
 
-def parse_scene(data: dict[str, Any], file: str = "<scene>") -> Scene:
-    """Validate a parsed TOML document into a Scene."""
+def parse_scene(data: dict[str, Any], file: str = "<scene>", base_dir: str | None = None) -> Scene:
+    """Validate a parsed TOML document into a Scene.  A mesh's relative `file` is read from `base_dir`
+    (default: the folder of `file`; for "<scene>" the working folder)."""
     top = _Table(file, "", data)
+    if base_dir is None:
+        base_dir = "" if file == "<scene>" else os.path.dirname(file)
 
     def table(name: str, cls: type[T]) -> T:
         return _Table(file, name, top.get(name, {})).build(cls)
@@ -124,14 +130,27 @@ def parse_scene(data: dict[str, Any], file: str = "<scene>") -> Scene:
             rules.count(name, len(items), limit)  # before reading a single item
         except rules.Invalid as e:
             top.fail(e.key, e.problem)
-        return tuple(_Table(file, f"{name}[{i}]", item).build(cls) for i, item in enumerate(items))
+        build = _mesh if cls is Mesh else lambda t: t.build(cls)
+        return tuple(build(_Table(file, f"{name}[{i}]", item)) for i, item in enumerate(items))
+
+    def _mesh(t: _Table) -> Mesh:
+        """A [[mesh]] table: keys checked before the model file is read (which may take seconds);
+        `file` is required here (a Mesh from Python may hold arrays instead) and relative to base_dir."""
+        t.finish(_MESH_KEYS)
+        if "file" not in t.data:
+            t.fail(t.key("file"), "is required but missing")
+        name = t.data["file"]
+        if isinstance(name, str) and name and not os.path.isabs(name):
+            t.data = {**t.data, "file": os.path.join(base_dir, name)}
+        return t.build(Mesh)
 
     camera, render, sky = table("camera", Camera), table("render", Render), table("sky", Sky)
     spheres = array("sphere", Sphere, MAX_SPHERES)
     planes = array("plane", Plane, MAX_PLANES)
     lights = array("light", Light, MAX_LIGHTS)
-    top.finish(_TOP_KEYS)
-    return Scene(camera, render, sky, spheres, planes, lights, source=file)
+    top.finish(_TOP_KEYS)  # before the meshes: their files may take seconds to read
+    meshes = array("mesh", Mesh, MAX_MESHES)
+    return Scene(camera, render, sky, spheres, planes, lights, meshes, source=file)
 
 
 def _read(path: str | os.PathLike[str], name: str) -> bytes:
@@ -193,4 +212,4 @@ def load_scene(path: str | os.PathLike[str]) -> Scene:
         raise SceneError(f"{name}: malformed TOML: arrays or tables nested too deeply") from None
     except ValueError as e:  # e.g. an integer literal over Python's 4300-digit conversion limit
         raise SceneError(f"{name}: malformed TOML: {one_line(str(e), 200)}") from None
-    return parse_scene(data, Path(name).as_posix())
+    return parse_scene(data, Path(name).as_posix(), base_dir=os.path.dirname(os.fsdecode(path)))

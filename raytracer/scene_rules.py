@@ -19,6 +19,7 @@ from typing import Any
 MAX_SPHERES = 10_000  # past shader_source.BVH_MIN_SPHERES the shader traverses a BVH (docs/performance.md)
 MAX_PLANES = 16
 MAX_LIGHTS = 16
+MAX_MESHES = 64  # [[mesh]] tables; each up to raytracer.mesh.MAX_TRIANGLES triangles
 MAX_BOUNCES = 32
 MAX_PIXELS = 16384  # per side; GL_MAX_TEXTURE_SIZE on llvmpipe
 # Every number's magnitude: squares of camera-relative positions (1e18) stay far inside float32
@@ -176,6 +177,28 @@ bounces = int_range(0, MAX_BOUNCES)
 nonnegative = in_range(0.0, MAX_MAGNITUDE)
 glow_size = in_range(0.1, 180.0)  # degrees: below 0.1 the glow is smaller than a pixel
 dusk_elevation = in_range(0.0, 90.0, lo_open=True)  # degrees; sin > 0 divides in smoothstep
+
+
+def scale(key: str, value: Any) -> tuple[float, float, float]:
+    """A mesh's scale: one number or [sx, sy, sz], each non-zero with magnitude >= MIN_POSITIVE; a negative
+    component mirrors (the mesh flips its faces then, so they still face outward)."""
+    s = vec3(key, value) if _is_array(value) else (number(key, value),) * 3
+    for i, c in enumerate(s):
+        where = f"{key}[{i}]" if _is_array(value) else key
+        if c == 0.0:
+            raise Invalid(where, f"must be non-zero, got {c}")
+        if abs(c) < MIN_POSITIVE:
+            raise Invalid(where, f"must be at least {MIN_POSITIVE:g} in magnitude, got {c}")
+    return s
+
+
+def file_name(key: str, value: Any) -> str:
+    """A non-empty file name (a mesh's model file)."""
+    if not isinstance(value, str):
+        raise Invalid(key, f"must be a file name (a string), got {kind(value)}")
+    if not value:
+        raise Invalid(key, "must be a file name, got an empty string")
+    return value
 
 
 def count(key: str, n: int, limit: int) -> None:
