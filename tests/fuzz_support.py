@@ -13,6 +13,7 @@ from __future__ import annotations
 import datetime
 import math
 import os
+from pathlib import Path
 from typing import Any
 
 from hypothesis import HealthCheck, settings
@@ -106,8 +107,37 @@ def light() -> st.SearchStrategy[dict]:
     )
 
 
+# Meshes name real files: the shipped closed models (any material is valid for them), by absolute path.
+MODELS = Path(__file__).resolve().parent.parent / "scenes" / "models"
+MESH_FILES = tuple(str(MODELS / n) for n in ("icosphere.ply", "torus.obj", "capsule.ply"))
+ROTATION = st.one_of(st.floats(-720, 720), st.sampled_from([0, 90, -90.0, 180]))
+SCALE_COMPONENT = signed(st.one_of(st.floats(0.01, 100), log_uniform(1e-6, 1e6), st.integers(1, 10)))
+
+
+def mesh() -> st.SearchStrategy[dict]:
+    return _table(
+        {"file": st.sampled_from(MESH_FILES)},
+        {
+            "position": vec3(COORD),
+            "scale": st.one_of(SCALE_COMPONENT, vec3(SCALE_COMPONENT)),
+            "rotation": vec3(ROTATION),
+            "color": COLOUR,
+            "reflectivity": UNIT,
+            "transparency": UNIT,
+            "ior": IOR,
+            "absorption": scalar_or_colour(),
+            "smooth": st.booleans(),
+        },
+    )
+
+
 def scene_dicts(
-    max_spheres: int = 6, max_planes: int = 3, max_lights: int = 4, max_pixels: int = 16384, max_bounces: int = 32
+    max_spheres: int = 6,
+    max_planes: int = 3,
+    max_lights: int = 4,
+    max_pixels: int = 16384,
+    max_bounces: int = 32,
+    max_meshes: int = 0,
 ) -> st.SearchStrategy[dict]:
     """Scene documents (as tomllib would return them) that the loader must accept."""
     camera = _table(
@@ -151,6 +181,7 @@ def scene_dicts(
             "sphere": st.lists(sphere(), max_size=max_spheres),
             "plane": st.lists(plane(), max_size=max_planes),
             "light": st.lists(light(), max_size=max_lights),
+            **({"mesh": st.lists(mesh(), max_size=max_meshes)} if max_meshes else {}),
         },
     )
 
@@ -188,9 +219,21 @@ KINDS = {
         "checker_size": "pos",
     },
     "light": {"position": "vec", "color": "colour", "orbit_speed": "num", "orbit_center": "vec", "radius": "nonneg"},
+    "mesh": {
+        "file": "file",
+        "position": "vec",
+        "scale": "scale",
+        "rotation": "vec",
+        "color": "colour",
+        "reflectivity": "unit",
+        "transparency": "unit",
+        "ior": "pos",
+        "absorption": "soc",
+        "smooth": "bool",
+    },
 }
-REQUIRED = {"sphere": ("position", "radius"), "plane": ("position",), "light": ("position",)}
-ARRAYS = ("sphere", "plane", "light")
+REQUIRED = {"sphere": ("position", "radius"), "plane": ("position",), "light": ("position",), "mesh": ("file",)}
+ARRAYS = ("sphere", "plane", "light", "mesh")
 
 
 # --- TOML text for a document (tomllib only reads) ---------------------------------------------------

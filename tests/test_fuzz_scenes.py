@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 from raytracer import scene_loader
 from raytracer.errors import UserError, one_line
 from raytracer.scene_loader import MAX_LIGHTS, MAX_PLANES, MAX_SPHERES, load_scene, parse_scene
-from tests.fuzz_support import ARRAYS, KINDS, REQUIRED, examples, scene_dicts, to_toml
+from tests.fuzz_support import ARRAYS, KINDS, MESH_FILES, REQUIRED, examples, scene_dicts, to_toml
 from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -49,6 +49,7 @@ def test_fuzz_schema_lists_exactly_the_loaders_keys():
         "sphere": scene_loader._SPHERE_KEYS,
         "plane": scene_loader._PLANE_KEYS,
         "light": scene_loader._LIGHT_KEYS,
+        "mesh": scene_loader._MESH_KEYS,
     }
     assert set(KINDS) == set(scene_loader._TOP_KEYS)
     for table, keys in loader.items():
@@ -80,7 +81,7 @@ def test_valid_documents_load_with_finite_values(doc):
 
 
 @examples(40)
-@given(doc=scene_dicts())
+@given(doc=scene_dicts(max_meshes=2))
 def test_valid_documents_survive_the_file_round_trip(tmp_path, doc):
     f = tmp_path / "scene.toml"
     f.write_text(to_toml(doc), encoding="utf-8")
@@ -117,7 +118,24 @@ _BAD_BY_KIND = {
     "bounces": st.one_of(st.integers(-(10**6), -1), st.integers(33, 10**30), st.floats(0.0, 5.0)),
     "normal": st.one_of(st.just([0, 0, 0]), st.just([0.0, -0.0, 0.0]), st.just([1e-170, 0.0, 1e-200])),
     "bool": st.one_of(st.integers(0, 1), st.floats(0, 1), st.sampled_from(["true", "yes"])),
+    "scale": st.one_of(
+        st.sampled_from([0, 0.0, -0.0, 1e-10, -5e-10]),
+        st.permutations([0.0, 1.0, 2.0]),
+        st.permutations([1e-12, 1.0, -1.0]),
+        _HUGE,
+        st.one_of(_HUGE, _NOT_A_NUMBER).flatmap(lambda v: st.permutations([v, 1.0, 1.0])),
+    ),
 }
+# A model file that is not there, not a model, of no known format, or no file name at all.
+_BAD_FILE = st.one_of(
+    st.sampled_from(["", "missing.obj", "no/such/dir/x.ply", "x.foo", "noext", ".", "/dev/null", "/dev/zero.stl"]),
+    st.sampled_from(MESH_FILES).map(lambda f: f + ".missing.obj"),
+    st.integers(),
+    st.floats(),
+    st.booleans(),
+    st.just({}),
+    st.lists(st.sampled_from(MESH_FILES), max_size=2),
+)
 _VEC_KINDS = {"vec", "colour", "normal"}
 
 
@@ -125,6 +143,8 @@ def _bad_value(kind: str) -> st.SearchStrategy:
     """Values the loader must refuse for a key of this kind: a wrong type, NaN/inf/huge, or out of range."""
     if kind == "bool":
         return st.one_of(_BAD_BY_KIND[kind], st.text(max_size=5), st.just({}), st.just([True]), _NOT_A_NUMBER)
+    if kind == "file":
+        return _BAD_FILE
     types = _BAD_TYPE
     if kind in _VEC_KINDS:  # a bare number is the wrong type for a vector
         types = st.one_of(types, st.floats(-1, 1), st.integers(0, 3))
@@ -151,6 +171,8 @@ def one_bad_key(draw):
 
 
 def _minimal(table: str) -> dict:
+    if table == "mesh":
+        return {"file": MESH_FILES[0]}
     return {"position": [0, 0, 0], "radius": 1.0} if table == "sphere" else {"position": [0, 0, 0]}
 
 
