@@ -252,6 +252,7 @@ def read_geometry(path: str | os.PathLike[str]) -> MeshGeometry:
         allowed = ", ".join(FORMATS)
         raise SceneError(f"{name}: unknown mesh format {one_line(repr(suffix), 40)} (allowed: {allowed})")
     data = _read_bytes(path, name)
+    _trimesh(name)  # imported before the clock starts: the first import alone can take a second
     with _Progress(name, len(data)):
         vertices, faces, normals = _parse(data, FORMATS[suffix], os.path.dirname(path), name)
         try:
@@ -260,12 +261,20 @@ def read_geometry(path: str | os.PathLike[str]) -> MeshGeometry:
             raise SceneError(f"{name}: {e.key}: {e.problem}") from None
 
 
-def _parse(data: bytes, file_type: str, folder: str, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def _trimesh(name: str) -> Any:
+    """The trimesh module, its log kept off stderr (its warnings would break the one-line promise)."""
     try:
         import trimesh
     except ImportError:
         raise SceneError(f"{name}: reading meshes needs trimesh: pip install trimesh") from None
-    logging.getLogger("trimesh").addHandler(logging.NullHandler())  # its warnings must not reach stderr unasked
+    logger = logging.getLogger("trimesh")
+    if not any(isinstance(h, logging.NullHandler) for h in logger.handlers):
+        logger.addHandler(logging.NullHandler())  # a handler: Python's last-resort stderr printer stays out
+    return trimesh
+
+
+def _parse(data: bytes, file_type: str, folder: str, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    trimesh = _trimesh(name)
     resolver = trimesh.resolvers.FilePathResolver(folder or ".") if file_type == "gltf" else None
     try:
         loaded = trimesh.load(io.BytesIO(data), file_type=file_type, resolver=resolver, process=False)
