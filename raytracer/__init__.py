@@ -14,7 +14,8 @@ first GPU render asks for one.
 from . import resources  # noqa: F401  (resources.DEFAULT_SCENE: the bundled default scene)
 from .api import Renderer, render, save_image, to_srgb8
 from .core.loader import load_scene, parse_scene
-from .core.scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
+from .core.mesh import MeshGeometry
+from .core.scene import Camera, Light, Mesh, Plane, Render, Scene, Sky, Sphere
 from .core.writer import save_scene, scene_to_dict
 from .errors import GLEnvironmentError, RaytracerError, SceneError, UserError
 from .gl import platform as _platform  # noqa: F401  (must run before any OpenGL import)
@@ -23,6 +24,8 @@ __all__ = [
     "Camera",
     "GLEnvironmentError",
     "Light",
+    "Mesh",
+    "MeshGeometry",
     "Plane",
     "RaytracerError",
     "Render",

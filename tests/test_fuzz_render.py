@@ -14,7 +14,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from raytracer.core.loader import MAX_MAGNITUDE, MIN_POSITIVE, parse_scene
+from raytracer.core.loader import parse_scene
+from raytracer.core.rules import MAX_MAGNITUDE, MIN_POSITIVE
 from raytracer.gpu.shader_source import BVH_MIN_SPHERES, ShaderConfig, ray_tracer_source
 from tests.fuzz_support import COLOUR, examples, log_uniform, scene_dicts, signed, sphere, vec3
 
