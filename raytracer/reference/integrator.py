@@ -27,32 +27,47 @@ from .world import NO_PRIMITIVE, World, world_at
 CHUNK = 65536  # primary rays traced together; bounds memory at any resolution
 
 
+def reflectances(s: Surface, dn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Schlick k at cos = |dn| (0 where k_r = 0) and Fresnel F (8)-(11) (0 where tau = 0) at surface s."""
+    k = np.where(s.kr > 0.0, fr_schlick(s.kr, np.abs(dn)), 0.0)
+    fresnel = np.where(s.tau > 0.0, fr_dielectric(-dn, s.ior), 0.0)
+    return k, fresnel
+
+
 def branch_weights(s: Surface, dn: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(1-tau)(1-k), (1-tau)k + tau F, tau(1-F) at surface s hit with dn = d.n: Schlick k at
     cos = |dn| and Fresnel F (8)-(11)."""
-    k = np.where(s.kr > 0.0, fr_schlick(s.kr, np.abs(dn)), 0.0)
-    fresnel = np.where(s.tau > 0.0, fr_dielectric(-dn, s.ior), 0.0)
+    k, fresnel = reflectances(s, dn)
     return (1.0 - s.tau) * (1.0 - k), (1.0 - s.tau) * k + s.tau * fresnel, s.tau * (1.0 - fresnel)
 
 
 def _spawn(
     h: Surface, b: Batch, weight: np.ndarray, keep: np.ndarray, direction: np.ndarray, inward: np.ndarray
-) -> list[Batch]:
-    """The child batch of the rays with non-zero weight (empty list if none)."""
+) -> Batch | None:
+    """The child batch of the rays with non-zero weight (None if none)."""
     keep = keep & np.any(weight != 0.0, axis=1)
     if not keep.any():
-        return []
-    return [Batch(h.point[keep], direction[keep], weight[keep], b.pixel[keep], b.depth + 1, h.prim[keep], inward[keep])]
+        return None
+    return Batch(h.point[keep], direction[keep], weight[keep], b.pixel[keep], b.depth + 1, h.prim[keep], inward[keep])
 
 
-def _children(h: Surface, b: Batch, weight: np.ndarray, w_r: np.ndarray, w_t: np.ndarray) -> list[Batch]:
-    """Reflected and refracted batches; a ray goes into its sphere when reflected inside / refracted in."""
+def child_rays(
+    h: Surface, b: Batch, weight: np.ndarray, w_r: np.ndarray, w_t: np.ndarray
+) -> tuple[Batch | None, Batch | None]:
+    """(reflected, refracted) batches of the rays of non-zero weight; a ray goes into its sphere when
+    reflected inside / refracted in.  `weight` is the path weight after this segment's (12)."""
     into = h.is_sphere & (h.d_dot_n > 0.0)
     reflected = _spawn(h, b, weight * w_r[:, None], np.ones_like(into), reflect(b.direction, h.normal), into)
     ok, wt = refract_dir(-b.direction, h.normal, h.ior)
     entering = h.is_sphere & (h.d_dot_n < 0.0)
     refracted = _spawn(h, b, weight * w_t[:, None], ok & (w_t > 0.0), wt, entering)
-    return reflected + refracted
+    return reflected, refracted
+
+
+def segment_attenuation(h: Surface) -> np.ndarray:
+    """(M, 3) the factor (12) of the segments ending at h: exp(-sigma t) on a sphere seen from inside, else 1."""
+    from_inside = h.is_sphere & (h.d_dot_n > 0.0)
+    return np.where(from_inside[:, None], beer_lambert(h.sigma, h.t[:, None]), 1.0)
 
 
 def _shade(world: World, b: Batch, image: np.ndarray, generator: np.random.Generator | None) -> list[Batch]:
@@ -64,8 +79,7 @@ def _shade(world: World, b: Batch, image: np.ndarray, generator: np.random.Gener
     if len(t) == 0:
         return []
     h = surface_at(world, b, prim, t)
-    from_inside = h.is_sphere & (h.d_dot_n > 0.0)
-    weight = b.weight * np.where(from_inside[:, None], beer_lambert(h.sigma, t[:, None]), 1.0)  # (12)
+    weight = b.weight * segment_attenuation(h)  # (12)
     w_local, w_r, w_t = branch_weights(h, h.d_dot_n)
     lw = weight * w_local[:, None]
     shaded = np.any(lw != 0.0, axis=1)
@@ -73,7 +87,7 @@ def _shade(world: World, b: Batch, image: np.ndarray, generator: np.random.Gener
         np.add.at(image, b.pixel[shaded], lw[shaded] * local_term(world, h.take(shaded), generator, world.indirect))
     if b.depth >= world.max_bounces:
         return []  # depth max_bounces keeps only its local term
-    return _children(h, b, weight, w_r, w_t)
+    return [c for c in child_rays(h, b, weight, w_r, w_t) if c is not None]
 
 
 def _trace(

@@ -7,6 +7,8 @@ holds it.  The table in docs/model.md ("Equations and their code") lists the pai
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .vectors import ArrayLike, dot
@@ -25,13 +27,20 @@ def sin2_theta_t(cos_theta_i: ArrayLike, eta: ArrayLike) -> ArrayLike:
     return np.maximum(0.0, 1.0 - cos_theta_i * cos_theta_i) / (eta * eta)
 
 
-def fr_dielectric(cos_theta_i: ArrayLike, eta: ArrayLike) -> ArrayLike:
-    """Exact unpolarised dielectric Fresnel reflectance, eqs (8)-(11); pbrt-v4 FrDielectric.
+@dataclass(frozen=True)
+class FresnelTerms:
+    """The quantities of (8)-(11) at one interface, as fr_dielectric forms them (arrays or scalars)."""
 
-    cos_theta_i = cos of the angle between the direction towards the viewer and the outward
-    normal; cos < 0 means the ray arrives from inside and flips eta (= eta_t / eta_i outside -> in).
-    Returns 1 on total internal reflection and exactly 0 when eta == 1 (no interface).
-    """
+    eta: ArrayLike  # eta_2 / eta_1, flipped when the ray arrives from inside
+    cos_i: ArrayLike  # |cos theta_i|, clipped to [0, 1]
+    sin2_t: ArrayLike  # sin^2 theta_t; >= 1 is total internal reflection (11)
+    cos_t: ArrayLike  # sqrt(max(0, 1 - sin^2 theta_t))
+    r_parl: ArrayLike  # amplitude ratio, parallel polarisation (9) before squaring
+    r_perp: ArrayLike  # amplitude ratio, perpendicular polarisation (8) before squaring
+
+
+def fr_dielectric_terms(cos_theta_i: ArrayLike, eta: ArrayLike) -> FresnelTerms:
+    """The terms of fr_dielectric (same arguments): relative eta, cosines, sin^2 t and the two amplitude ratios."""
     cos_i = np.clip(np.asarray(cos_theta_i, float), -1.0, 1.0)
     eta_in = np.asarray(eta, float)
     eta_rel = np.where(cos_i < 0.0, 1.0 / eta_in, eta_in)
@@ -41,9 +50,20 @@ def fr_dielectric(cos_theta_i: ArrayLike, eta: ArrayLike) -> ArrayLike:
     with np.errstate(invalid="ignore", divide="ignore"):
         r_parl = (eta_rel * cos_i - cos_t) / (eta_rel * cos_i + cos_t)
         r_perp = (cos_i - eta_rel * cos_t) / (cos_i + eta_rel * cos_t)
-    r = 0.5 * (r_parl * r_parl + r_perp * r_perp)  # (10)
-    r = np.where(sin2_t >= 1.0, 1.0, r)  # (11)
-    return np.where(eta_in == 1.0, 0.0, r)[()]
+    return FresnelTerms(eta_rel, cos_i, sin2_t, cos_t, r_parl, r_perp)
+
+
+def fr_dielectric(cos_theta_i: ArrayLike, eta: ArrayLike) -> ArrayLike:
+    """Exact unpolarised dielectric Fresnel reflectance, eqs (8)-(11); pbrt-v4 FrDielectric.
+
+    cos_theta_i = cos of the angle between the direction towards the viewer and the outward
+    normal; cos < 0 means the ray arrives from inside and flips eta (= eta_t / eta_i outside -> in).
+    Returns 1 on total internal reflection and exactly 0 when eta == 1 (no interface).
+    """
+    f = fr_dielectric_terms(cos_theta_i, eta)
+    r = 0.5 * (f.r_parl * f.r_parl + f.r_perp * f.r_perp)  # (10)
+    r = np.where(f.sin2_t >= 1.0, 1.0, r)  # (11)
+    return np.where(np.asarray(eta, float) == 1.0, 0.0, r)[()]
 
 
 def fr_schlick(f0: ArrayLike, cos_theta: ArrayLike) -> ArrayLike:
