@@ -13,8 +13,9 @@ first GPU render asks for one.
 
 from . import platform as _platform  # noqa: F401  (must run before any OpenGL import)
 from . import resources  # noqa: F401  (resources.DEFAULT_SCENE: the bundled default scene)
-from .api import Renderer, render, save_image, to_srgb8
+from .api import Renderer, inspect, render, save_image, to_srgb8
 from .errors import GLEnvironmentError, RaytracerError, SceneError, UserError
+from .inspector import RayTree
 from .scene import Camera, Light, Plane, Render, Scene, Sky, Sphere
 from .scene_loader import load_scene, parse_scene
 from .scene_writer import save_scene, scene_to_dict
@@ -24,6 +25,7 @@ __all__ = [
     "GLEnvironmentError",
     "Light",
     "Plane",
+    "RayTree",
     "RaytracerError",
     "Render",
     "Renderer",
@@ -32,6 +34,7 @@ __all__ = [
     "Sky",
     "Sphere",
     "UserError",
+    "inspect",
     "load_scene",
     "parse_scene",
     "render",

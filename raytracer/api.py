@@ -22,7 +22,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import os
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,7 +30,10 @@ from . import scene_rules as rules
 from .errors import GLEnvironmentError, UserError, gl_failure, path_argument
 from .scene import Camera, Scene
 
-__all__ = ["RENDERERS", "VIEWS", "Renderer", "render", "save_image", "to_srgb8"]
+if TYPE_CHECKING:
+    from .inspector import RayTree
+
+__all__ = ["RENDERERS", "VIEWS", "Renderer", "inspect", "render", "save_image", "to_srgb8"]
 
 VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel")  # shader_source.VIEWS (tested equal)
 RENDERERS = ("gpu", "reference")
@@ -243,6 +246,38 @@ def render(
     _frame("render", sized, camera, time, spp, seed)
     with Renderer(scene, width=width, height=height, max_bounces=max_bounces, view=view, renderer=renderer) as r:
         return r.render(camera=camera, time=time, spp=spp, seed=seed)
+
+
+def inspect(
+    scene: Scene,
+    x: int,
+    y: int,
+    *,
+    width: int | None = None,
+    height: int | None = None,
+    max_bounces: int | None = None,
+    time: float = 0.0,
+    camera: Camera | None = None,
+    renderer: str = "gpu",
+) -> RayTree:
+    """The ray tree of pixel (x, y), row 0 at the top, from the float64 reference (raytracer/inspector.py).
+
+    The same as `raytracer --scene S --inspect X,Y` with --width, --height, --max-bounces, --time and
+    the camera flags alike: `.to_dict()` is its --json document, `str()` its text, `.radiance` the
+    reference's pixel.  renderer="gpu" also renders the image on the GPU for `.gpu_radiance` (a
+    context, as `render`); "reference" leaves it None.  A pixel outside the image is a UserError.
+    """
+    from .inspector import inspect_scene
+
+    sized = _scene("inspect", scene, width, height, max_bounces)
+    renderer = _choice("inspect", "renderer", renderer, RENDERERS)
+    camera, time, _, _ = _frame("inspect", sized, camera, time, 1, 0)
+    sized = dataclasses.replace(sized, camera=camera)
+    tree = inspect_scene(sized, x, y, time)  # the pixel is checked before a context is opened
+    if renderer == "gpu":
+        with Renderer(sized) as r:
+            tree = tree.with_gpu_radiance(r.render(time=time)[y, x])
+    return tree
 
 
 def _image(where: str, img: Any) -> np.ndarray:

@@ -21,6 +21,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import inspect_cli
 from .errors import GLEnvironmentError, UserError, gl_failure, one_line, report
 from .gl_backends import CHOICES as GL_BACKENDS
 from .input_map import help_text
@@ -104,6 +105,8 @@ class RunOptions:
     every: int | None
     video: str | None
     fps: float | None
+    inspect: tuple[int, int] | None  # the ray inspector's two flags (raytracer/inspect_cli.py)
+    json: str | None
 
 
 def _prog() -> str:
@@ -233,6 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument(
         "--fps", type=parse_fps, help="with --video: frames per second (default: the recorded flight's duration)"
     )
+    inspect_cli.add_flags(p)
     return p
 
 
@@ -605,6 +609,10 @@ def _check_combinations(opts: RunOptions) -> RunOptions:
 def main(argv: list[str] | None = None) -> int:
     opts = parse_options(argv)
     try:
+        if opts.inspect is not None or opts.json is not None:  # the ray inspector, headless (inspect_cli.py)
+            opts = inspect_cli.check(opts)
+            inspect_cli.run(opts, _load(opts))
+            return 0
         opts = _check_combinations(opts)
         if opts.info:
             print_info(opts)

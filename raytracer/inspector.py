@@ -1,0 +1,455 @@
+"""The ray inspector: the ray tree of one pixel with every term of docs/model.md, from the float64 reference.
+
+The tree is the pixel-centre ray (sample 0, unjittered) traced by the reference's own functions
+(raytracer/reference/: closest_hit, surface_at, branch_weights, child_rays, light_sample, ...) on a
+batch of one ray, walked in the order `reference.integrator._trace` walks it, so the random numbers of
+area lights and indirect light are those `trace_rays` draws for this ray alone (seed 0, sample 0,
+chunk 0).  Nothing is pruned: every ray of non-zero weight is a node (a weight of exactly 0 is no ray,
+as in the reference); the rays the GPU would not trace (raytracer/pruning.py, `worthTracing` in
+shaders/lib/integrator.glsl) are flagged `gpu_pruned`.  Every node carries its own contribution to
+the pixel and `RayTree.radiance` is their sum.  No OpenGL here.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from .errors import UserError
+from .pruning import prune_weight
+from .reference.camera import primary_rays
+from .reference.integrator import branch_weights, child_rays, reflectances, segment_attenuation
+from .reference.lights import facing_normal, indirect_ray, light_sample
+from .reference.physics import fr_dielectric_terms
+from .reference.query import Batch, closest_hit
+from .reference.sampling import STREAM_TRACE, rng
+from .reference.sky import sky
+from .reference.surface import Surface, surface_at
+from .reference.vectors import normalize
+from .reference.world import NO_PRIMITIVE, World, world_at
+from .scene import Scene
+
+FORMAT, VERSION = "raytracer-inspect", 1
+KINDS = ("primary", "reflected", "refracted", "indirect")
+MAX_RAYS = 100_000  # a tree larger than this is refused (max_bounces 32 between two glass spheres: 2^32 rays)
+SEED = 0  # the reference's default seed: sample 0 of `render_reference` / `trace_rays`
+
+Vec3 = tuple[float, float, float]
+
+
+def _v(a: Any) -> Vec3:
+    """A 3-vector as a tuple of Python floats (float64, so sums stay exact to the reference's)."""
+    x, y, z = np.asarray(a, float).reshape(3)
+    return float(x), float(y), float(z)
+
+
+@dataclass(frozen=True)
+class LightTerm:
+    """Light `light` at a hit: n_f.ω_l, the shadow segment's transmittance T_l and the term ρ ⊙ T_l color_l n_f.ω_l."""
+
+    light: int
+    n_dot_l: float
+    transmittance: Vec3 | None  # None: n_f.ω_l <= 0, no shadow ray (docs/model.md, "Local term")
+    term: Vec3
+    point: Vec3  # where the light was evaluated: its position, or the point q on its disc (radius > 0)
+
+    def to_dict(self) -> dict:
+        t = None if self.transmittance is None else list(self.transmittance)
+        return {"light": self.light, "n_dot_l": self.n_dot_l, "transmittance": t, "term": list(self.term)}
+
+
+@dataclass(frozen=True)
+class LocalTerm:
+    """The local term taken apart: value = ambient + Σ term (+ ρ ⊙ L_1 with indirect light), all with ρ applied."""
+
+    ambient: Vec3  # ρ ⊙ ambient
+    value: Vec3  # reference.local_term at this hit
+    lights: tuple[LightTerm, ...]
+
+    def to_dict(self) -> dict:
+        return {
+            "ambient": list(self.ambient),
+            "value": list(self.value),
+            "lights": [light.to_dict() for light in self.lights],
+        }
+
+
+@dataclass(frozen=True)
+class Hit:
+    """The surface a ray hits and every quantity of the model there."""
+
+    object: str  # "sphere[i]" or "plane[i]" (later "mesh[i]" with a triangle index)
+    prim: int  # the reference's primitive id (spheres first, then planes)
+    t: float  # (4) or (7)
+    point: Vec3  # (1), a sphere's re-projected onto it (2)
+    normal: Vec3  # outward
+    inside: bool  # a sphere seen from inside (d.n > 0)
+    cos_i: float
+    n1: float
+    n2: float
+    sin2_theta_t: float  # (11)
+    tir: bool
+    cos_t: float | None  # None on TIR
+    rs: float | None  # (8), None on TIR
+    rp: float | None  # (9), None on TIR
+    fresnel: float  # (10): F on a transparent surface (1 on TIR), 0 on an opaque one
+    schlick: float  # k (0 where k_r = 0)
+    beer_lambert: Vec3  # (12) of the segment that ends here
+    w_local: float
+    w_reflect: float
+    w_refract: float
+    local: LocalTerm
+
+    def to_dict(self) -> dict:
+        return {
+            "object": self.object,
+            "t": self.t,
+            "point": list(self.point),
+            "normal": list(self.normal),
+            "inside": self.inside,
+            "cos_i": self.cos_i,
+            "n1": self.n1,
+            "n2": self.n2,
+            "sin2_theta_t": self.sin2_theta_t,
+            "tir": self.tir,
+            "cos_t": self.cos_t,
+            "rs": self.rs,
+            "rp": self.rp,
+            "fresnel": self.fresnel,
+            "schlick": self.schlick,
+            "beer_lambert": list(self.beer_lambert),
+            "w_local": self.w_local,
+            "w_reflect": self.w_reflect,
+            "w_refract": self.w_refract,
+            "local": self.local.to_dict(),
+        }
+
+
+@dataclass(frozen=True)
+class RayNode:
+    """One ray of the tree: where it starts and goes, its path weight, what it hits or the sky it sees."""
+
+    kind: str  # one of KINDS
+    depth: int  # the depth of the hit it makes (primary: 0)
+    origin: Vec3
+    direction: Vec3
+    weight: Vec3  # the product of the branch weights (and (12) factors) of the path before this ray
+    gpu_pruned: bool  # the GPU does not trace this ray (its weight is below uPruneWeight, or its parent's is)
+    sky: Vec3 | None  # the sky radiance when the ray leaves the scene
+    hit: Hit | None
+    contribution: Vec3  # weight * beer_lambert * w_local * (local without L_1), or weight * sky
+    children: tuple[RayNode, ...] = field(default=())
+
+    def to_dict(self) -> dict:
+        return {
+            "kind": self.kind,
+            "depth": self.depth,
+            "origin": list(self.origin),
+            "direction": list(self.direction),
+            "weight": list(self.weight),
+            "gpu_pruned": self.gpu_pruned,
+            "sky": None if self.sky is None else list(self.sky),
+            "hit": None if self.hit is None else self.hit.to_dict(),
+            "contribution": list(self.contribution),
+            "children": [c.to_dict() for c in self.children],
+        }
+
+    def walk(self) -> list[RayNode]:
+        """This node and its descendants, depth first, children in order."""
+        out = [self]
+        for c in self.children:
+            out.extend(c.walk())
+        return out
+
+
+@dataclass(frozen=True)
+class RayTree:
+    """The ray tree of pixel (x, y) of a w×h image (row 0 at the top) at light time `time`."""
+
+    pixel: tuple[int, int]
+    size: tuple[int, int]
+    time: float
+    radiance: Vec3  # the sum of every node's contribution: the float64 reference's pixel
+    gpu_radiance: Vec3 | None  # the GPU renderer's value of this pixel, if one was asked for
+    root: RayNode
+    prune_weight: float  # the GPU's uPruneWeight for this scene (raytracer/pruning.py)
+    monte_carlo: bool  # area lights or indirect light: sample 0's random numbers decide the tree
+
+    @property
+    def rays(self) -> int:
+        return len(self.root.walk())
+
+    def to_dict(self) -> dict:
+        """The --json document (format "raytracer-inspect", version 1)."""
+        return {
+            "format": FORMAT,
+            "version": VERSION,
+            "pixel": list(self.pixel),
+            "size": list(self.size),
+            "time": self.time,
+            "radiance": list(self.radiance),
+            "gpu_radiance": None if self.gpu_radiance is None else list(self.gpu_radiance),
+            "rays": self.rays,
+            "root": self.root.to_dict(),
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=1, allow_nan=False)
+
+    def with_gpu_radiance(self, value: Any) -> RayTree:
+        """The same tree with the GPU renderer's value of its pixel."""
+        return replace(self, gpu_radiance=_v(value))
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """What the reader must know to read the numbers: the random numbers, the pruning rule."""
+        out = []
+        if self.monte_carlo:
+            out.append(
+                "Monte Carlo: area lights / indirect light use sample 0's random numbers (seed 0, chunk 0) "
+                "of this ray traced alone, as reference.trace_rays does; the image's pixel (and the GPU's "
+                "generator) agree with it in expectation, not sample by sample"
+            )
+        out.append(f"gpu-pruned: rays the GPU does not trace (path weight < uPruneWeight = {self.prune_weight:.3g})")
+        return tuple(out)
+
+    def __str__(self) -> str:
+        w, h = self.size
+        lines = [f"pixel ({self.pixel[0]}, {self.pixel[1]}) of {w}x{h}, light time {self.time:g}: {self.rays} rays"]
+        lines.append(f"radiance {_fmt3(self.radiance)}  (sum of the contributions, float64 reference)")
+        if self.gpu_radiance is not None:
+            lines.append(f"gpu      {_fmt3(self.gpu_radiance)}  (the GPU renderer's pixel)")
+        lines.extend(f"note: {n}" for n in self.notes)
+        _node_text(self.root, "", lines)
+        return "\n".join(lines)
+
+
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.6g}"
+
+
+def _fmt3(v: Vec3 | None) -> str:
+    return "-" if v is None else "[" + ", ".join(f"{c:.6g}" for c in v) + "]"
+
+
+def hit_lines(hit: Hit) -> list[str]:
+    """The hit's terms as text lines, each with its equation numbers (also the panel's text)."""
+    eq = "(2)-(4)" if hit.object.startswith("sphere") else "(7)"
+    side = "inside" if hit.inside else "outside"
+    lines = [
+        f"hit {hit.object} {side}  t={_fmt(hit.t)} {eq}  point={_fmt3(hit.point)} (1)  normal={_fmt3(hit.normal)}",
+        f"cos_i={_fmt(hit.cos_i)}  n1={_fmt(hit.n1)} n2={_fmt(hit.n2)}  sin2_t={_fmt(hit.sin2_theta_t)}"
+        f"  TIR={'yes' if hit.tir else 'no'} (11)  cos_t={_fmt(hit.cos_t)}",
+        f"Rs={_fmt(hit.rs)} (8)  Rp={_fmt(hit.rp)} (9)  F={_fmt(hit.fresnel)} (10)  Schlick k={_fmt(hit.schlick)}",
+        f"Beer-Lambert {_fmt3(hit.beer_lambert)} (12)  weights: local {_fmt(hit.w_local)}"
+        f"  reflect {_fmt(hit.w_reflect)}  refract {_fmt(hit.w_refract)}",
+        f"local {_fmt3(hit.local.value)} = ambient {_fmt3(hit.local.ambient)}"
+        + "".join(f" + light {lt.light} {_fmt3(lt.term)}" for lt in hit.local.lights),
+    ]
+    for lt in hit.local.lights:
+        shadow = "no shadow ray" if lt.transmittance is None else f"T={_fmt3(lt.transmittance)}"
+        lines.append(f"  light {lt.light}: n.l={_fmt(lt.n_dot_l)}  {shadow}  term={_fmt3(lt.term)}")
+    return lines
+
+
+def node_title(node: RayNode) -> str:
+    """One line naming the ray: kind, depth, what it meets, its contribution."""
+    what = node.hit.object if node.hit is not None else "sky"
+    pruned = "  [gpu-pruned]" if node.gpu_pruned else ""
+    return (
+        f"{node.kind} depth {node.depth} -> {what}  weight {_fmt3(node.weight)}"
+        f"  contribution {_fmt3(node.contribution)}{pruned}"
+    )
+
+
+def _node_text(node: RayNode, indent: str, lines: list[str]) -> None:
+    lines.append(indent + node_title(node))
+    inner = indent + "    "
+    lines.append(f"{inner}origin {_fmt3(node.origin)}  direction {_fmt3(node.direction)} (1)")
+    if node.hit is None:
+        lines.append(f"{inner}sky {_fmt3(node.sky)}")
+    else:
+        lines.extend(inner + line for line in hit_lines(node.hit))
+    for c in node.children:
+        _node_text(c, indent + "  ", lines)
+
+
+def object_name(world: World, prim: int) -> str:
+    """The hit's object as the panel and the scene file's order name it."""
+    return f"sphere[{prim}]" if prim < world.n_spheres else f"plane[{prim - world.n_spheres}]"
+
+
+class _Tracer:
+    """Walks one ray's tree with the reference's functions, in `_trace`'s order (refracted child first)."""
+
+    def __init__(self, world: World, generator: np.random.Generator | None, threshold: float) -> None:
+        self.world, self.generator, self.threshold = world, generator, threshold
+        self.count = 0
+
+    def _count(self) -> None:
+        self.count += 1
+        if self.count > MAX_RAYS:
+            raise UserError(f"inspect: the tree has more than {MAX_RAYS} rays; lower max_bounces")
+
+    def _local(
+        self,
+        h: Surface,
+        generator: np.random.Generator | None,
+        indirect: bool,
+        lw: np.ndarray,
+        depth: int,
+        pruned: bool,
+    ) -> tuple[LocalTerm, np.ndarray, tuple[RayNode, ...]]:
+        """reference.local_term at the one hit of h, taken apart in its order with light_sample (and
+        indirect_ray): the LocalTerm, the direct part ρ ⊙ (ambient + Σ_l T_l color_l n_f.ω_l), and the
+        node of the L_1 ray when `indirect` (its weight lw ⊙ ρ: L_1 enters the pixel through ρ ⊙ L_1)."""
+        world = self.world
+        n_f = facing_normal(h)
+        irradiance = np.broadcast_to(world.ambient, h.point.shape).copy()
+        lights = []
+        for index in range(len(world.light_pos)):
+            s = light_sample(world, h, n_f, index, generator)
+            irradiance[s.lit] += s.term
+            lit = bool(s.lit[0])
+            term = h.color[0] * s.term[0] if lit else np.zeros(3)
+            transmittance = _v(s.transmittance[0]) if lit else None
+            lights.append(LightTerm(index, float(s.cos[0]), transmittance, _v(term), _v(s.point[0])))
+        direct = h.color * irradiance  # local_term's last step, without L_1
+        children: tuple[RayNode, ...] = ()
+        total = direct
+        if indirect:
+            b = indirect_ray(h, n_f, generator)  # type: ignore[arg-type]
+            node, l1 = self._indirect(b, lw * h.color, depth + 1, pruned, generator)
+            total = h.color * (irradiance + l1)  # local_term: light += indirect_light(...); rho * light
+            children = (node,)
+        return LocalTerm(_v(h.color[0] * world.ambient), _v(total[0]), tuple(lights)), direct, children
+
+    def _indirect(
+        self, b: Batch, weight: np.ndarray, depth: int, pruned: bool, generator: np.random.Generator | None
+    ) -> tuple[RayNode, np.ndarray]:
+        """The L_1 ray of reference.indirect_light as a node, and L_1 (1, 3): sky(ω) on a miss, else the
+        local term without indirect light of the surface hit, times (12) if seen from inside."""
+        self._count()
+        common = {"kind": "indirect", "depth": depth, "origin": _v(b.origin[0]), "direction": _v(b.direction[0])}
+        common |= {"weight": _v(weight[0]), "gpu_pruned": pruned}
+        prim, t = closest_hit(self.world, b)
+        if prim[0] == NO_PRIMITIVE:
+            l1 = sky(b.direction, self.world.sky)
+            return RayNode(**common, sky=_v(l1[0]), hit=None, contribution=_v(weight[0] * l1[0])), l1
+        h = surface_at(self.world, b, prim, t)
+        attenuation = segment_attenuation(h)  # (12)
+        local, direct, _ = self._local(h, generator, False, weight, depth, pruned)
+        l1 = attenuation * direct
+        hit = self._hit(h, prim[0], attenuation[0], branch_weights(h, h.d_dot_n), local)
+        return RayNode(**common, sky=None, hit=hit, contribution=_v(weight[0] * l1[0])), l1
+
+    def node(self, b: Batch, kind: str, pruned: bool) -> RayNode:
+        """The node of the one ray in b and its subtree, as reference.integrator._shade treats it."""
+        self._count()
+        world = self.world
+        common = {"kind": kind, "depth": b.depth, "origin": _v(b.origin[0]), "direction": _v(b.direction[0])}
+        common |= {"weight": _v(b.weight[0]), "gpu_pruned": pruned}
+        prim, t = closest_hit(world, b)
+        if prim[0] == NO_PRIMITIVE:
+            radiance = sky(b.direction, world.sky)
+            return RayNode(**common, sky=_v(radiance[0]), hit=None, contribution=_v(b.weight[0] * radiance[0]))
+        h = surface_at(world, b, prim, t)
+        attenuation = segment_attenuation(h)  # (12)
+        weight = b.weight * attenuation
+        w_local, w_r, w_t = branch_weights(h, h.d_dot_n)
+        lw = weight * w_local[:, None]
+        shaded = bool(np.any(lw != 0.0))
+        # The reference evaluates the local term only where it counts; elsewhere it is shown from a copy of
+        # the generator, so the rest of the tree draws the random numbers the reference draws.
+        generator = self.generator if shaded or self.generator is None else copy.deepcopy(self.generator)
+        local, direct, children = self._local(h, generator, world.indirect, lw, b.depth, pruned)
+        contribution = lw[0] * direct[0] if shaded else np.zeros(3)
+        hit = self._hit(h, prim[0], attenuation[0], (w_local, w_r, w_t), local)
+        if b.depth < world.max_bounces:  # depth max_bounces keeps only its local term
+            reflected, refracted = child_rays(h, b, weight, w_r, w_t)
+            later: list[RayNode] = []
+            if refracted is not None:  # _trace pops the refracted batch first: its random numbers come first
+                later.append(self.node(refracted, "refracted", pruned or self._prunes(refracted)))
+            if reflected is not None:
+                later.insert(0, self.node(reflected, "reflected", pruned or self._prunes(reflected)))
+            children = children + tuple(later)
+        return RayNode(**common, sky=None, hit=hit, contribution=_v(contribution), children=children)
+
+    def _hit(self, h: Surface, prim: int, attenuation: np.ndarray, weights: tuple, local: LocalTerm) -> Hit:
+        dn = float(h.d_dot_n[0])
+        f = fr_dielectric_terms(-h.d_dot_n, h.ior)  # (8)-(11) as fr_dielectric forms them
+        k, fresnel = reflectances(h, h.d_dot_n)
+        entering = dn < 0.0
+        ior = float(h.ior[0])
+        sin2 = float(f.sin2_t[0])
+        tir = sin2 >= 1.0  # (11): fr_dielectric's F = 1 and refract_dir's "no ray" there
+        interface = ior != 1.0  # fr_dielectric: exactly 0 when eta == 1 (no interface), so (8) and (9) too
+        rs = None if tir else float(f.r_perp[0] ** 2) if interface else 0.0
+        rp = None if tir else float(f.r_parl[0] ** 2) if interface else 0.0
+        return Hit(
+            object=object_name(self.world, prim),
+            prim=int(prim),
+            t=float(h.t[0]),
+            point=_v(h.point[0]),
+            normal=_v(h.normal[0]),
+            inside=bool(h.is_sphere[0] and dn > 0.0),
+            cos_i=float(f.cos_i[0]),
+            n1=1.0 if entering else ior,
+            n2=ior if entering else 1.0,
+            sin2_theta_t=sin2,
+            tir=tir,
+            cos_t=None if tir else float(f.cos_t[0]),
+            rs=rs,
+            rp=rp,
+            fresnel=float(fresnel[0]),
+            schlick=float(k[0]),
+            beer_lambert=_v(attenuation),
+            w_local=float(weights[0][0]),
+            w_reflect=float(weights[1][0]),
+            w_refract=float(weights[2][0]),
+            local=local,
+        )
+
+    def _prunes(self, b: Batch) -> bool:
+        """worthTracing's test, negated: the GPU does not trace a child whose largest weight is below uPruneWeight."""
+        return bool(np.max(b.weight[0]) < self.threshold)
+
+
+def inspect_scene(scene: Scene, x: int, y: int, time: float = 0.0) -> RayTree:
+    """The ray tree of pixel (x, y) (row 0 at the top) of `scene` as its [render] and [camera] say."""
+    width, height = scene.render.width, scene.render.height
+    for name, value, size in (("x", x, width), ("y", y, height)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise UserError(f"inspect: {name}: must be an integer pixel coordinate, got {value!r}")
+        if not 0 <= value < size:
+            raise UserError(f"inspect: pixel ({x}, {y}) is outside the {width}x{height} image")
+    world = world_at(scene, time)
+    d = normalize(primary_rays(scene.camera, width, height)[y * width + x][None, :])  # as render_reference
+    o = np.asarray(scene.camera.position, float)[None, :]
+    generator = rng(SEED, 0, STREAM_TRACE, 0) if world.stochastic else None
+    tracer = _Tracer(world, generator, prune_weight(scene, True))
+    root = tracer.node(Batch.primary(o, d), "primary", False)
+    total = np.zeros(3)
+    for node in _visit_order(root):
+        total = total + np.asarray(node.contribution)
+    return RayTree(
+        (int(x), int(y)), (width, height), float(time), _v(total), None, root, tracer.threshold, world.stochastic
+    )
+
+
+def _visit_order(node: RayNode) -> list[RayNode]:
+    """The nodes in the order the reference adds them to the pixel: a node, then its refracted subtree, then the
+    reflected one (an indirect child's part belongs to its parent's local term)."""
+    out = [node]
+    for kind in ("indirect", "refracted", "reflected"):
+        for c in node.children:
+            if c.kind == kind:
+                out.extend(_visit_order(c))
+    return out
+
+
+__all__ = ["FORMAT", "KINDS", "VERSION", "Hit", "LightTerm", "LocalTerm", "RayNode", "RayTree", "inspect_scene"]
