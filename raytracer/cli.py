@@ -535,6 +535,9 @@ def run_window(opts: RunOptions, scene) -> None:
 
                 reloader = Reloader(opts.scene, shaders, lambda: _load(opts), remake)
         renderer = _make_renderer(opts, scene, start.view)
+        from .ray_overlay import RayOverlay
+
+        rays = RayOverlay(panel.inspection)  # the inspector's rays: drawn before the panel, never in the target
         app = Application(
             scene,
             window,
@@ -544,8 +547,10 @@ def run_window(opts: RunOptions, scene) -> None:
             frames=frames,
             input=input_state,
             reloader=reloader,
+            overlays=(rays,),
             panel=panel,
         )
+        rays.bind(app)
         try:
             app.run(max_frames=opts.frames)
         finally:

@@ -47,6 +47,7 @@ BINDINGS: tuple[Binding, ...] = (
 MOUSE_HELP: tuple[tuple[str, str], ...] = (
     ("mouse", "look around (yaw, pitch clamped to +-89 degrees)"),
     ("left click", "capture the mouse again; with the panel open: select the object under the cursor"),
+    ("right click", "with the panel open: inspect the pixel's ray tree (the Inspector tab and an overlay)"),
 )
 ACTIONS: frozenset[str] = frozenset(b.action for b in BINDINGS)
 

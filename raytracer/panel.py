@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from .fresnel_plot import fresnel_curves
+from .inspect_view import draw_tab
 from .panel_model import FIELDS, SETTINGS, Selection, key_of, to_json
 from .picking import pick
 from .scene import Camera
@@ -72,6 +73,7 @@ class Panel:
         self.gl_renderer = (GL.glGetString(GL.GL_RENDERER) or b"?").decode(errors="replace")
         self.cpu = is_software(self.gl_renderer)  # the headless backends' own test
         self._pick_at: tuple[float, float] | None = None
+        self._inspect_at: tuple[float, float] | None = None
         self._save_path = ""
         self._save_message = ""
         self._ask_overwrite = False
@@ -113,6 +115,8 @@ class Panel:
         over_panel = x < WIDTH or self.imgui.get_io().want_capture_mouse  # the panel's column, or a popup
         if button == 0 and action == 1 and not over_panel:  # GLFW_MOUSE_BUTTON_LEFT, GLFW_PRESS
             self._pick_at = self.window.cursor_in_pixels()
+        if button == 1 and action == 1 and not over_panel:  # GLFW_MOUSE_BUTTON_RIGHT: the ray inspector
+            self._inspect_at = self.window.cursor_in_pixels()
         return True
 
     def toggle(self) -> None:
@@ -132,13 +136,19 @@ class Panel:
         if self._pick_at is not None:
             self._pick(app, width, height, *self._pick_at)
             self._pick_at = None
+        if self._inspect_at is not None:  # an event, applied next frame (and recorded) like an edit
+            x, y = (int(c) for c in self._inspect_at)
+            if 0 <= x < width and 0 <= y < height:
+                self._push(app, "inspect", x, y, width, height)
+            self._inspect_at = None
         imgui.set_next_window_pos(imgui.ImVec2(0, 0), imgui.Cond_.always)
         imgui.set_next_window_size(imgui.ImVec2(WIDTH, imgui.get_io().display_size.y), imgui.Cond_.always)
         flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
         imgui.begin("Raytracer (Tab hides)", None, flags)
         self._status(app)
         if imgui.begin_tab_bar("sections"):
-            for title, section in (("Scene", self._scene), ("Render", self._render), ("Fresnel", self._plot)):
+            sections = (("Scene", self._scene), ("Render", self._render), ("Fresnel", self._plot))
+            for title, section in (*sections, ("Inspector", self._inspector)):
                 if imgui.begin_tab_item(title)[0]:
                     section(app)
                     imgui.end_tab_item()
@@ -328,6 +338,9 @@ class Panel:
             if c.critical_angle is not None:
                 implot.plot_inf_lines("critical angle (11)", np.array([c.critical_angle]))
             implot.end_plot()
+
+    def _inspector(self, app) -> None:
+        draw_tab(self.imgui, app, app.panel.inspection, lambda *event: self._push(app, *event))
 
     def close(self) -> None:
         self.backend.shutdown()

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from typing import Any, Protocol
 
 from .errors import UserError, one_line
+from .inspect_view import INSPECT_KINDS, Inspection
 from .panel_model import SceneEditor
 from .scene import Scene
 from .shader_source import ShaderCompileError
@@ -58,6 +59,7 @@ class PanelControl:
         self.ui = ui  # panel.Panel in a live window with imgui-bundle; None headless or without it
         self.hint = hint  # without a ui, the panel key says how to install imgui-bundle (not in a replay)
         self.mrays: float | None = None  # at the last read-back of the shaded view, for the status
+        self.inspection = Inspection()  # the ray inspector's tree (inspect events, raytracer/inspect_view.py)
 
     # ---- the window's side ----------------------------------------------------------------------
 
@@ -102,6 +104,7 @@ class PanelControl:
             "panel": self.shown,
             "selected": f"{sel.kind}[{sel.index}]" if sel.kind else None,
             "edited": self.editor.dirty,
+            "inspected": self.inspection.log_field(),
         }
 
     def keeps_edits_over(self, scene: Scene) -> bool:
@@ -138,6 +141,8 @@ class PanelControl:
             self._show(host, before)
         elif kind == "set":
             self._set(host, event[1], event[2])
+        elif kind in INSPECT_KINDS:
+            self.inspection.apply(host, event)
 
     def _show(self, host: PanelHost, before: Scene) -> None:
         """Give the renderer the edited scene; one whose program does not compile is taken back."""

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import SceneError, UserError, one_line
+from .inspect_view import INSPECT_KINDS, check_inspect_event
 from .scene import Scene
 from .shader_source import VIEWS
 
@@ -123,12 +124,14 @@ def check_event(ev: list) -> str | None:
     elif kind == "revert":
         if args:
             return "'revert' takes no arguments"
+    elif kind in INSPECT_KINDS:
+        return check_inspect_event(ev)
     else:
         return f"unknown event '{one_line(str(kind), 40)}'"
     return None
 
 
-EVENT_KINDS = ("edit", "set", "revert")
+EVENT_KINDS = ("edit", "set", "revert", *INSPECT_KINDS)  # the ray inspector's: inspect_view.py
 
 
 @dataclass(frozen=True)

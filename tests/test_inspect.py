@@ -460,3 +460,50 @@ def test_gpu_radiance_is_the_gpu_pixel_within_the_accuracy_bounds(gl):
                     assert np.abs(gpu[y, x] - reference).max() <= 2e-3, (name, x, y)  # the p99 bound, per pixel
                     checked += 1
     assert checked >= 100
+
+
+def test_overlay_projection_inverts_the_pixel_ray_and_the_geometry_follows_the_tree():
+    from raytracer.inspect_view import overlay_geometry, project, shadow_kind
+    from raytracer.picking import pixel_ray
+
+    scene = _scene("glass_shadows.toml")
+    cam, (w, h) = scene.camera, (scene.render.width, scene.render.height)
+    for x, y in [(0, 0), (199, 149), (57, 101)]:
+        point = np.array(cam.position) + 7.5 * pixel_ray(cam, w, h, x, y)  # eq. (1) through the pixel centre
+        assert np.allclose(project(cam, w, h, point), (x + 0.5, y + 0.5), rtol=0, atol=1e-9)
+    assert project(cam, w, h, np.array(cam.position) - 3.0 * pixel_ray(cam, w, h, 10, 10)) is None  # behind
+    tree = _inspect(scene, 100, 120)
+    segments, points = overlay_geometry(tree)
+    nodes = tree.root.walk()
+    assert len(points) == sum(n.hit is not None for n in nodes)
+    lights = [lt for n in nodes if n.hit is not None for lt in n.hit.local.lights if lt.transmittance is not None]
+    assert len(segments) == len(nodes) + len(lights)
+    assert [s.kind for s in segments if s.kind in ("primary", "reflected", "refracted")] == [n.kind for n in nodes]
+    assert (shadow_kind((1.0, 1.0, 1.0)), shadow_kind((0.0, 0.0, 0.0)), shadow_kind((0.5, 1.0, 1.0))) == (
+        "unblocked",
+        "blocked",
+        "attenuated",
+    )
+
+
+def test_inspect_events_are_checked_and_applied_at_the_hosts_camera_and_time():
+    from types import SimpleNamespace
+
+    from raytracer.camera import FlyCamera
+    from raytracer.inspect_view import Inspection, check_inspect_event
+
+    assert check_inspect_event(["inspect", 3, 4, 10, 10]) is None
+    assert check_inspect_event(["inspect_clear"]) is None
+    for bad in (["inspect", 10, 4, 10, 10], ["inspect", 1.5, 4, 10, 10], ["inspect", 1, 2], ["inspect_clear", 1]):
+        assert check_inspect_event(bad) is not None, bad
+    scene = _scene("orbit_light.toml")
+    camera = FlyCamera.from_scene(Camera(position=(0.3, 1.1, 4.0), yaw=-93.0, pitch=-5.0, fov=scene.camera.fov))
+    host = SimpleNamespace(scene=scene, camera=camera, light_time=1.75, progressive=None)
+    inspection = Inspection()
+    inspection.apply(host, ["inspect", 40, 30, 64, 48])
+    want = _inspect(
+        scene, 40, 30, width=64, height=48, time=1.75, camera=Camera((0.3, 1.1, 4.0), -93.0, -5.0, scene.camera.fov)
+    )
+    assert inspection.tree.to_dict() == want.to_dict() and inspection.log_field() == [40, 30]
+    inspection.apply(host, ["inspect_clear"])
+    assert inspection.tree is None and inspection.geometry is None and inspection.log_field() is None
