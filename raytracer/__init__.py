@@ -11,14 +11,15 @@ Importing the package imports no OpenGL: the context (and PyOpenGL's platform) i
 first GPU render asks for one.
 """
 
+from .gl import platform as _platform  # noqa: F401, I001  (first: PyOpenGL's platform before any OpenGL import)
 from . import resources  # noqa: F401  (resources.DEFAULT_SCENE: the bundled default scene)
-from .api import Renderer, render, save_image, to_srgb8
+from .api import Renderer, inspect, render, save_image, to_srgb8
 from .core.loader import load_scene, parse_scene
 from .core.mesh import MeshGeometry
 from .core.scene import Camera, Light, Mesh, Plane, Render, Scene, Sky, Sphere
 from .core.writer import save_scene, scene_to_dict
 from .errors import GLEnvironmentError, RaytracerError, SceneError, UserError
-from .gl import platform as _platform  # noqa: F401  (must run before any OpenGL import)
+from .inspector import RayTree
 
 __all__ = [
     "Camera",
@@ -27,6 +28,7 @@ __all__ = [
     "Mesh",
     "MeshGeometry",
     "Plane",
+    "RayTree",
     "RaytracerError",
     "Render",
     "Renderer",
@@ -35,6 +37,7 @@ __all__ = [
     "Sky",
     "Sphere",
     "UserError",
+    "inspect",
     "load_scene",
     "parse_scene",
     "render",

@@ -28,6 +28,7 @@ from typing import Any
 from ..core.rules import MAX_SPP, VIEWS
 from ..core.scene import Scene
 from ..errors import SceneError, UserError, one_line
+from .inspection import INSPECT_KINDS, check_inspect_event
 
 # What the panel shows and edits of each kind of object (issue 14), in the order it shows them.
 FIELDS: dict[str, tuple[str, ...]] = {
@@ -123,12 +124,14 @@ def check_event(ev: list) -> str | None:
     elif kind == "revert":
         if args:
             return "'revert' takes no arguments"
+    elif kind in INSPECT_KINDS:
+        return check_inspect_event(ev)
     else:
         return f"unknown event '{one_line(str(kind), 40)}'"
     return None
 
 
-EVENT_KINDS = ("edit", "set", "revert")
+EVENT_KINDS = ("edit", "set", "revert", *INSPECT_KINDS)  # the ray inspector's: app/inspection.py
 
 
 @dataclass(frozen=True)

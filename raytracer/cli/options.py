@@ -16,6 +16,7 @@ from ..core.rules import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS, MAX_SEED, MAX_S
 from ..errors import UserError, one_line
 from ..gl import CHOICES as GL_BACKENDS
 from ..resources import DEFAULT_SCENE
+from . import inspect
 
 
 class _Parser(argparse.ArgumentParser):
@@ -92,6 +93,8 @@ class RunOptions:
     every: int | None
     video: str | None
     fps: float | None
+    inspect: tuple[int, int] | None  # the ray inspector's two flags (raytracer/cli/inspect.py)
+    json: str | None
 
 
 def _prog() -> str:
@@ -221,6 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument(
         "--fps", type=parse_fps, help="with --video: frames per second (default: the recorded flight's duration)"
     )
+    inspect.add_flags(p)
     return p
 
 

@@ -8,12 +8,12 @@ import numpy as np
 from OpenGL import GL
 
 from ..core.fly_camera import FlyCamera
+from ..core.pruning import prune_weight
 from ..core.rules import VIEWS
 from ..core.scene import Scene, Vec3
 from ..core.schedule import Sampling
 from .objects import FullscreenQuad, RenderTarget
 from .program import Uniforms, link_program
-from .pruning import prune_weight
 from .scene_upload import SceneArrays, SphereBuffers
 from .shader_source import ShaderConfig, assemble, ray_tracer_source
 from .sky_upload import sky_glow_a, sky_uniforms

@@ -10,10 +10,10 @@ import numpy as np
 from OpenGL import GL
 
 from ..core.fly_camera import FlyCamera
+from ..core.pruning import prune_weight
 from ..core.scene import Scene, Vec3
 from ..gpu.objects import FullscreenQuad, RenderTarget
 from ..gpu.program import link_program
-from ..gpu.pruning import prune_weight
 from ..gpu.scene_upload import SceneArrays
 from ..gpu.shader_source import assemble
 
