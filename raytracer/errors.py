@@ -72,13 +72,16 @@ def gl_failure(e: BaseException) -> str | None:
 
     if isinstance(e, ShaderCompileError):
         return str(e)  # the mapped driver log: several lines on purpose
+    from . import platform as gl_platform
+
     platform = getattr(sys.modules.get("OpenGL.platform"), "PLATFORM", None)
-    if platform is not None and (getattr(platform, "EGL", 0) is None or getattr(platform, "GL", 0) is None):
+    # PyOpenGL 4.x's Linux platform has EGL None wherever libEGL is missing, a GLX-only machine included.
+    no_egl = getattr(platform, "EGL", 0) is None and gl_platform.uses_egl()
+    if platform is not None and (no_egl or getattr(platform, "GL", 0) is None):
         # PyOpenGL could not load libEGL/libGL and failed later, wherever OpenGL was first imported.
-        from . import platform as gl_platform
         from .gl_backends.hints import install_hint
 
-        on = gl_platform.effective()
+        on = gl_platform.api()
         hint = install_hint("egl" if on == "egl" else "osmesa" if on == "osmesa" else "glfw")  # per system
         return one_line(f"cannot load the EGL or OpenGL library ({type(e).__name__}: {e}); {hint}")
     gl_error = getattr(sys.modules.get("OpenGL.error"), "Error", None)

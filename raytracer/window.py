@@ -46,13 +46,13 @@ class Window:
         glfw.window_hint(glfw.RESIZABLE, True)
         glfw.window_hint(glfw.SCALE_TO_MONITOR, True)
         glfw.window_hint(glfw.VISIBLE, visible)
-        if platform.USE_EGL:  # PyOpenGL is on EGL, so the window's context must be too
+        if platform.uses_egl():  # PyOpenGL was put on EGL for it (3.1.x: the only API it then serves)
             glfw.window_hint(glfw.CONTEXT_CREATION_API, glfw.EGL_CONTEXT_API)
         self.handle = glfw.create_window(width, height, title, None, None)
         if not self.handle:
             if not _open_windows[0]:
                 glfw.terminate()
-            through = " through EGL" if platform.USE_EGL else ""
+            through = " through EGL" if platform.uses_egl() else ""
             raise GLEnvironmentError(
                 f"cannot create an OpenGL 3.3 core window context{through}; {install_hint('glfw')}" + _why()
             )

@@ -9,6 +9,8 @@
 surfaceless, osmesa and glfw in that order on Linux, and glfw elsewhere.  PyOpenGL's platform is
 fixed at its first import, so before it `auto` asks EGL through ctypes (probe.py) whether it can
 give a display at all; if not it puts PyOpenGL on OSMesa, and failing that on GLX for the window.
+PyOpenGL 4.x has one Linux platform for EGL and GLX (pyopengl_platform.py): there only osmesa needs
+a platform of its own.
 `--gpu N` / RAYTRACER_EGL_DEVICE=N chooses EGL device N (and with it egl-device).
 """
 
@@ -21,6 +23,7 @@ from importlib import import_module
 from ..errors import GLEnvironmentError, UserError
 from .base import Context, gl_info, is_software, software_warning
 from .hints import install_hint, system
+from .pyopengl_platform import LINUX, serves
 
 __all__ = [
     "BACKENDS",
@@ -44,7 +47,7 @@ BACKENDS = ("egl-device", "surfaceless", "osmesa", "glfw")
 CHOICES = ("auto", *BACKENDS)
 ENV_BACKEND, ENV_DEVICE = "RAYTRACER_GL_BACKEND", "RAYTRACER_EGL_DEVICE"
 _MODULES = {"egl-device": "egl_device", "surfaceless": "surfaceless", "osmesa": "osmesa", "glfw": "glfw_window"}
-# The PyOpenGL platform each backend needs on Linux (glfw also runs on GLX, when EGL is broken).
+# The context API each backend needs on Linux (glfw also runs on GLX, when EGL is broken).
 _PLATFORM = {"egl-device": "egl", "surfaceless": "egl", "osmesa": "osmesa", "glfw": "egl"}
 
 
@@ -101,15 +104,15 @@ def auto_order() -> tuple[str, ...]:
 
 
 def _platform_for(backend: str) -> str | None:
-    """The PyOpenGL platform `backend` needs here (None: PyOpenGL's native one, Windows and macOS)."""
+    """The context API `backend` needs here (None: PyOpenGL's native one, Windows and macOS)."""
     from .. import platform
 
     if system() != "linux":
         if backend != "glfw":
             raise GLEnvironmentError(f"{backend}: {install_hint('egl' if backend != 'osmesa' else 'osmesa')}")
         return None
-    if backend == "glfw" and platform.current() == "glx":
-        return "glx"  # OpenGL was imported on GLX first: GLFW's native context matches it
+    if backend == "glfw" and platform.api() == "glx":
+        return "glx"  # PyOpenGL serves GLX (imported on it first, or auto found no EGL): GLFW's native context
     return _PLATFORM[backend]
 
 
@@ -117,7 +120,7 @@ _probe_notes: list[str] = []  # what auto's probe found, kept for the context's 
 
 
 def _auto_platform() -> str | None:
-    """The platform auto puts PyOpenGL on (Linux): EGL if a display initialises, else OSMesa, else GLX."""
+    """The context API auto puts PyOpenGL on (Linux): EGL if a display initialises, else OSMesa, else GLX."""
     from .. import platform
     from .probe import egl_problem, osmesa_problem
 
@@ -125,7 +128,7 @@ def _auto_platform() -> str | None:
         return None
     have = platform.current()
     if have is not None:
-        return have
+        return platform.api() if have == LINUX else have  # imported already: what it serves
     egl = egl_problem()
     if egl is None:
         return "egl"
@@ -137,13 +140,33 @@ def _auto_platform() -> str | None:
     return "glx"
 
 
-def _compatible(backend: str, pyopengl_platform: str | None) -> bool:
-    """Whether `backend` can run on PyOpenGL's platform `pyopengl_platform` here."""
+def _compatible(backend: str, pyopengl_platform: str | None, api: str | None) -> bool:
+    """Whether `backend` can run here with PyOpenGL on `pyopengl_platform`, serving context API `api`."""
     if system() != "linux":
         return backend == "glfw"
-    if pyopengl_platform == "glx":
+    if api == "glx":
         return backend == "glfw"
-    return _PLATFORM[backend] == pyopengl_platform
+    return _PLATFORM[backend] == api and serves(pyopengl_platform, api)
+
+
+def _why_not(backend: str, pyopengl_platform: str | None) -> str:
+    """Why auto cannot try `backend` with PyOpenGL on `pyopengl_platform` (fixed at its first import)."""
+    if pyopengl_platform == LINUX:
+        return (
+            f"PyOpenGL {pyopengl_version()} is on its 'linux' platform (fixed at its first import), which "
+            f"serves EGL and GLX, not {'OSMesa' if backend == 'osmesa' else _PLATFORM[backend].upper()}"
+        )
+    return f"PyOpenGL is on its '{pyopengl_platform}' platform (fixed at its first import)"
+
+
+def pyopengl_version() -> str:
+    """The installed PyOpenGL's version (its metadata: importing OpenGL would fix its platform)."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("PyOpenGL")
+    except metadata.PackageNotFoundError:
+        return "(version unknown)"
 
 
 def load_gl(backend: str | None = None, gpu: int | None = None) -> Choice:
@@ -161,12 +184,12 @@ def load_gl(backend: str | None = None, gpu: int | None = None) -> Choice:
     try:
         from OpenGL import GL  # noqa: F401
 
-        if platform.effective() == "egl":
+        if platform.api() == "egl":
             from OpenGL import EGL  # noqa: F401
     except Exception as e:
         from .egl import describe
 
-        what = "osmesa" if platform.effective() == "osmesa" else "egl"
+        what = "osmesa" if platform.api() == "osmesa" else "egl"
         raise GLEnvironmentError(
             f"cannot load the EGL or OpenGL library ({describe(e)}); {install_hint(what)}"
         ) from None
@@ -178,7 +201,7 @@ def hardware_listed(known: tuple[str, ...] = ()) -> tuple[str, ...]:
     from .. import platform
 
     found: list[str] = list(known)
-    if not found and platform.effective() == "egl":
+    if not found and serves(platform.effective(), "egl"):
         try:
             from .egl_device import enumerate_devices
 
@@ -194,7 +217,7 @@ def egl_device_list() -> list[str]:
     """EGL's devices as `--gpu N` numbers them ('EGL device 0 (software)', ...); [] where PyOpenGL is not on EGL."""
     from .. import platform
 
-    if platform.effective() != "egl":
+    if not serves(platform.effective(), "egl"):
         return []
     from .egl_device import enumerate_devices
 
@@ -220,13 +243,9 @@ def open_context(backend: str | None = None, gpu: int | None = None) -> Context:
     choice = load_gl(backend, gpu)
     if choice.backend == "auto":
         on = platform.effective()
-        candidates = [b for b in auto_order() if _compatible(b, on)]
+        candidates = [b for b in auto_order() if _compatible(b, on, platform.api())]
         notes = list(_probe_notes)
-        skipped = [
-            f"{b}: skipped, PyOpenGL is on its '{on}' platform (fixed at its first import)"
-            for b in auto_order()
-            if b not in candidates and not _probe_notes
-        ]
+        skipped = [f"{b}: skipped, {_why_not(b, on)}" for b in auto_order() if b not in candidates and not _probe_notes]
     else:
         candidates, notes, skipped = [choice.backend], [], []
     for name in candidates:
