@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
 import glfw
@@ -10,6 +11,7 @@ from . import platform
 from .errors import GLEnvironmentError
 from .gl_backends.hints import install_hint
 from .input_map import InputState, action_for_key
+from .window_display import glfw_library_variant, no_display_message
 
 __all__ = ["InputState", "Window"]
 
@@ -35,10 +37,7 @@ class Window:
         glfw.set_error_callback(_on_glfw_error)
         _last_glfw_error[0] = ""  # only this window's errors explain its failure
         if not glfw.init():
-            raise GLEnvironmentError(
-                "cannot open a window: GLFW found no display (set DISPLAY, or render headless with --output FILE)"
-                + _why()
-            )
+            raise GLEnvironmentError(no_display_message(os.environ, glfw_library_variant()) + _why())
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
         glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
         glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
