@@ -47,6 +47,41 @@ def test_runtime_dependencies_match_requirements_runtime_part():
         assert "imgui-bundle" in map(_name, extras.get("gui", [])), "the gui extra must carry imgui-bundle"
 
 
+def _declared() -> list[str]:
+    """Every requirement pyproject declares: the runtime dependencies, each extra's, the build backend."""
+    data = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    extras = [r for names in data["project"]["optional-dependencies"].values() for r in names]
+    return [*data["project"]["dependencies"], *extras, *data["build-system"]["requires"]]
+
+
+def test_every_declared_dependency_has_a_range_that_ends_before_an_untested_major():
+    from packaging.requirements import Requirement
+    from packaging.version import Version
+
+    for line in _declared():
+        req = Requirement(line)
+        lower = [Version(s.version) for s in req.specifier if s.operator == ">="]
+        upper = [Version(s.version) for s in req.specifier if s.operator == "<"]
+        assert len(lower) == 1 and len(upper) == 1, f"{line}: needs one >= and one < bound"
+        (low,), (high,) = lower, upper
+        major = Version(f"{high.major}") if high.major else Version(f"0.{high.minor}")  # 0.x: minors break
+        assert high == major and high > low, f"{line}: the upper bound must be a major release above {low}"
+
+
+def test_every_pin_lies_in_its_declared_range():
+    from packaging.requirements import Requirement
+
+    pins = {}
+    for line in (ROOT / "requirements.txt").read_text().splitlines():
+        if line.strip() and not line.startswith("#"):
+            name, version = line.split("==")
+            pins[_name(name)] = version.strip()
+    for line in _declared():
+        req = Requirement(line)
+        if _name(req.name) in pins:
+            assert req.specifier.contains(pins[_name(req.name)]), f"requirements.txt pins {req.name} outside {line}"
+
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("wheel")
@@ -86,17 +121,53 @@ def test_the_wheel_carries_every_shader_and_scene(wheel):
     assert not any(n.startswith(("tests/", "shaders/", "scenes/")) for n in names)  # only inside the package
 
 
+def fresh_venv_seeing_these_packages(venv: Path) -> Path:
+    """A new venv whose python also sees the packages of the one running the tests; returns its python.
+
+    `--system-site-packages` would give the base interpreter's packages, not those of a venv the tests
+    run in (README's setup), so a .pth file names this interpreter's site-packages (site.getsitepackages
+    includes the base's only where this interpreter sees them).  The venv's own site-packages stay first.
+    """
+    import site
+
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=120)
+    python = venv / "bin" / "python"
+    purelib = subprocess.run(
+        [str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=60,
+    ).stdout.strip()
+    paths = [*site.getsitepackages(), *([site.getusersitepackages()] if site.ENABLE_USER_SITE else [])]
+    (Path(purelib) / "_parent_site_packages.pth").write_text("".join(f"{p}\n" for p in paths if Path(p).is_dir()))
+    return python
+
+
+def test_the_fresh_venv_sees_this_interpreters_packages_and_its_own_first(tmp_path):
+    python = fresh_venv_seeing_these_packages(tmp_path / "venv")
+    code = (
+        "import numpy, os, sys, sysconfig; print(numpy.__file__); "
+        "print(sys.path.index(sysconfig.get_path('purelib'))); "
+        "print(sys.path.index(os.path.dirname(numpy.__path__[0])))"
+    )
+    r = subprocess.run([str(python), "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr[-3000:]
+    numpy_file, own, inherited = r.stdout.splitlines()
+    assert Path(numpy_file) == Path(np.__file__)  # the numpy of the interpreter running the tests
+    assert int(own) < int(inherited)  # what is installed into the venv wins over what it inherits
+
+
 @pytest.mark.slow
 @pytest.mark.gl
 def test_installed_wheel_renders_from_another_folder(wheel, tmp_path):
-    """pip install into a fresh venv (system site-packages: no download), then render where no checkout is."""
+    """pip install into a fresh venv (this interpreter's packages: no download), then render where no checkout is."""
     venv = tmp_path / "venv"
-    subprocess.run(
-        [sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], check=True, timeout=120
-    )
-    python = venv / "bin" / "python"
+    python = fresh_venv_seeing_these_packages(venv)
+    # --ignore-installed: a raytracer installed where the tests run (pip install .) must not count as this one
+    install = ["install", "-q", "--no-deps", "--no-index", "--ignore-installed", str(wheel)]
     r = subprocess.run(
-        [sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-deps", "--no-index", str(wheel)],
+        [sys.executable, "-m", "pip", "--python", str(python), *install],
         capture_output=True,
         text=True,
         timeout=300,
