@@ -27,6 +27,7 @@ from .input_map import help_text
 from .resources import DEFAULT_SCENE
 from .scene_loader import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS
 from .shader_source import VIEWS
+from .version import version as package_version
 from .video import parse_fps
 
 
@@ -119,6 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="keys in the window:\n" + help_text(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    p.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     p.add_argument("--scene", default=str(DEFAULT_SCENE), help="scene file (TOML); default: scenes/default.toml")
     p.add_argument("--output", metavar="FILE", help="render one frame headless to FILE (.png, .npy or .pfm)")
     p.add_argument("--headless", action="store_true", help="render offscreen (needs --output)")

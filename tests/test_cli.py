@@ -149,7 +149,7 @@ def test_the_options_dataclass_holds_every_flag_and_is_frozen():
 
     from raytracer.cli import RunOptions, build_parser, parse_options
 
-    dests = {a.dest for a in build_parser()._actions if a.dest != "help"}
+    dests = {a.dest for a in build_parser()._actions if a.dest not in ("help", "version")}  # they print and exit
     assert {f.name for f in dataclasses.fields(RunOptions)} == dests
     opts = parse_options(["--spp", "3", "--camera-position=-1,2,3"])
     assert (opts.spp, opts.camera_position, opts.seed) == (3, (-1.0, 2.0, 3.0), None)

@@ -183,6 +183,8 @@ def test_installed_wheel_renders_from_another_folder(wheel, tmp_path):
 
     r = run(str(venv / "bin" / "raytracer"), "--output", "script.png", *size)  # the console script
     assert r.returncode == 0 and r.stderr == "", r.stderr
+    version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    assert run(str(venv / "bin" / "raytracer"), "--version").stdout == f"raytracer {version}\n"
     r = run(str(python), "-m", "raytracer", "--output", "module.npy", *size)
     assert r.returncode == 0 and r.stderr == "", r.stderr
     from PIL import Image
@@ -215,3 +217,25 @@ def test_a_checkout_reloads_its_shaders():
 
     assert not resources.INSTALLED and resources.SHADER_DIR == ROOT / "shaders"
     assert _reload_targets(str(ROOT / "scenes" / "default.toml")) == (ROOT / "shaders", None)
+
+
+def test_version_is_the_installed_metadata_or_the_checkouts_pyproject(monkeypatch):
+    from importlib import metadata
+
+    from raytracer import version as v
+
+    pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    r = subprocess.run([sys.executable, str(ROOT / "main.py"), "--version"], capture_output=True, text=True, timeout=60)
+    assert (r.returncode, r.stdout) == (0, f"main.py {pyproject}\n"), r.stderr
+
+    class Dist:  # what importlib.metadata gives for a raytracer installed at `where`
+        def __init__(self, where: Path) -> None:
+            self.where, self.version = where, "9.9.9"
+
+        def locate_file(self, name: str) -> Path:
+            return self.where / name
+
+    monkeypatch.setattr(metadata, "distribution", lambda name: Dist(Path("/elsewhere/site-packages")))
+    assert v.version() == pyproject  # another copy is installed: this checkout says its own version
+    monkeypatch.setattr(metadata, "distribution", lambda name: Dist(v.PACKAGE.parent))
+    assert v.version() == "9.9.9"  # this very package is the installed one: pip's record
