@@ -303,7 +303,7 @@ def print_info(opts: RunOptions) -> None:
     """--info: one JSON object on stdout describing the context the chosen backend gives."""
     import json
 
-    from .gl_backends import egl_device_list
+    from .gl_backends import egl_device_list, pyopengl_info
     from .gl_context import HeadlessContext
 
     with HeadlessContext(opts.gl_backend, opts.gpu) as ctx:
@@ -312,6 +312,7 @@ def print_info(opts: RunOptions) -> None:
             "notes": list(ctx.notes),
             "hardware_listed": list(ctx.hardware_listed),
             "egl_devices": egl_device_list(),
+            "pyopengl": pyopengl_info(),
         }
         _warn_software(ctx.software_warning())
     print(json.dumps(info))

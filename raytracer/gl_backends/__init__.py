@@ -39,6 +39,7 @@ __all__ = [
     "is_software",
     "load_gl",
     "open_context",
+    "pyopengl_info",
     "resolve",
     "window_software_warning",
 ]
@@ -167,6 +168,13 @@ def pyopengl_version() -> str:
         return metadata.version("PyOpenGL")
     except metadata.PackageNotFoundError:
         return "(version unknown)"
+
+
+def pyopengl_info() -> str:
+    """--info's 'pyopengl': the version, its platform and the context API raytracer chose ('4.0.0, linux, egl')."""
+    from .. import platform
+
+    return f"{pyopengl_version()}, {platform.effective() or 'native'}, {platform.api() or 'native'}"
 
 
 def load_gl(backend: str | None = None, gpu: int | None = None) -> Choice:
