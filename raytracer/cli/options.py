@@ -16,6 +16,7 @@ from ..core.rules import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS, MAX_SEED, MAX_S
 from ..errors import UserError, one_line
 from ..gl import CHOICES as GL_BACKENDS
 from ..resources import DEFAULT_SCENE
+from ..version import version as package_version
 from . import inspect
 
 
@@ -110,6 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="keys in the window:\n" + help_text(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    p.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     p.add_argument("--scene", default=str(DEFAULT_SCENE), help="scene file (TOML); default: scenes/default.toml")
     p.add_argument("--output", metavar="FILE", help="render one frame headless to FILE (.png, .npy or .pfm)")
     p.add_argument("--headless", action="store_true", help="render offscreen (needs --output)")

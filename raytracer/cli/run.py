@@ -62,7 +62,7 @@ def print_info(opts: RunOptions) -> None:
     """--info: one JSON object on stdout describing the context the chosen backend gives."""
     import json
 
-    from ..gl import egl_device_list, open_context
+    from ..gl import egl_device_list, open_context, pyopengl_info
 
     with open_context(opts.gl_backend, opts.gpu) as ctx:
         info = {
@@ -70,6 +70,7 @@ def print_info(opts: RunOptions) -> None:
             "notes": list(ctx.notes),
             "hardware_listed": list(ctx.hardware_listed),
             "egl_devices": egl_device_list(),
+            "pyopengl": pyopengl_info(),
         }
         _warn_software(ctx.software_warning())
     print(json.dumps(info))

@@ -7,9 +7,12 @@ the context hints and the EGL/native choice live in one place and gl/ never impo
 
 from __future__ import annotations
 
+import os
+
 from ..errors import GLEnvironmentError
 from . import platform
 from .base import Context
+from .display import glfw_library_variant, no_display_message
 from .egl import describe
 from .hints import install_hint
 
@@ -35,9 +38,7 @@ def open_window(width: int, height: int, title: str, visible: bool = True):
     glfw.set_error_callback(_on_glfw_error)
     _last_glfw_error[0] = ""  # only this window's errors explain its failure
     if not glfw.init():
-        raise GLEnvironmentError(
-            "cannot open a window: GLFW found no display (set DISPLAY, or render headless with --output FILE)" + _why()
-        )
+        raise GLEnvironmentError(no_display_message(os.environ, glfw_library_variant()) + _why())
     glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
     glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
     glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
@@ -45,7 +46,7 @@ def open_window(width: int, height: int, title: str, visible: bool = True):
     glfw.window_hint(glfw.RESIZABLE, True)
     glfw.window_hint(glfw.SCALE_TO_MONITOR, True)
     glfw.window_hint(glfw.VISIBLE, visible)
-    if platform.uses_egl():  # PyOpenGL is on EGL, so the window's context must be too
+    if platform.uses_egl():  # PyOpenGL was put on EGL for it (3.1.x: the only API it then serves)
         glfw.window_hint(glfw.CONTEXT_CREATION_API, glfw.EGL_CONTEXT_API)
     handle = glfw.create_window(width, height, title, None, None)
     if not handle:
