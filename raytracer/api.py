@@ -120,7 +120,10 @@ class Renderer:
     auto).  `general_shader`, `naive_intersect` and `double` are the shader switches of the flags of
     the same names (GPU only).  Use it as a context manager, or call close().
 
-    The command line's headless render (--output) is this class: one headless path.
+    The command line's headless render (--output) is this class: one headless path.  It lives in
+    api.py, not beside gpu/renderer.GpuRenderer, because it is more than the GPU path: it owns the
+    context, checks arguments into typed errors, and runs the float64 reference too; GpuRenderer is
+    the GL object it draws with (one context's programs and targets, no argument checking).
     """
 
     def __init__(
