@@ -507,3 +507,21 @@ def test_inspect_events_are_checked_and_applied_at_the_hosts_camera_and_time():
     assert inspection.tree.to_dict() == want.to_dict() and inspection.log_field() == [40, 30]
     inspection.apply(host, ["inspect_clear"])
     assert inspection.tree is None and inspection.geometry is None and inspection.log_field() is None
+
+
+def test_clear_removes_the_tree_and_the_overlay_geometry():
+    from types import SimpleNamespace
+
+    from raytracer.app.inspection import Inspection
+    from raytracer.core.fly_camera import FlyCamera
+
+    scene = raytracer.load_scene(ROOT / "tests" / "scenes" / "glass_clear.toml")
+    host = SimpleNamespace(scene=scene, camera=FlyCamera.from_scene(scene.camera), light_time=0.0)
+    inspection = Inspection()
+    w, h = 40, 30
+    inspection.apply(host, ["inspect", w // 2, h // 2, w, h])
+    assert inspection.tree is not None and inspection.geometry is not None and inspection.log_field() == [w // 2, h // 2]
+    shown = inspection.serial
+    inspection.apply(host, ["inspect_clear"])
+    assert inspection.tree is None and inspection.geometry is None and inspection.log_field() is None
+    assert inspection.serial == shown + 1, "the overlay sees a new state and uploads nothing"
