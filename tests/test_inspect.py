@@ -156,13 +156,13 @@ def _check_hit(world, scene: Scene, node: dict) -> None:
         to = pos - h.point[0]
         omega = to / np.linalg.norm(to)
         assert math.isclose(lt["n_dot_l"], float(np.dot(n_f, omega)), rel_tol=1e-12, abs_tol=1e-15)
-        if lt["n_dot_l"] <= 0.0:
-            assert lt["transmittance"] is None and lt["term"] == [0.0, 0.0, 0.0]
-            continue
         inward = np.array([np.dot(h.normal[0], omega) < 0.0])
         trans = shadow_transmittance(
             world, h.point, omega[None], np.array([np.linalg.norm(to)]), np.array([prim]), inward
         )[0]
+        if lt["n_dot_l"] <= 0.0:  # not traced by the model: the term is 0, T is the segment's all the same
+            assert lt["term"] == [0.0, 0.0, 0.0] and np.array_equal(lt["transmittance"], trans)
+            continue
         assert np.allclose(lt["transmittance"], trans, rtol=1e-12, atol=1e-300)
         expected = color * trans * np.array(light.color) * lt["n_dot_l"]
         assert np.allclose(lt["term"], expected, rtol=1e-12, atol=1e-300)
@@ -476,7 +476,7 @@ def test_overlay_projection_inverts_the_pixel_ray_and_the_geometry_follows_the_t
     segments, points = overlay_geometry(tree)
     nodes = tree.root.walk()
     assert len(points) == sum(n.hit is not None for n in nodes)
-    lights = [lt for n in nodes if n.hit is not None for lt in n.hit.local.lights if lt.transmittance is not None]
+    lights = [lt for n in nodes if n.hit is not None for lt in n.hit.local.lights if lt.n_dot_l > 0.0]
     assert len(segments) == len(nodes) + len(lights)
     assert [s.kind for s in segments if s.kind in ("primary", "reflected", "refracted")] == [n.kind for n in nodes]
     assert (shadow_kind((1.0, 1.0, 1.0)), shadow_kind((0.0, 0.0, 0.0)), shadow_kind((0.5, 1.0, 1.0))) == (

@@ -82,7 +82,7 @@ def overlay_geometry(tree: RayTree) -> tuple[list[Segment], list[tuple[float, fl
             segments.append(Segment(node.origin, node.hit.point, node.kind))
             points.append(node.hit.point)
             for light in node.hit.local.lights:
-                if light.transmittance is not None:  # n_f.l <= 0: no shadow ray
+                if light.n_dot_l > 0.0:  # n_f.l <= 0: no shadow ray is traced, none is drawn
                     segments.append(Segment(node.hit.point, light.point, shadow_kind(light.transmittance)))
         for child in node.children:
             walk(child)

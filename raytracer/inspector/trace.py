@@ -8,13 +8,13 @@ import copy
 import numpy as np
 
 from ..core.pruning import prune_weight
-from ..core.scene import Scene
+from ..core.scene import Scene, Vec3
 from ..errors import UserError
 from ..reference.camera import primary_rays
 from ..reference.integrator import branch_weights, child_rays, reflectances, segment_attenuation
 from ..reference.lights import facing_normal, indirect_ray, light_sample
 from ..reference.physics import fr_dielectric_terms
-from ..reference.query import Batch, closest_hit
+from ..reference.query import Batch, closest_hit, shadow_transmittance
 from ..reference.sampling import STREAM_TRACE, rng
 from ..reference.sky import sky
 from ..reference.surface import Surface, surface_at
@@ -26,6 +26,16 @@ from .tree import MAX_RAYS, SEED, Hit, LightTerm, LocalTerm, RayNode, RayTree, _
 def object_name(world: World, prim: int) -> str:
     """The hit's object as the panel and the scene file's order name it."""
     return f"sphere[{prim}]" if prim < world.n_spheres else f"plane[{prim - world.n_spheres}]"
+
+
+def _unused_transmittance(world: World, h: Surface, light: np.ndarray) -> Vec3:
+    """T_l of a light behind the surface (n_f.ω_l <= 0), which the model never traces (its term is 0): the
+    reference's shadow_transmittance of the segment to it, so the format's field always holds a colour."""
+    to_light = light - h.point[0]
+    dist = float(np.sqrt(to_light @ to_light))
+    omega = (to_light / dist)[None]
+    inward = (h.normal[:1] * omega).sum(axis=1) < 0.0
+    return _v(shadow_transmittance(world, h.point[:1], omega, np.array([dist]), h.prim[:1], inward)[0])
 
 
 class _Tracer:
@@ -61,7 +71,7 @@ class _Tracer:
             irradiance[s.lit] += s.term
             lit = bool(s.lit[0])
             term = h.color[0] * s.term[0] if lit else np.zeros(3)
-            transmittance = _v(s.transmittance[0]) if lit else None
+            transmittance = _v(s.transmittance[0]) if lit else _unused_transmittance(world, h, s.point[0])
             lights.append(LightTerm(index, float(s.cos[0]), transmittance, _v(term), _v(s.point[0])))
         direct = h.color * irradiance  # local_term's last step, without L_1
         children: tuple[RayNode, ...] = ()

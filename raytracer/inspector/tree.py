@@ -38,12 +38,12 @@ class LightTerm:
 
     light: int
     n_dot_l: float
-    transmittance: Vec3 | None  # None: n_f.ω_l <= 0, no shadow ray (docs/model.md, "Local term")
+    transmittance: Vec3  # with n_f.ω_l <= 0 the model traces no shadow ray and the term is 0; T is shown anyway
     term: Vec3
     point: Vec3  # where the light was evaluated: its position, or the point q on its disc (radius > 0)
 
     def to_dict(self) -> dict:
-        t = None if self.transmittance is None else list(self.transmittance)
+        t = list(self.transmittance)
         return {"light": self.light, "n_dot_l": self.n_dot_l, "transmittance": t, "term": list(self.term)}
 
 
@@ -236,7 +236,7 @@ def hit_lines(hit: Hit) -> list[str]:
         + "".join(f" + light {lt.light} {_fmt3(lt.term)}" for lt in hit.local.lights),
     ]
     for lt in hit.local.lights:
-        shadow = "no shadow ray" if lt.transmittance is None else f"T={_fmt3(lt.transmittance)}"
+        shadow = f"T={_fmt3(lt.transmittance)}" + (" (behind: not traced)" if lt.n_dot_l <= 0.0 else "")
         lines.append(f"  light {lt.light}: n.l={_fmt(lt.n_dot_l)}  {shadow}  term={_fmt3(lt.term)}")
     return lines
 
