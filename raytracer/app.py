@@ -23,7 +23,7 @@ from .camera import FlyCamera
 from .errors import UserError, one_line
 from .input_map import MOUSE_SENSITIVITY, MOVE_SPEED, SPEED_LEVELS, SPEED_STEP, InputState, help_text, movement
 from .nan_monitor import NAN_CHECK_INTERVAL, NanMonitor
-from .progressive import MAX_SAMPLES, MOTION_FRAME_MS, Progressive
+from .progressive import LIGHT_MOTIONS, MAX_SAMPLES, MOTION_FRAME_MS, Progressive
 from .protocols import FrameRenderer, FrameSource, Overlay, Target, WindowLike
 from .recording import Frame, LiveFrames, StateLog
 from .scene import Scene
@@ -52,6 +52,7 @@ class AppOptions:
     every: int = 1
     nan_check_interval: float = NAN_CHECK_INTERVAL
     motion_frame_ms: float | None = None  # live window: reduced resolution while moving (None: never)
+    light_motion: str = LIGHT_MOTIONS[0]  # progressive.LIGHT_MOTIONS: how frames are drawn while only the lights move
 
 
 class Application:
@@ -90,7 +91,7 @@ class Application:
         self.frames_drawn = 0
         self.render_size = (0, 0)  # the size this frame was traced at (reduced while moving; 0 x 0: not drawn)
         self._generation = 0  # bumped when the renderer is replaced (shader reload)
-        self.progressive = Progressive(o.max_samples, o.seed, o.motion_frame_ms)
+        self.progressive = Progressive(o.max_samples, o.seed, o.motion_frame_ms, o.light_motion)
         self.nan = NanMonitor(o.nan_check_interval)
         self.title = TitleStatus()
         self.output = FrameOutput(o.screenshot_dir, o.headless_flags, o.output_dir, o.video, o.every)

@@ -24,6 +24,7 @@ from pathlib import Path
 from .errors import GLEnvironmentError, UserError, gl_failure, one_line, report
 from .gl_backends import CHOICES as GL_BACKENDS
 from .input_map import help_text
+from .progressive import LIGHT_MOTIONS
 from .resources import DEFAULT_SCENE
 from .scene_loader import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS
 from .shader_source import VIEWS
@@ -95,6 +96,7 @@ class RunOptions:
     frames: int | None
     max_samples: int | None
     motion_frame_ms: float | None
+    light_motion: str | None
     screenshot_dir: str | None
     no_reload: bool
     log_state: bool
@@ -198,6 +200,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="MS",
         help="while the view moves, render at reduced resolution so a frame takes about MS "
         "(default 25; 0: always full resolution; a replay uses the recorded value)",
+    )
+    win.add_argument(
+        "--light-motion",
+        choices=LIGHT_MOTIONS,
+        help="while only the lights move: scaled (default), each frame one light state at the motion budget's "
+        "size; bands, every k-th band of rows traced over the last lights' image (a replay uses the recorded mode)",
     )
     win.add_argument("--screenshot-dir", metavar="DIR", help="where F12 saves screenshots (default: current folder)")
     win.add_argument(
@@ -408,13 +416,16 @@ def _app_options(opts: RunOptions, folders: tuple[Path, Path | None], start, hea
         output_dir=folders[1],
         every=opts.every or 1,
         motion_frame_ms=start.motion_frame_ms,
+        light_motion=start.light_motion,
     )
 
 
 def _start_settings(opts: RunOptions, record):
     from .recording import start_settings
 
-    return start_settings(record, opts.scene, opts.time, opts.view, opts.seed, opts.max_samples, opts.motion_frame_ms)
+    return start_settings(
+        record, opts.scene, opts.time, opts.view, opts.seed, opts.max_samples, opts.motion_frame_ms, opts.light_motion
+    )
 
 
 def replay_headless(opts: RunOptions, scene) -> None:
@@ -509,6 +520,7 @@ def run_window(opts: RunOptions, scene) -> None:
                 "width": width,
                 "height": height,
                 "motion_frame_ms": options.motion_frame_ms or 0,
+                "light_motion": options.light_motion,
             }
             frames = Recorder(LiveFrames(window), window.input, record_file, header)
             record_file = None  # the recorder closes it
@@ -553,6 +565,7 @@ def run_window(opts: RunOptions, scene) -> None:
 
 # Flags that mean nothing for a single headless render (--frames is ignored there, as it always was).
 _WINDOW_ONLY = ("max_samples", "motion_frame_ms", "screenshot_dir", "no_reload", "log_state", "record", "video", "fps")
+_WINDOW_ONLY += ("light_motion",)
 _FLAG = lambda name: "--" + name.replace("_", "-")  # noqa: E731
 
 

@@ -1,7 +1,8 @@
 """Progressive refinement: one more sample into the running mean per frame while nothing changes;
-while the camera moves, frames traced at reduced resolution, and while only the lights move, frames
-that trace 1/k of the rows at full resolution, so that a frame takes about `motion_frame_ms`
-(docs/performance.md, "The window").  No GL here: targets come from the renderer."""
+while the camera or the lights move, frames traced at reduced resolution so that a frame takes about
+`motion_frame_ms`, each an image of one state (or, with light_motion "bands", while only the lights
+move, frames that trace 1/k of the rows at full resolution over the last lights' image;
+docs/performance.md, "The window").  No GL here: targets come from the renderer."""
 
 from __future__ import annotations
 
@@ -15,17 +16,27 @@ from .scene import Vec3
 MAX_SAMPLES = 4096  # progressive refinement stops here; the converged image is shown as it is
 MOTION_FRAME_MS = 25.0  # while the view moves, render at 1/s of the size so a frame takes about this long
 MAX_MOTION_SCALE = 8
-MAX_LIGHT_PHASES = 12  # while only the lights move, a frame traces at least 1/12 of the rows
+MAX_LIGHT_PHASES = 12  # light_motion "bands": while only the lights move, a frame traces at least 1/12 of the rows
+LIGHT_MOTIONS = ("scaled", "bands")  # how frames are drawn while only the lights move; the first is the default
 
 
 class Progressive:
     """The accumulation target, its sample count and the view state it belongs to, and the
     reduced-resolution governor with its own small target."""
 
-    def __init__(self, max_samples: int = MAX_SAMPLES, seed: int = 0, motion_frame_ms: float | None = None) -> None:
+    def __init__(
+        self,
+        max_samples: int = MAX_SAMPLES,
+        seed: int = 0,
+        motion_frame_ms: float | None = None,
+        light_motion: str = LIGHT_MOTIONS[0],
+    ) -> None:
+        if light_motion not in LIGHT_MOTIONS:
+            raise ValueError(f"light motion '{light_motion}' is not one of {', '.join(LIGHT_MOTIONS)}")
         self.max_samples = max_samples
         self.seed = seed
         self.motion_frame_ms = motion_frame_ms  # None: always full resolution
+        self.light_motion = light_motion  # scaled: moving lights are drawn like a moving camera; bands: see draw()
         self.samples = 0  # in `target`, for the current view state
         self.target: Target | None = None
         self.drawn: Target | None = None  # what the last frame drew into (the motion target or `target`)
@@ -83,11 +94,14 @@ class Progressive:
         cam = (width, height, tuple(camera.position), camera.yaw, camera.pitch, camera.fov)
         state, view = (cam, lights, context), (cam, context)
         camera_moved = self._state is None or cam != self._state[0]  # not just the lights
+        lights_moved = self._state is not None and lights != self._state[1]
         lights_only = state != self._state and view == self._view  # every pixel shows this view
         if state != self._state or self._mixed:
             self._state, self.samples = state, 0
-        reduced = camera_moved and self.motion_frame_ms is not None and self.scale > 1 and not full
-        banded = lights_only and self.motion_frame_ms is not None and self.phases > 1 and not full
+        scaled = self.light_motion == "scaled"
+        moving = camera_moved or (scaled and lights_moved)  # a frame of one state, small enough for the budget
+        reduced = moving and self.motion_frame_ms is not None and self.scale > 1 and not full
+        banded = not scaled and lights_only and self.motion_frame_ms is not None and self.phases > 1 and not full
         self.last_scale = self.scale if reduced else 1
         self.bands = Bands(self._phase % self.phases, self.phases) if banded else None
         if reduced:

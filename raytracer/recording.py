@@ -32,7 +32,7 @@ from .errors import UserError, one_line
 from .input_map import ACTIONS, InputState
 from .panel_model import EVENT_KINDS
 from .panel_model import check_event as check_panel_event
-from .progressive import MOTION_FRAME_MS
+from .progressive import LIGHT_MOTIONS, MOTION_FRAME_MS
 from .scene_rules import MAX_PIXELS
 from .shader_source import VIEWS
 
@@ -218,6 +218,8 @@ def read_record(path: str | Path) -> Record:
         fail(1, "'time' must be a finite number")
     if "view" in header and header["view"] not in VIEWS:
         fail(1, f"'view' must be one of {', '.join(VIEWS)}")
+    if "light_motion" in header and header["light_motion"] not in LIGHT_MOTIONS:
+        fail(1, f"'light_motion' must be one of {', '.join(LIGHT_MOTIONS)}")
     for key, lo, hi in (
         ("seed", 0, 2**32 - 1),
         ("max_samples", 1, 1 << 16),
@@ -247,14 +249,15 @@ def read_record(path: str | Path) -> Record:
 
 @dataclass(frozen=True)
 class StartSettings:
-    """How a run starts: light time, view, seed, sample cap (None: the default) and the motion frame
-    budget (None: always full resolution)."""
+    """How a run starts: light time, view, seed, sample cap (None: the default), the motion frame
+    budget (None: always full resolution) and how frames are drawn while only the lights move."""
 
     time: float
     view: str
     seed: int
     max_samples: int | None
     motion_frame_ms: float | None
+    light_motion: str = LIGHT_MOTIONS[0]
 
 
 def start_settings(
@@ -265,10 +268,12 @@ def start_settings(
     seed: int | None = None,
     max_samples: int | None = None,
     motion_frame_ms: float | None = None,
+    light_motion: str | None = None,
 ) -> StartSettings:
     """The flags (None: not given) win; a replay takes the recorded run's value for every flag not
     given, so it starts as the recording did; then the defaults.  The motion budget follows from the
-    frame times alone, so a replay reproduces the reduced frames frame by frame.  A replay on another
+    frame times alone, so a replay reproduces the reduced frames frame by frame; a recording without
+    'light_motion' was made when the bands were the only way, so it replays with them.  A replay on another
     scene file than the recorded one is allowed, with a warning."""
     h = record.header if record is not None else {}
     recorded_scene = h.get("scene")
@@ -288,6 +293,7 @@ def start_settings(
         seed=pick(seed, "seed", 0),
         max_samples=pick(max_samples, "max_samples", None),
         motion_frame_ms=float(ms) if isinstance(ms, (int, float)) and ms > 0 else None,
+        light_motion=pick(light_motion, "light_motion", "bands" if record is not None else LIGHT_MOTIONS[0]),
     )
 
 

@@ -637,15 +637,48 @@ def test_moving_views_render_at_reduced_resolution_and_still_ones_in_full(app):
     assert a.progressive.scale == 2
 
 
-def test_moving_lights_alone_trace_bands_of_rows_at_full_size(app):
-    """Camera still, lights orbiting: each frame traces every k-th band of rows at full size (k from the
-    last frame's cost), the rest keeps the previous lights; when the lights stop, one full frame
-    restarts the mean; after the camera moved, the first still frame is whole again."""
+def test_moving_lights_alone_are_drawn_whole_at_the_motion_budgets_size(app):
+    """Camera still, lights orbiting (light_motion "scaled", the default): each frame traces the whole
+    image of this frame's lights, at the size the motion budget gives (as a moving camera), into a
+    target of its own; full size again once the budget allows it or the lights stop, and then the mean
+    grows from sample 0."""
     from raytracer.app import MOTION_FRAME_MS
 
     a = app()
-    assert any(light.orbit_speed for light in a.scene.lights)
+    assert a.progressive.light_motion == "scaled"
     a.progressive.motion_frame_ms = MOTION_FRAME_MS
+    a.draw_frame(640, 400, 0.0)
+    a.progressive.adapt(0.1)  # 100 ms for the whole image: 1/2 of the size for 25 ms
+    assert a.progressive.scale == 2
+    for t in (0.1, 0.2, 0.3):
+        target = a.draw_frame(640, 400, t)
+        assert a.renderer.bands[-1] is None and a.renderer.draws[-1] == (320, 200, a.scene.lights_at(t))
+        assert (target.width, target.height) == (320, 200) and a.renderer.samplings[-1].index == 0
+        assert a.progressive.reduced_size == (320, 200)
+    a.progressive.adapt(0.005)  # a 1/4-size frame took 5 ms: the whole image costs 20 ms, within the budget
+    assert a.progressive.scale == 1
+    target = a.draw_frame(640, 400, 0.4)
+    assert a.renderer.draws[-1][:2] == (640, 400) and a.renderer.samplings[-1].index == 0
+    assert a.renderer.bands[-1] is None and a.progressive.reduced_size is None
+    a.progressive.adapt(0.1)
+    a.draw_frame(640, 400, 0.5)
+    assert a.renderer.draws[-1][:2] == (320, 200)
+    for index in (0, 1):  # the lights stopped: full size, the mean starts again
+        target = a.draw_frame(640, 400, 0.5)
+        assert a.renderer.draws[-1][:2] == (640, 400) and a.renderer.samplings[-1].index == index
+    assert a.progressive.samples == 2 and (target.width, target.height) == (640, 400)
+
+
+def test_moving_lights_alone_trace_bands_of_rows_at_full_size_with_light_motion_bands(app):
+    """Camera still, lights orbiting, light_motion "bands": each frame traces every k-th band of rows at
+    full size (k from the last frame's cost), the rest keeps the previous lights; when the lights stop,
+    one full frame restarts the mean; after the camera moved, the first still frame is whole again."""
+    from raytracer.app import MOTION_FRAME_MS
+    from raytracer.progressive import Progressive
+
+    a = app()
+    assert any(light.orbit_speed for light in a.scene.lights)
+    a.progressive = Progressive(motion_frame_ms=MOTION_FRAME_MS, light_motion="bands")
     a.draw_frame(640, 400, 0.0)  # the first frame is whole
     assert a.renderer.bands[-1] is None
     a.progressive.adapt(0.1)  # 100 ms for the whole image: 4 phases for 25 ms
@@ -670,14 +703,17 @@ def test_moving_lights_alone_trace_bands_of_rows_at_full_size(app):
     assert a.renderer.bands[-1] is not None
 
 
-def test_a_screenshot_frame_is_whole_while_the_lights_move(app):
+@pytest.mark.parametrize("light_motion", ["scaled", "bands"])
+def test_a_screenshot_frame_is_whole_while_the_lights_move(app, light_motion):
     from raytracer.app import MOTION_FRAME_MS
+    from raytracer.progressive import Progressive
 
     a = app()
-    a.progressive.motion_frame_ms = MOTION_FRAME_MS
+    a.progressive = Progressive(motion_frame_ms=MOTION_FRAME_MS, light_motion=light_motion)
     a.draw_frame(640, 400, 0.0)
     a.progressive.adapt(0.1)
     target = a.progressive.draw(a.renderer, a.camera, a.scene.lights_at(0.1), (640, 400), ("ctx",), full=False)
+    assert (target.width, target.height) == ((320, 200) if light_motion == "scaled" else (640, 400))
     target = a.progressive.draw(a.renderer, a.camera, a.scene.lights_at(0.2), (640, 400), ("ctx",), full=True)
     assert a.renderer.bands[-1] is None and (target.width, target.height) == (640, 400)
 
@@ -754,3 +790,21 @@ def test_start_settings_take_the_flag_then_the_recording_then_the_default(tmp_pa
     assert "recorded with --scene" in capsys.readouterr().err
     s = start_settings(None, "s.toml")
     assert (s.time, s.view, s.seed, s.max_samples, s.motion_frame_ms) == (0.0, "shaded", 0, None, 25.0)
+    assert s.light_motion == "scaled"
+
+
+def test_a_replay_draws_moving_lights_as_recorded(tmp_path):
+    """The recorded light_motion wins over the default, a flag over both; a recording from before the
+    mode existed was drawn with bands, so it replays with them."""
+    from raytracer.recording import Record, start_settings
+
+    scene = str(tmp_path / "s.toml")
+    assert start_settings(Record({"light_motion": "scaled"}, []), scene).light_motion == "scaled"
+    assert start_settings(Record({"light_motion": "bands"}, []), scene).light_motion == "bands"
+    assert start_settings(Record({}, []), scene).light_motion == "bands"
+    assert start_settings(Record({}, []), scene, light_motion="scaled").light_motion == "scaled"
+    path = tmp_path / "r.jsonl"
+    path.write_text('{"format": "raytracer-record", "version": 2, "light_motion": "smeared"}\n{"dt": 0.1}\n')
+    with pytest.raises(UserError) as e:
+        read_record(path)
+    assert ":1: --replay: 'light_motion' must be one of scaled, bands" in str(e.value)
