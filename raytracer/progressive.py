@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 from .camera import FlyCamera
+from .frame_budget import ScaleGovernor
 from .protocols import FrameRenderer, Target
 from .sampling import Bands, Sampling, window_sampling
 from .scene import Vec3
@@ -44,6 +45,8 @@ class Progressive:
         self.last_scale = 1  # the scale the last frame was drawn at
         self.phases = 1  # while only the lights move: a frame traces the bands of one phase in `phases`
         self.bands: Bands | None = None  # the rows the last frame traced, if not all
+        self.governor = ScaleGovernor(MAX_MOTION_SCALE)  # light_motion "scaled": the scale from measured frame times
+        self._traced = False  # the last frame traced something (a converged one does not)
         self._phase = 0
         self._view: tuple | None = None  # camera and context that every pixel of `target` was traced for
         self._mixed = False  # target holds rows traced for different light positions
@@ -69,10 +72,15 @@ class Progressive:
         return 1.0 / self.bands.count if self.bands is not None else 1.0
 
     def adapt(self, dt: float) -> None:
-        """From the last frame's time, the scale at which a moving frame takes about motion_frame_ms,
-        and the number of band phases for frames where only the lights move: a full-size frame
-        costs about dt / f when the last frame traced the fraction f of its pixels."""
+        """From the last frame's time, the scale at which a moving frame takes about motion_frame_ms
+        (frame_budget.ScaleGovernor); with light_motion "bands", as before it, the scale and the number
+        of band phases for frames where only the lights move from the assumption that a full-size frame
+        costs dt / f when the last frame traced the fraction f of its pixels."""
         if self.motion_frame_ms is None or dt <= 0.0:
+            return
+        if self.light_motion == "scaled":
+            drawn = self.last_scale if self._traced else None
+            self.scale = self.governor.update(1000.0 * dt, drawn, self.motion_frame_ms)
             return
         full_ms = 1000.0 * dt / self.last_fraction
         self.scale = min(MAX_MOTION_SCALE, max(1, math.ceil(math.sqrt(full_ms / self.motion_frame_ms))))
@@ -104,6 +112,7 @@ class Progressive:
         banded = not scaled and lights_only and self.motion_frame_ms is not None and self.phases > 1 and not full
         self.last_scale = self.scale if reduced else 1
         self.bands = Bands(self._phase % self.phases, self.phases) if banded else None
+        self._traced = True
         if reduced:
             small = self.drawn = self._motion_target_for(renderer, width, height)
             renderer.draw(camera, lights, small, Sampling(0, seed=self.seed))
@@ -118,6 +127,8 @@ class Progressive:
         if not self.converged:
             renderer.draw(camera, lights, target, window_sampling(self.samples, self.seed))
             self.samples += 1
+        else:
+            self._traced = False
         return target
 
     def _target_for(self, renderer: FrameRenderer, width: int, height: int) -> Target:

@@ -639,9 +639,9 @@ def test_moving_views_render_at_reduced_resolution_and_still_ones_in_full(app):
 
 def test_moving_lights_alone_are_drawn_whole_at_the_motion_budgets_size(app):
     """Camera still, lights orbiting (light_motion "scaled", the default): each frame traces the whole
-    image of this frame's lights, at the size the motion budget gives (as a moving camera), into a
-    target of its own; full size again once the budget allows it or the lights stop, and then the mean
-    grows from sample 0."""
+    image of this frame's lights, at the size the motion governor gives (as for a moving camera), into
+    a target of its own; full size again when the governor allows it or the lights stop, and then the
+    mean grows from sample 0."""
     from raytracer.app import MOTION_FRAME_MS
 
     a = app()
@@ -655,12 +655,11 @@ def test_moving_lights_alone_are_drawn_whole_at_the_motion_budgets_size(app):
         assert a.renderer.bands[-1] is None and a.renderer.draws[-1] == (320, 200, a.scene.lights_at(t))
         assert (target.width, target.height) == (320, 200) and a.renderer.samplings[-1].index == 0
         assert a.progressive.reduced_size == (320, 200)
-    a.progressive.adapt(0.005)  # a 1/4-size frame took 5 ms: the whole image costs 20 ms, within the budget
-    assert a.progressive.scale == 1
+    a.progressive.scale = 1  # the budget allows the full size (test_frame_budget.py: when the governor says so)
     target = a.draw_frame(640, 400, 0.4)
     assert a.renderer.draws[-1][:2] == (640, 400) and a.renderer.samplings[-1].index == 0
     assert a.renderer.bands[-1] is None and a.progressive.reduced_size is None
-    a.progressive.adapt(0.1)
+    a.progressive.scale = 2
     a.draw_frame(640, 400, 0.5)
     assert a.renderer.draws[-1][:2] == (320, 200)
     for index in (0, 1):  # the lights stopped: full size, the mean starts again
