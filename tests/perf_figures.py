@@ -106,15 +106,17 @@ def crossover_table(rows: list[dict]) -> list[str]:
 
 def window_table(figures: dict) -> list[str]:
     out = [
-        "| window (default scene) | frames | median ms | p90 ms | worst ms | median fps |",
-        "|---|---|---|---|---|---|",
+        "| window (default scene) | frames | median ms | p90 ms | worst ms | median fps | traced at (most frames) |",
+        "|---|---|---|---|---|---|---|",
     ]
     for key, label in (("w_held", "W held: the camera moves"), ("still", "camera still, the light orbiting")):
         f = figures[key]
         if f.get("frames"):
+            sizes = sorted(f.get("render_sizes", {}).items(), key=lambda kv: -kv[1])[:2]
+            traced = ", ".join(f"{size.replace('x', '×')} ({n})" for size, n in sizes) or "—"
             out.append(
                 f"| {label} | {f['frames']} | {_ms(f['median_ms'])} | {_ms(f['p90_ms'])} | "
-                f"{_ms(f['max_ms'])} | {1000.0 / f['median_ms']:.0f} |"
+                f"{_ms(f['max_ms'])} | {1000.0 / f['median_ms']:.0f} | {traced} |"
             )
     return out
 
