@@ -337,6 +337,7 @@ def test_the_recording_replays_headless_to_the_same_states_and_images(flight, tm
         str(tmp_path / "shots"),
     )
     assert r.returncode == 0, r.stderr
+    assert json.loads((flight.folder / "flight.jsonl").read_text().splitlines()[0])["light_motion"] == "scaled"
     replayed = [json.loads(line) for line in r.stdout.splitlines()]
     assert len(replayed) == len(flight.states)
     for a, b in zip(flight.states, replayed, strict=True):
@@ -348,6 +349,7 @@ def test_the_recording_replays_headless_to_the_same_states_and_images(flight, tm
             "yaw",
             "pitch",
             "size",
+            "render_size",  # the motion governor's choices, from the recorded frame times and light_motion
             "samples",
             "view",
             "light_time",
