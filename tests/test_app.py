@@ -10,12 +10,14 @@ import numpy as np
 import pytest
 
 from raytracer.app import Application, AppOptions
-from raytracer.errors import UserError
-from raytracer.input_map import MOUSE_SENSITIVITY, MOVE_SPEED, InputState
-from raytracer.recording import Frame, LiveFrames, NullWindow, Recorder, ReplayFrames, read_record
-from raytracer.scene_loader import parse_scene
-from raytracer.shader_source import ShaderCompileError
-from raytracer.title_status import FrameClock
+from raytracer.app.frame_sources import LiveFrames, Recorder, ReplayFrames
+from raytracer.app.input_map import MOUSE_SENSITIVITY, MOVE_SPEED, InputState
+from raytracer.app.protocols import Frame
+from raytracer.app.record_file import read_record
+from raytracer.app.title_status import FrameClock
+from raytracer.core.loader import parse_scene
+from raytracer.errors import ShaderCompileError, UserError
+from raytracer.window.null import NullWindow
 
 
 class FakeWindow:
@@ -311,7 +313,7 @@ def test_title_shows_view_pause_and_speed(make_app):
     a = make_app()
     a.view, a.paused, a.speed_level = "id", True, -1
     a.title.line = "Raytracer - 1.0 ms/frame (1000 fps) - 1 sample"
-    a._show_title()
+    a.status.show(a)
     assert a.window.titles[-1] == (
         "Raytracer - 1.0 ms/frame (1000 fps) - 1 sample - view id - lights paused - speed x0.5"
     )
@@ -368,8 +370,8 @@ def test_nonfinite_pixels_are_counted_once_a_second_and_reported(make_app, capsy
 
 
 def test_scene_reload_keeps_the_last_good_scene_on_a_broken_edit(make_app, tmp_path, capsys):
-    from raytracer.hot_reload import Reloader
-    from raytracer.scene_loader import load_scene
+    from raytracer.app.hot_reload import Reloader
+    from raytracer.core.loader import load_scene
 
     path = tmp_path / "s.toml"
     good = "[camera]\nposition = [0, 1, 5]\n[[sphere]]\nposition = [0, 1, 0]\nradius = 1.0\n"
@@ -414,7 +416,7 @@ def test_scene_reload_keeps_the_last_good_scene_on_a_broken_edit(make_app, tmp_p
 def test_shader_reload_swaps_in_a_new_renderer_or_keeps_the_old_one(make_app, tmp_path, capsys):
     import os
 
-    from raytracer.hot_reload import Reloader
+    from raytracer.app.hot_reload import Reloader
 
     (tmp_path / "s.toml").write_text("")
     shaders = tmp_path / "shaders"
@@ -673,7 +675,7 @@ def test_moving_lights_alone_trace_bands_of_rows_at_full_size_with_light_motion_
     full size (k from the last frame's cost), the rest keeps the previous lights; when the lights stop,
     one full frame restarts the mean; after the camera moved, the first still frame is whole again."""
     from raytracer.app import MOTION_FRAME_MS
-    from raytracer.progressive import Progressive
+    from raytracer.app.progressive import Progressive
 
     a = app()
     assert any(light.orbit_speed for light in a.scene.lights)
@@ -705,7 +707,7 @@ def test_moving_lights_alone_trace_bands_of_rows_at_full_size_with_light_motion_
 @pytest.mark.parametrize("light_motion", ["scaled", "bands"])
 def test_a_screenshot_frame_is_whole_while_the_lights_move(app, light_motion):
     from raytracer.app import MOTION_FRAME_MS
-    from raytracer.progressive import Progressive
+    from raytracer.app.progressive import Progressive
 
     a = app()
     a.progressive = Progressive(motion_frame_ms=MOTION_FRAME_MS, light_motion=light_motion)
@@ -730,7 +732,7 @@ def test_log_state_and_title_name_the_reduced_render_size_while_moving(make_app)
     assert full["size"] == full["render_size"] == [640, 400]
     assert moving["size"] == [640, 400] and moving["render_size"] == [213, 133]
     assert minimised["render_size"] == [0, 0]
-    a._show_title()
+    a.status.show(a)
     assert "moving: drawn at 213x133" in a.window.titles[-1]
 
 
@@ -742,15 +744,15 @@ def _methods(protocol) -> list[str]:
 
 
 def test_the_window_the_headless_window_and_the_fake_share_one_interface():
-    from raytracer.protocols import WindowLike
-    from raytracer.window import Window
+    from raytracer.app.protocols import WindowLike
+    from raytracer.window.glfw_window import Window
 
     assert isinstance(NullWindow(), WindowLike) and isinstance(FakeWindow([]), WindowLike)
     assert all(callable(getattr(Window, name, None)) for name in _methods(WindowLike))
 
 
 def test_the_three_frame_sources_share_one_interface(tmp_path):
-    from raytracer.protocols import FrameSource
+    from raytracer.app.protocols import FrameSource
 
     path = tmp_path / "r.jsonl"
     path.write_text('{"format": "raytracer-record", "version": 1}\n{"dt": 0.1}\n')
@@ -770,7 +772,7 @@ def test_the_application_imports_no_opengl_and_no_glfw():
 
 
 def test_start_settings_take_the_flag_then_the_recording_then_the_default(tmp_path, capsys):
-    from raytracer.recording import Record, start_settings
+    from raytracer.app.record_file import Record, start_settings
 
     header = {
         "scene": str(tmp_path / "recorded.toml"),
@@ -795,7 +797,7 @@ def test_start_settings_take_the_flag_then_the_recording_then_the_default(tmp_pa
 def test_a_replay_draws_moving_lights_as_recorded(tmp_path):
     """The recorded light_motion wins over the default, a flag over both; a recording from before the
     mode existed was drawn with bands, so it replays with them."""
-    from raytracer.recording import Record, start_settings
+    from raytracer.app.record_file import Record, start_settings
 
     scene = str(tmp_path / "s.toml")
     assert start_settings(Record({"light_motion": "scaled"}, []), scene).light_motion == "scaled"

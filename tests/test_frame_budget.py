@@ -10,7 +10,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from raytracer.frame_budget import OVER, ScaleGovernor
+from raytracer.app.frame_budget import OVER, ScaleGovernor
 
 BUDGET = 25.0
 

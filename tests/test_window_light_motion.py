@@ -26,8 +26,8 @@ GRABS = 6
 
 @pytest.fixture
 def default_scene_renderer(gl):
-    from raytracer.renderer import GpuRenderer
-    from raytracer.scene_loader import load_scene
+    from raytracer.core.loader import load_scene
+    from raytracer.gpu.renderer import GpuRenderer
 
     if not (shutil.which("xwd") and shutil.which("convert")):
         pytest.fail("xwd and ImageMagick's convert are needed (apt-get install x11-apps imagemagick)")

@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from raytracer.image_io import to_srgb8
-from raytracer.video import scale_as_shown
+from raytracer.app.video import scale_as_shown
+from raytracer.core.image_io import to_srgb8
 
 TILE = 16
 
@@ -64,7 +64,7 @@ def fly(session, grabs: int, pause: float = 0.3) -> tuple[list[np.ndarray], list
 
 
 def camera_of(scene, state: dict):
-    from raytracer.camera import FlyCamera
+    from raytracer.core.fly_camera import FlyCamera
 
     camera = FlyCamera.from_scene(scene.camera)
     camera.position = np.array(state["position"], dtype=np.float64)
@@ -118,10 +118,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--grabs", type=int, default=12)
     args = parser.parse_args(argv)
     import raytracer  # noqa: F401  (PyOpenGL's platform before any OpenGL import)
-    from raytracer.gl_context import HeadlessContext
-    from raytracer.renderer import GpuRenderer
+    from raytracer.core.loader import load_scene
+    from raytracer.gl import open_context
+    from raytracer.gpu.renderer import GpuRenderer
     from raytracer.resources import DEFAULT_SCENE
-    from raytracer.scene_loader import load_scene
     from tests.test_window_e2e import Session
     from tests.xvfb import start_xvfb
 
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         server.terminate()
         server.wait(10)
-    with HeadlessContext():
+    with open_context():
         scene = load_scene(DEFAULT_SCENE)
         renderer = GpuRenderer(scene)
         totals = {"no_single_state": 0, "light_dependent": 0, "tiles": 0}
