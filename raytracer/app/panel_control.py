@@ -17,6 +17,7 @@ from typing import Any, Protocol
 
 from ..core.scene import Scene
 from ..errors import ShaderCompileError, UserError, one_line
+from .inspection import INSPECT_KINDS, Inspection
 from .panel_model import SceneEditor
 
 INSTALL_HINT = "the control panel needs imgui-bundle: pip install imgui-bundle (or pip install '.[gui]')"
@@ -57,6 +58,7 @@ class PanelControl:
         self.ui = ui  # panel.Panel in a live window with imgui-bundle; None headless or without it
         self.hint = hint  # without a ui, the panel key says how to install imgui-bundle (not in a replay)
         self.mrays: float | None = None  # at the last read-back of the shaded view, for the status
+        self.inspection = Inspection()  # the ray inspector's tree (inspect events, raytracer/app/inspection.py)
 
     # ---- the window's side ----------------------------------------------------------------------
 
@@ -101,6 +103,7 @@ class PanelControl:
             "panel": self.shown,
             "selected": f"{sel.kind}[{sel.index}]" if sel.kind else None,
             "edited": self.editor.dirty,
+            "inspected": self.inspection.log_field(),
         }
 
     def keeps_edits_over(self, scene: Scene) -> bool:
@@ -137,6 +140,8 @@ class PanelControl:
             self._show(host, before)
         elif kind == "set":
             self._set(host, event[1], event[2])
+        elif kind in INSPECT_KINDS:
+            self.inspection.apply(host, event)
 
     def _show(self, host: PanelHost, before: Scene) -> None:
         """Give the renderer the edited scene; one whose program does not compile is taken back."""

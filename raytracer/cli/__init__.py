@@ -19,6 +19,7 @@ import sys
 
 from ..errors import GLEnvironmentError, ShaderCompileError, UserError, one_line, report
 from ..gl.failure import gl_failure
+from . import inspect
 from .options import build_parser, check_combinations, parse_options
 from .run import load, print_info, render_headless, replay_headless, run_window
 
@@ -28,6 +29,10 @@ __all__ = ["build_parser", "main", "parse_options"]
 def main(argv: list[str] | None = None) -> int:
     opts = parse_options(argv)
     try:
+        if opts.inspect is not None or opts.json is not None:  # the ray inspector, headless (inspect.py)
+            opts = inspect.check(opts)
+            inspect.run(opts, load(opts))
+            return 0
         opts = check_combinations(opts)
         if opts.info:
             print_info(opts)
