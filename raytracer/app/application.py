@@ -71,7 +71,7 @@ class Application:
         self.frames_drawn = 0
         self.render_size = (0, 0)  # the size this frame was traced at (reduced while moving; 0 x 0: not drawn)
         self._generation = 0  # bumped when the renderer is replaced (shader reload)
-        self.progressive = Progressive(o.max_samples, o.seed, o.motion_frame_ms)
+        self.progressive = Progressive(o.max_samples, o.seed, o.motion_frame_ms, o.light_motion)
         self.nan = NanMonitor(o.nan_check_interval)
         self.title = TitleStatus()
         self.output = FrameOutput(o.screenshot_dir, o.headless_flags, o.output_dir, o.video, o.every)

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from .nan_monitor import NAN_CHECK_INTERVAL
-from .progressive import MAX_SAMPLES
+from .progressive import LIGHT_MOTIONS, MAX_SAMPLES
 
 
 @dataclass
@@ -24,3 +24,4 @@ class AppOptions:
     every: int = 1
     nan_check_interval: float = NAN_CHECK_INTERVAL
     motion_frame_ms: float | None = None  # live window: reduced resolution while moving (None: never)
+    light_motion: str = LIGHT_MOTIONS[0]  # progressive.LIGHT_MOTIONS: how frames are drawn while only the lights move

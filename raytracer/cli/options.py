@@ -11,6 +11,7 @@ import sys
 from dataclasses import dataclass
 
 from ..app.input_map import help_text
+from ..app.progressive import LIGHT_MOTIONS
 from ..app.video import parse_fps
 from ..core.rules import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS, MAX_SEED, MAX_SPP, VIEWS
 from ..errors import UserError, one_line
@@ -85,6 +86,7 @@ class RunOptions:
     frames: int | None
     max_samples: int | None
     motion_frame_ms: float | None
+    light_motion: str | None
     screenshot_dir: str | None
     no_reload: bool
     log_state: bool
@@ -192,6 +194,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="while the view moves, render at reduced resolution so a frame takes about MS "
         "(default 25; 0: always full resolution; a replay uses the recorded value)",
     )
+    win.add_argument(
+        "--light-motion",
+        choices=LIGHT_MOTIONS,
+        help="while only the lights move: scaled (default), each frame one light state at the motion budget's "
+        "size; bands, every k-th band of rows traced over the last lights' image (a replay uses the recorded mode)",
+    )
     win.add_argument("--screenshot-dir", metavar="DIR", help="where F12 saves screenshots (default: current folder)")
     win.add_argument(
         "--no-reload",
@@ -237,6 +245,7 @@ def parse_options(argv: list[str] | None = None) -> RunOptions:
 
 # Flags that mean nothing for a single headless render (--frames is ignored there, as it always was).
 _WINDOW_ONLY = ("max_samples", "motion_frame_ms", "screenshot_dir", "no_reload", "log_state", "record", "video", "fps")
+_WINDOW_ONLY += ("light_motion",)
 _FLAG = lambda name: "--" + name.replace("_", "-")  # noqa: E731
 
 

@@ -169,13 +169,16 @@ def _app_options(opts: RunOptions, folders: tuple[Path, Path | None], start, hea
         output_dir=folders[1],
         every=opts.every or 1,
         motion_frame_ms=start.motion_frame_ms,
+        light_motion=start.light_motion,
     )
 
 
 def _start_settings(opts: RunOptions, record):
     from ..app.record_file import start_settings
 
-    return start_settings(record, opts.scene, opts.time, opts.view, opts.seed, opts.max_samples, opts.motion_frame_ms)
+    return start_settings(
+        record, opts.scene, opts.time, opts.view, opts.seed, opts.max_samples, opts.motion_frame_ms, opts.light_motion
+    )
 
 
 def replay_headless(opts: RunOptions, scene) -> None:
