@@ -520,7 +520,8 @@ def test_clear_removes_the_tree_and_the_overlay_geometry():
     inspection = Inspection()
     w, h = 40, 30
     inspection.apply(host, ["inspect", w // 2, h // 2, w, h])
-    assert inspection.tree is not None and inspection.geometry is not None and inspection.log_field() == [w // 2, h // 2]
+    assert inspection.tree is not None and inspection.geometry is not None
+    assert inspection.log_field() == [w // 2, h // 2]
     shown = inspection.serial
     inspection.apply(host, ["inspect_clear"])
     assert inspection.tree is None and inspection.geometry is None and inspection.log_field() is None
