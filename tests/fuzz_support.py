@@ -168,7 +168,7 @@ def scene_dicts(
             "glow": st.one_of(st.just(0.0), log_uniform(1e-6, 1e3)),
             "glow_size": st.floats(0.1, 180),
             "dusk": COLOUR,
-            "dusk_elevation": st.floats(0, 90, exclude_min=True),
+            "dusk_elevation": st.floats(1e-9, 90),  # core.rules.MIN_POSITIVE: sin() of a denormal is 0
             "night": UNIT,
         },
     )

@@ -1,7 +1,7 @@
 """The radiance bound behind throughput pruning (GL-free): it bounds every local term and the sky."""
 
 from raytracer.core.loader import parse_scene
-from raytracer.gpu.pruning import PRUNE_RADIANCE, prune_weight, radiance_bound
+from raytracer.core.pruning import PRUNE_RADIANCE, prune_weight, radiance_bound
 
 
 def scene(indirect=False, lights=((1.0, 0.5, 0.2), (0.3, 0.3, 0.3))):

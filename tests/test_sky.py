@@ -18,7 +18,7 @@ from raytracer.core.loader import load_scene, parse_scene
 from raytracer.core.scene import Sky
 from raytracer.core.writer import scene_to_dict
 from raytracer.errors import SceneError, UserError
-from raytracer.gpu.pruning import radiance_bound, sky_bound
+from raytracer.core.pruning import radiance_bound, sky_bound
 from raytracer.gpu.shader_source import ShaderConfig
 from raytracer.reference import render_reference, trace_rays
 from tests.util import primary_rays, sphere_hits
@@ -252,8 +252,9 @@ def test_pruning_bound_covers_the_brightest_sky():
         ("glow_size", 200, "sky.glow_size: must be in [0.1, 180], got 200.0"),
         ("dusk", [1, 0.5], "sky.dusk: must be an array of 3 numbers, got 2 elements"),
         ("dusk", [1, -0.5, 0], "sky.dusk: colour components must be >= 0"),
-        ("dusk_elevation", 0, "sky.dusk_elevation: must be in (0, 90], got 0.0"),
-        ("dusk_elevation", 91, "sky.dusk_elevation: must be in (0, 90], got 91.0"),
+        ("dusk_elevation", 0, "sky.dusk_elevation: must be in [1e-09, 90], got 0.0"),
+        ("dusk_elevation", 5e-324, "sky.dusk_elevation: must be in [1e-09, 90], got 5e-324"),  # sin() underflows to 0
+        ("dusk_elevation", 91, "sky.dusk_elevation: must be in [1e-09, 90], got 91.0"),
         ("night", 1.5, "sky.night: must be in [0, 1], got 1.5"),
         ("night", float("nan"), "sky.night: must be finite, got nan"),
         ("follow_light", True, "sky.follow_light: unknown key (did you mean 'follow_lights'?)"),

@@ -179,7 +179,7 @@ pixels = int_range(1, MAX_PIXELS)
 bounces = int_range(0, MAX_BOUNCES)
 nonnegative = in_range(0.0, MAX_MAGNITUDE)
 glow_size = in_range(0.1, 180.0)  # degrees: below 0.1 the glow is smaller than a pixel
-dusk_elevation = in_range(0.0, 90.0, lo_open=True)  # degrees; sin > 0 divides in smoothstep
+dusk_elevation = in_range(MIN_POSITIVE, 90.0)  # degrees; sin > 0 divides in smoothstep (5e-324 underflowed to 0)
 
 
 def scale(key: str, value: Any) -> tuple[float, float, float]:
