@@ -20,7 +20,7 @@ from .physics import beer_lambert, fr_dielectric, fr_schlick, reflect, refract_d
 from .query import Batch, closest_hit
 from .sampling import STREAM_JITTER, STREAM_TRACE, rng
 from .sky import sky
-from .surface import Surface, surface_at
+from .surface import Surface, spawn_origin, surface_at
 from .vectors import normalize
 from .world import NO_PRIMITIVE, World, world_at
 
@@ -48,7 +48,8 @@ def _spawn(
     keep = keep & np.any(weight != 0.0, axis=1)
     if not keep.any():
         return None
-    return Batch(h.point[keep], direction[keep], weight[keep], b.pixel[keep], b.depth + 1, h.prim[keep], inward[keep])
+    origin = spawn_origin(h, direction)[keep]
+    return Batch(origin, direction[keep], weight[keep], b.pixel[keep], b.depth + 1, h.prim[keep], inward[keep])
 
 
 def child_rays(
@@ -65,8 +66,9 @@ def child_rays(
 
 
 def segment_attenuation(h: Surface) -> np.ndarray:
-    """(M, 3) the factor (12) of the segments ending at h: exp(-sigma t) on a sphere seen from inside, else 1."""
-    from_inside = h.is_sphere & (h.d_dot_n > 0.0)
+    """(M, 3) the factor (12) of the segments ending at h: exp(-sigma t) on a sphere or mesh seen from inside,
+    else 1."""
+    from_inside = (h.is_sphere | h.is_mesh) & (h.d_dot_n > 0.0)
     return np.where(from_inside[:, None], beer_lambert(h.sigma, h.t[:, None]), 1.0)
 
 

@@ -12,7 +12,7 @@ from .physics import beer_lambert
 from .query import Batch, closest_hit, shadow_transmittance
 from .sampling import basis, sample_cosine
 from .sky import sky
-from .surface import Surface, surface_at
+from .surface import Surface, spawn_origin, surface_at
 from .vectors import dot, normalize
 from .world import NO_PRIMITIVE, World
 
@@ -59,7 +59,8 @@ def light_sample(
     cos = dot(n_f, omega)
     lit = cos > 0.0  # no shadow ray for lights behind the facing normal
     inward = dot(h.normal[lit], omega[lit]) < 0.0
-    trans = shadow_transmittance(world, h.point[lit], omega[lit], dist[lit], h.prim[lit], inward)
+    origin = spawn_origin(h.take(lit), omega[lit])  # meshes: pbrt-v4's offset point, toward the light
+    trans = shadow_transmittance(world, origin, omega[lit], dist[lit], h.prim[lit], inward)
     point = np.broadcast_to(pos, h.point.shape)
     return LightSample(point, cos, lit, trans, trans * color * cos[lit][:, None])
 
@@ -91,7 +92,7 @@ def indirect_ray(h: Surface, n_f: np.ndarray, generator: np.random.Generator) ->
     n = len(h.t)
     omega = sample_cosine(n_f, generator)
     into = h.is_sphere & (h.d_dot_n > 0.0)
-    return Batch(h.point, omega, np.ones((n, 3)), np.arange(n), 0, h.prim, into)
+    return Batch(spawn_origin(h, omega), omega, np.ones((n, 3)), np.arange(n), 0, h.prim, into)
 
 
 def indirect_light(world: World, h: Surface, n_f: np.ndarray, generator: np.random.Generator) -> np.ndarray:
@@ -106,7 +107,7 @@ def indirect_light(world: World, h: Surface, n_f: np.ndarray, generator: np.rand
     hit = ~miss
     if hit.any():
         hh = surface_at(world, b.take(hit), prim[hit], t[hit])
-        from_inside = hh.is_sphere & (hh.d_dot_n > 0.0)
+        from_inside = (hh.is_sphere | hh.is_mesh) & (hh.d_dot_n > 0.0)
         atten = np.where(from_inside[:, None], beer_lambert(hh.sigma, hh.t[:, None]), 1.0)
         out[hit] = atten * local_term(world, hh, generator, indirect=False)
     return out

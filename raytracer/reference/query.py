@@ -1,6 +1,7 @@
 """Batches of rays and the two scene queries on them, closest hit and shadow transmittance; the twin
 of shaders/lib/query.glsl, under the same same-primitive rule (docs/model.md): a ray spawned on a
-primitive ignores it when leaving it, and takes only the far root when going into its sphere."""
+primitive ignores it when leaving it, and takes only the far root when going into its sphere.  Mesh triangles
+follow no such rule: rays leave them from pbrt-v4's offset origin (mesh_scene.py)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .mesh_scene import mesh_scene_hit, mesh_scene_transmittance
 from .physics import beer_lambert, pla_intersect, sph_intersect
 from .world import NO_PRIMITIVE, World
 
@@ -50,7 +52,7 @@ def _sphere_candidate(near: np.ndarray, far: np.ndarray, own: np.ndarray, inward
 
 
 def closest_hit(world: World, b: Batch) -> tuple[np.ndarray, np.ndarray]:
-    """(primitive id or -1, t) of the nearest hit with t > 0 over all spheres and planes."""
+    """(primitive id or -1, t) of the nearest hit with t > 0 over all spheres, planes and mesh triangles."""
     best_t = np.full(len(b.pixel), np.inf)
     best_id = np.full(len(b.pixel), NO_PRIMITIVE)
     for s in range(world.n_spheres):
@@ -62,13 +64,17 @@ def closest_hit(world: World, b: Batch) -> tuple[np.ndarray, np.ndarray]:
         t = pla_intersect(b.origin, b.direction, world.p_point[p], world.p_normal[p])
         closer = (b.source != world.n_spheres + p) & (t > 0.0) & (t < best_t)  # leaving a plane: ignore it
         best_t, best_id = np.where(closer, t, best_t), np.where(closer, world.n_spheres + p, best_id)
+    if world.mesh is not None:
+        best_t, face = mesh_scene_hit(world.mesh, b.origin, b.direction, best_t)  # only hits nearer than best_t
+        best_id = np.where(face >= 0, world.mesh_base + face, best_id)
     return best_id, best_t
 
 
 def shadow_transmittance(
     world: World, p: np.ndarray, omega: np.ndarray, dist: np.ndarray, source: np.ndarray, inward: np.ndarray
 ) -> np.ndarray:
-    """T of the segment p -> p + dist*omega: product of tau exp(-sigma chord) (12); a plane gives 0."""
+    """T of the segment p -> p + dist*omega: product of tau exp(-sigma chord) (12); a plane gives 0; meshes:
+    0 if opaque, tau^c exp(-sigma l) if transparent (docs/model.md, "Meshes")."""
     trans = np.ones((len(dist), 3))
     for s in range(world.n_spheres):
         near, far = sph_intersect(p, omega, world.center[s], world.radius[s])
@@ -81,4 +87,7 @@ def shadow_transmittance(
         t = pla_intersect(p, omega, world.p_point[q], world.p_normal[q])
         blocked = (source != world.n_spheres + q) & (t > 0.0) & (t < dist)
         trans[blocked] = 0.0
+    if world.mesh is not None:
+        open_ = np.any(trans != 0.0, axis=1)  # rows a plane or opaque sphere already blocks stay 0
+        trans[open_] *= mesh_scene_transmittance(world.mesh, p[open_], omega[open_], dist[open_])
     return trans

@@ -6,7 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.mesh_world import mesh_world
 from ..core.scene import Scene
+from .mesh_scene import MeshTriangles
 from .sky import SkyFrame
 
 NO_PRIMITIVE = -1  # `source` of a primary ray: no surface to ignore
@@ -16,7 +18,8 @@ NO_PRIMITIVE = -1  # `source` of a primary ray: no surface to ignore
 class World:
     """The scene's primitives, materials and lights (at one time) as float64 arrays.
 
-    Primitive ids: spheres 0..S-1, planes S..S+P-1.
+    Primitive ids: spheres 0..S-1, planes S..S+P-1, mesh triangles S+P+f for face f of core.mesh_world's
+    combined faces (its face_mesh and face_start name the mesh and its triangle).
     """
 
     center: np.ndarray  # (S, 3)
@@ -41,6 +44,7 @@ class World:
     sky: SkyFrame  # at this time
     max_bounces: int
     indirect: bool
+    mesh: MeshTriangles | None = None  # all meshes' triangles; None without meshes
 
     @property
     def n_spheres(self) -> int:
@@ -49,6 +53,11 @@ class World:
     @property
     def n_planes(self) -> int:
         return len(self.p_kr)
+
+    @property
+    def mesh_base(self) -> int:
+        """The primitive id of combined face 0: S + P."""
+        return len(self.radius) + len(self.p_kr)
 
     @property
     def stochastic(self) -> bool:
@@ -63,6 +72,7 @@ def _rows(values: list, width: int = 3) -> np.ndarray:
 def world_at(scene: Scene, time: float) -> World:
     sp, pl = scene.spheres, scene.planes
     frames = [p.tangent_frame() for p in pl]
+    meshes = mesh_world(scene)
     return World(
         center=_rows([s.position for s in sp]),
         radius=np.array([s.radius for s in sp], float),
@@ -86,6 +96,7 @@ def world_at(scene: Scene, time: float) -> World:
         sky=SkyFrame.of(scene, time),
         max_bounces=scene.render.max_bounces,
         indirect=bool(scene.render.indirect),
+        mesh=None if meshes is None else MeshTriangles.of(meshes),
     )
 
 
