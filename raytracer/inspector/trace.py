@@ -25,7 +25,17 @@ from .tree import MAX_RAYS, SEED, Hit, LightTerm, LocalTerm, RayNode, RayTree, _
 
 def object_name(world: World, prim: int) -> str:
     """The hit's object as the panel and the scene file's order name it."""
+    if prim >= world.mesh_base:
+        return f"mesh[{int(world.mesh.mesh.face_mesh[prim - world.mesh_base])}]"  # type: ignore[union-attr]
     return f"sphere[{prim}]" if prim < world.n_spheres else f"plane[{prim - world.n_spheres}]"
+
+
+def triangle_index(world: World, prim: int) -> int | None:
+    """A mesh hit's triangle: its index in its mesh's world_faces() (None for spheres and planes)."""
+    if prim < world.mesh_base:
+        return None
+    _, k = world.mesh.mesh.face_triangle(np.array(prim - world.mesh_base))  # type: ignore[union-attr]
+    return int(k)
 
 
 class _Tracer:
@@ -141,7 +151,7 @@ class _Tracer:
             t=float(h.t[0]),
             point=_v(h.point[0]),
             normal=_v(h.normal[0]),
-            inside=bool(h.is_sphere[0] and dn > 0.0),
+            inside=bool((h.is_sphere[0] or (h.is_mesh[0] and h.tau[0] > 0.0)) and dn > 0.0),
             cos_i=float(f.cos_i[0]),
             n1=1.0 if entering else ior,
             n2=ior if entering else 1.0,
@@ -157,6 +167,7 @@ class _Tracer:
             w_reflect=float(weights[1][0]),
             w_refract=float(weights[2][0]),
             local=local,
+            triangle=triangle_index(self.world, prim),
         )
 
     def _prunes(self, b: Batch) -> bool:

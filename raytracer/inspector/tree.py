@@ -67,12 +67,12 @@ class LocalTerm:
 class Hit:
     """The surface a ray hits and every quantity of the model there."""
 
-    object: str  # "sphere[i]" or "plane[i]" (later "mesh[i]" with a triangle index)
-    prim: int  # the reference's primitive id (spheres first, then planes)
+    object: str  # "sphere[i]", "plane[i]" or "mesh[i]"
+    prim: int  # the reference's primitive id (spheres first, then planes, then the meshes' combined faces)
     t: float  # (4) or (7)
     point: Vec3  # (1), a sphere's re-projected onto it (2)
     normal: Vec3  # outward
-    inside: bool  # a sphere seen from inside (d.n > 0)
+    inside: bool  # a sphere or transparent mesh seen from inside (d.n > 0)
     cos_i: float
     n1: float
     n2: float
@@ -88,10 +88,13 @@ class Hit:
     w_reflect: float
     w_refract: float
     local: LocalTerm
+    triangle: int | None = None  # a mesh's triangle: its index in Mesh.world_faces() (None off meshes)
 
     def to_dict(self) -> dict:
+        where = {"triangle": self.triangle} if self.triangle is not None else {}  # meshes only
         return {
             "object": self.object,
+            **where,
             "t": self.t,
             "point": list(self.point),
             "normal": list(self.normal),
@@ -223,10 +226,11 @@ def _fmt3(v: Vec3 | None) -> str:
 
 def hit_lines(hit: Hit) -> list[str]:
     """The hit's terms as text lines, each with its equation numbers (also the panel's text)."""
-    eq = "(2)-(4)" if hit.object.startswith("sphere") else "(7)"
+    eq = "(2)-(4)" if hit.object.startswith("sphere") else "(7)" if hit.object.startswith("plane") else "(Meshes)"
     side = "inside" if hit.inside else "outside"
+    what = hit.object if hit.triangle is None else f"{hit.object} triangle {hit.triangle}"
     lines = [
-        f"hit {hit.object} {side}  t={_fmt(hit.t)} {eq}  point={_fmt3(hit.point)} (1)  normal={_fmt3(hit.normal)}",
+        f"hit {what} {side}  t={_fmt(hit.t)} {eq}  point={_fmt3(hit.point)} (1)  normal={_fmt3(hit.normal)}",
         f"cos_i={_fmt(hit.cos_i)}  n1={_fmt(hit.n1)} n2={_fmt(hit.n2)}  sin2_t={_fmt(hit.sin2_theta_t)}"
         f"  TIR={'yes' if hit.tir else 'no'} (11)  cos_t={_fmt(hit.cos_t)}",
         f"Rs={_fmt(hit.rs)} (8)  Rp={_fmt(hit.rp)} (9)  F={_fmt(hit.fresnel)} (10)  Schlick k={_fmt(hit.schlick)}",
