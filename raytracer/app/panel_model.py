@@ -35,10 +35,11 @@ FIELDS: dict[str, tuple[str, ...]] = {
     "sphere": ("position", "radius", "color", "reflectivity", "transparency", "ior", "absorption"),
     "plane": ("color", "checker_color", "checker_size", "reflectivity"),
     "light": ("position", "color", "orbit_speed", "radius"),
+    "mesh": ("position", "scale", "rotation", "color", "reflectivity", "transparency", "ior", "absorption", "smooth"),
 }
-_ARRAYS = {"sphere": "spheres", "plane": "planes", "light": "lights"}  # kind -> Scene field
+_ARRAYS = {"sphere": "spheres", "plane": "planes", "light": "lights", "mesh": "meshes"}  # kind -> Scene field
 _TABLES = ("sky", "render")  # Scene fields holding one dataclass, edited field by field
-_KEY = re.compile(r"(?:(sphere|plane|light)\[(\d+)\]|(sky|render))\.([a-z_]+)")
+_KEY = re.compile(r"(?:(sphere|plane|light|mesh)\[(\d+)\]|(sky|render))\.([a-z_]+)")
 
 
 def _is_int(v: Any) -> bool:
@@ -136,7 +137,7 @@ EVENT_KINDS = ("edit", "set", "revert", *INSPECT_KINDS)  # the ray inspector's: 
 
 @dataclass(frozen=True)
 class Selection:
-    """The object the panel shows: ('sphere', 0), ('plane', 1), ('light', 0), or nothing."""
+    """The object the panel shows: ('sphere', 0), ('plane', 1), ('light', 0), ('mesh', 0), or nothing."""
 
     kind: str | None = None
     index: int = 0

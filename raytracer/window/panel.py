@@ -31,6 +31,8 @@ _COLOURS = {"color", "checker_color", "zenith", "horizon", "dusk", "ambient"}  #
 _UNIT = {"reflectivity", "transparency", "night"}  # in [0, 1]: a slider
 _SPEED = {
     "position": 0.02,
+    "rotation": 0.5,  # degrees
+    "scale": 0.01,
     "radius": 0.01,
     "ior": 0.005,
     "absorption": 0.01,
@@ -196,7 +198,8 @@ class Panel:
         self._save_row(app, editor)
         scene = editor.scene
         imgui.separator_text("objects (or click the image)")
-        for kind, items in (("sphere", scene.spheres), ("plane", scene.planes), ("light", scene.lights)):
+        objects = (("sphere", scene.spheres), ("plane", scene.planes), ("mesh", scene.meshes), ("light", scene.lights))
+        for kind, items in objects:
             for i, item in enumerate(items):
                 label = f"{kind} {i}" + _describe(kind, item)
                 chosen = editor.selection == Selection(kind, i)
@@ -205,7 +208,7 @@ class Panel:
         sel = editor.selection
         if sel.valid_in(scene):
             imgui.separator_text(f"{sel.kind} {sel.index}")
-            obj = getattr(scene, {"sphere": "spheres", "plane": "planes", "light": "lights"}[sel.kind])[sel.index]
+            obj = getattr(scene, f"{sel.kind}s" if sel.kind != "mesh" else "meshes")[sel.index]
             for name in FIELDS[sel.kind]:
                 self._field(app, key_of(sel.kind, sel.index, name), name, getattr(obj, name))
         imgui.separator_text("sky and ambient")
@@ -361,6 +364,9 @@ def _tidy(value: Any) -> Any:
 def _describe(kind: str, item) -> str:
     if kind == "sphere":
         return " (glass)" if item.transparency > 0 else " (mirror)" if item.reflectivity > 0 else ""
+    if kind == "mesh":
+        name = f" {Path(item.file).name}" if item.file else ""
+        return f"{name} ({len(item.geometry.faces)} triangles{', glass' if item.transparency > 0 else ''})"
     if kind == "light":
         return f" (orbits {item.orbit_speed:g} deg/s)" if item.orbit_speed else ""
     return " (checker)" if getattr(item, "checker_color", None) is not None else ""
