@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from raytracer.core.loader import load_scene, parse_scene
+from raytracer.core.pruning import radiance_bound, sky_bound
 from raytracer.core.scene import Sky
 from raytracer.core.writer import scene_to_dict
 from raytracer.errors import SceneError, UserError
-from raytracer.core.pruning import radiance_bound, sky_bound
 from raytracer.gpu.shader_source import ShaderConfig
 from raytracer.reference import render_reference, trace_rays
 from tests.util import primary_rays, sphere_hits
