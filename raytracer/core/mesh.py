@@ -231,27 +231,27 @@ def _read_bytes(path: str, name: str) -> bytes:
         os.close(fd)
 
 
-class _Progress:
-    """Prints `loading NAME ...` on stderr if the load is still running after PROGRESS_AFTER_S, and then
-    how long it took; silent for a fast load."""
+class Progress:
+    """Prints `DOING ...` on stderr if the work is still running after PROGRESS_AFTER_S, and then how long
+    it took; silent for fast work (a model's load, a BVH's build)."""
 
-    def __init__(self, name: str, size: int) -> None:
-        self.name, self.size, self.shown, self.start = name, size, False, time.perf_counter()
+    def __init__(self, doing: str, done: str) -> None:
+        self.doing, self.done, self.shown, self.start = doing, done, False, time.perf_counter()
         self.timer = threading.Timer(PROGRESS_AFTER_S, self._show)
         self.timer.daemon = True
 
     def _show(self) -> None:
         self.shown = True
-        print(f"loading {self.name} ({self.size / 1e6:.1f} MB) ...", file=sys.stderr, flush=True)
+        print(f"{self.doing} ...", file=sys.stderr, flush=True)
 
-    def __enter__(self) -> _Progress:
+    def __enter__(self) -> Progress:
         self.timer.start()
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.timer.cancel()
         if self.shown and exc[0] is None:
-            print(f"loaded {self.name} in {time.perf_counter() - self.start:.1f} s", file=sys.stderr, flush=True)
+            print(f"{self.done} in {time.perf_counter() - self.start:.1f} s", file=sys.stderr, flush=True)
 
 
 def read_geometry(path: str | os.PathLike[str]) -> MeshGeometry:
@@ -265,7 +265,7 @@ def read_geometry(path: str | os.PathLike[str]) -> MeshGeometry:
         raise SceneError(f"{name}: unknown mesh format {one_line(repr(suffix), 40)} (allowed: {allowed})")
     data = _read_bytes(path, name)
     _trimesh(name)  # imported before the clock starts: the first import alone can take a second
-    with _Progress(name, len(data)):
+    with Progress(f"loading {name} ({len(data) / 1e6:.1f} MB)", f"loaded {name}"):
         vertices, faces, normals = _parse(data, FORMATS[suffix], os.path.dirname(path), name)
         try:
             return MeshGeometry(vertices, faces, normals, source=path)

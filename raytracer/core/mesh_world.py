@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .mesh import Progress
 from .mesh_bvh import MeshBVH, build_mesh_bvh
 from .scene import Mesh, Scene
 
@@ -86,6 +87,8 @@ def _geometry(key: GeometryKey) -> MeshGeometryWorld:
     face_start = np.concatenate([[0], np.cumsum(counts_f)])
     normals = [m.world_normals() if m.smooth else np.zeros_like(v) for m, v in zip(meshes, vertices, strict=True)]
     all_v, all_f = np.concatenate(vertices), np.concatenate(faces).astype(np.int64)
+    with Progress(f"building the BVH of {len(all_f):,} triangles", "built the BVH"):  # ~4 s for 1M
+        bvh = build_mesh_bvh(all_v, all_f)
     return MeshGeometryWorld(
         vertices=_frozen(all_v),
         faces=_frozen(all_f),
@@ -94,7 +97,7 @@ def _geometry(key: GeometryKey) -> MeshGeometryWorld:
         normals=_frozen(np.concatenate(normals)),
         vertex_start=_frozen(vertex_start),
         face_start=_frozen(face_start),
-        bvh=build_mesh_bvh(all_v, all_f),
+        bvh=bvh,
     )
 
 
