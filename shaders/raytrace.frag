@@ -6,6 +6,10 @@
 #include "lib/scene.glsl"
 #include "lib/sampling.glsl"
 #include "lib/intersect.glsl"
+#if HAS_MESHES
+#include "lib/triangle.glsl"
+#include "lib/mesh.glsl"
+#endif
 #include "lib/fresnel.glsl"
 #include "lib/query.glsl"
 #include "lib/sky.glsl"

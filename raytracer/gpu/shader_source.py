@@ -93,6 +93,9 @@ GLASS_MASK_BITS = 31
 MAX_ARRAY_SPHERES = 256  # spheres that fit the uniform arrays (the float64 variant's limit)
 
 
+_MASKS = ("primary_spheres", "primary_planes", "child_spheres", "child_planes")
+
+
 def _glass_mask(spheres) -> int:
     if len(spheres) > GLASS_MASK_BITS:
         return -1
@@ -131,18 +134,20 @@ class ShaderConfig:
     child_spheres: int = -1
     child_planes: int = -1
     shades_glass: bool = True
+    meshes: bool = False  # triangle meshes in buffer textures (HAS_MESHES; float32 even with `double`)
+    mesh_glass: bool = False  # some mesh is transparent: shadow rays sum crossings instead of any-hit
 
     @classmethod
     def for_scene(cls, scene, naive_intersect: bool = False, view: int = 0, double: bool = False) -> ShaderConfig:
-        s, p = scene.spheres, scene.planes
+        s, p, m = scene.spheres, scene.planes, scene.meshes
         return cls(
             spheres=len(s),
             planes=len(p),
             lights=len(scene.lights),
             max_bounces=scene.render.max_bounces,
-            reflective=any(o.reflectivity > 0.0 for o in (*s, *p)),
-            transparent=any(o.transparency > 0.0 for o in s),
-            absorption=any(o.transparency > 0.0 and max(o.absorption) > 0.0 for o in s),
+            reflective=any(o.reflectivity > 0.0 for o in (*s, *p, *m)),
+            transparent=any(o.transparency > 0.0 for o in (*s, *m)),
+            absorption=any(o.transparency > 0.0 and max(o.absorption) > 0.0 for o in (*s, *m)),
             checker=any(o.checker_color is not None for o in p),
             area_lights=any(light.radius > 0.0 for light in scene.lights),
             indirect=scene.render.indirect,
@@ -152,6 +157,8 @@ class ShaderConfig:
             double=double,
             bvh=len(s) > BVH_MIN_SPHERES and not double,
             glass_mask=_glass_mask(s),
+            meshes=bool(m),
+            mesh_glass=any(o.transparency > 0.0 for o in m),
         )
 
     @classmethod
@@ -169,6 +176,8 @@ class ShaderConfig:
             view=view,
             double=double,
             bvh=not double,
+            meshes=True,
+            mesh_glass=True,
         )
 
     def defines(self) -> dict[str, int]:
@@ -188,7 +197,7 @@ class ShaderConfig:
         d["HAS_ABSORPTION"] = int(self.absorption and self.transparent)
         d["HAS_CHECKER"] = int(self.checker and self.planes > 0)
         d["HAS_AREA_LIGHTS"] = int(self.area_lights and self.lights > 0)
-        d["HAS_INDIRECT"] = int(self.indirect and (self.spheres + self.planes) > 0)
+        d["HAS_INDIRECT"] = int(self.indirect and ((self.spheres + self.planes) > 0 or self.meshes))
         d["HAS_SKY_LIGHTS"] = int(self.sky_lights and self.lights > 0)
         d["NAIVE_INTERSECT"] = int(self.naive_intersect)
         d["VIEW"] = self.view
@@ -196,12 +205,16 @@ class ShaderConfig:
         d["USE_BVH"] = int(self.bvh)
         known = self.glass_mask >= 0 and not (self.counts_are_uniforms or self.bvh)
         d["KNOWN_GLASS"] = int(known)  # opaque spheres then compile to the cheap shadow test
-        for key in ("primary_spheres", "primary_planes", "child_spheres", "child_planes"):
+        for key in _MASKS:
             d[key.upper()] = getattr(self, key)
         d["SHADES_GLASS"] = int(self.transparent and self.shades_glass)  # refraction, the ray stack, F
         d["SHADES_SPHERES"] = int(self.spheres > 0 and (self.primary_spheres | self.child_spheres) != 0)
         d["SHADES_PLANES"] = int(self.planes > 0 and (self.primary_planes | self.child_planes) != 0)
         d["GLASS_MASK"] = self.glass_mask if known else 0
+        d["HAS_MESHES"] = int(self.meshes)
+        d["HAS_MESH_GLASS"] = int(self.meshes and self.mesh_glass and self.transparent)
+        # only the full tracer's closest-hit rays test meshes: tiles.py makes every tile that may see one FULL
+        d["SHADES_MESHES"] = int(self.meshes and all(getattr(self, k) == -1 for k in _MASKS) and self.shades_glass)
         if not self.counts_are_uniforms:
             d.update({f"{key}_COUNT": n for key, n in counts.items()})
             d["MAX_BOUNCES"] = self.max_bounces

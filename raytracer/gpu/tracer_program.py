@@ -12,6 +12,7 @@ from ..core.pruning import prune_weight
 from ..core.rules import VIEWS
 from ..core.scene import Scene, Vec3
 from ..core.schedule import Sampling
+from .mesh_upload import MeshBuffers
 from .objects import FullscreenQuad, RenderTarget
 from .program import Uniforms, link_program
 from .scene_upload import SceneArrays, SphereBuffers
@@ -35,6 +36,7 @@ ALL_UNIFORMS = [
     "uPlaneGeom", "uPlaneColor", "uPlaneChecker", "uPlaneTangent", "uPlaneBitangent", "uPlaneUV",
     "uLightPos", "uLightColor", "uLightRadius", "uIndirect", "uSeed", "uSample", "uJitter",
     "uBvhNodes", "uSphereFrame", "uSphereMaterial", "uFrameToBvh", "uBoxSlack",
+    "uMeshNodes", "uMeshTris", "uMeshNormals", "uMeshMaterial", "uMeshFrame", "uHasMeshes",
     *SKY_UNIFORMS,
 ]
 # fmt: on
@@ -55,12 +57,13 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
     if tile_class_of(config) != FULL:  # a class of screen tiles: it may use little of the scene
         return []  # (the same shader drawing the other tiles checks them)
     camera = ["uCamForward", "uCamRight", "uCamUp", "uTanHalfFov", "uResolution"]
-    camera += ["uRayOrigin"] if config.spheres or config.planes else []  # an empty scene only needs directions
+    camera += ["uRayOrigin"] if config.spheres or config.planes or config.meshes else []  # else only directions
     bvh = ["uBvhNodes", "uSphereFrame", "uFrameToBvh", "uBoxSlack"]
+    camera += ["uMeshNodes", "uMeshTris", "uMeshFrame"] if config.meshes else []  # closest hits test them
     if VIEWS[config.view] != "shaded":  # debug views need the geometry, the rest depends on the view
         geometry = (["uSphereGeom"] + ([] if config.naive_intersect else ["uSphereC"])) if config.spheres else []
         geometry = bvh if config.bvh and config.spheres else geometry
-        if not (config.spheres or config.planes):
+        if not (config.spheres or config.planes or config.meshes):
             return []  # nothing to hit: the view is one constant, the camera unused
         return camera + geometry + (["uPlaneGeom"] if config.planes else [])
     follows = config.sky_lights and config.lights > 0  # HAS_SKY_LIGHTS
@@ -105,8 +108,9 @@ class TracerProgram:
         self.program = link_program(assemble("fullscreen.vert"), ray_tracer_source(config))
         self.uniforms = Uniforms(self.program, ALL_UNIFORMS, "raytrace.frag", required=_required_uniforms(config))
         self.spheres: SphereBuffers | None = None
+        self.meshes: MeshBuffers | None = None
         GL.glUseProgram(self.program)
-        for name, unit in SphereBuffers.UNITS.items():
+        for name, unit in (SphereBuffers.UNITS | MeshBuffers.UNITS).items():
             self._set(name, GL.glUniform1i, unit)
         GL.glUseProgram(0)
         self.set_scene(scene)
@@ -143,6 +147,11 @@ class TracerProgram:
             self.spheres = None
         if self.config.bvh and s:
             self.spheres = SphereBuffers(scene, self.arrays)
+        if self.meshes is not None:
+            self.meshes.delete()
+            self.meshes = None
+        if self.config.meshes and scene.meshes:
+            self.meshes = MeshBuffers(scene)
         GL.glUseProgram(self.program)
         self._vec4s("uSphereColor", np.array([(*o.color, o.reflectivity) for o in s]).reshape(-1, 4))
         self._vec4s("uSphereMedium", np.array([(*o.absorption, o.ior) for o in s]).reshape(-1, 4))
@@ -165,6 +174,7 @@ class TracerProgram:
         self._set("uPlaneCount", GL.glUniform1i, len(p))
         self._set("uLightCount", GL.glUniform1i, len(scene.lights))
         self._set("uMaxBounces", GL.glUniform1i, scene.render.max_bounces)
+        self._set("uHasMeshes", GL.glUniform1i, int(self.meshes is not None))
         self._floats("uPruneWeight", [prune_weight(scene, self.prune)])
         GL.glUseProgram(0)
 
@@ -202,6 +212,9 @@ class TracerProgram:
             self._reals("uPlaneUV", uv, 2)
         if lights:
             self._vec3s("uLightPos", np.array(lights, dtype=np.float64) - origin)
+        if self.meshes is not None:
+            self._set("uMeshFrame", GL.glUniform3f, *self.meshes.frame_offset(origin))
+
         if self.config.sky_lights:  # D, h' and the light directions: per frame, in float64
             for name, value in sky_uniforms(self.scene, lights).items():
                 self._reals(name, value, 1 if name == "uSkyDim" else 3)
@@ -227,6 +240,8 @@ class TracerProgram:
         self._set("uJitter", GL.glUniform1i, int(s.jitter))
         if self.spheres is not None:
             self.spheres.bind()
+        if self.meshes is not None:
+            self.meshes.bind()
         if s.index > 0:
             GL.glEnable(GL.GL_BLEND)
             GL.glBlendColor(0.0, 0.0, 0.0, 1.0 / (s.index + 1))
@@ -239,4 +254,6 @@ class TracerProgram:
     def delete(self) -> None:
         if self.spheres is not None:
             self.spheres.delete()
+        if self.meshes is not None:
+            self.meshes.delete()
         GL.glDeleteProgram(self.program)

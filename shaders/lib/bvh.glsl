@@ -74,6 +74,6 @@ void bvhClosest(rvec3 ro, rvec3 rd, Spawn spawn, bool primary, inout Hit h) {
 }
 
 bool bvhShadow(rvec3 p, rvec3 wl, real dist, Spawn spawn, inout rvec3 T) {
-    Hit unused = Hit(dist, NO_PRIM);
+    Hit unused = NO_HIT(dist);
     return bvhTraverse(true, p, wl, dist, spawn, false, unused, T);
 }

@@ -61,7 +61,11 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
         Surface s = surfaceAt(h, ray.ro, ray.rd);
         real dn = dot(ray.rd, s.n);
         bool sphereHit = isSphere(h.id);
+#if SHADES_MESHES
+        bool inside = dn > 0.0 && (sphereHit || (isMesh(h.id) && s.tau > 0.0));  // opaque meshes: two-sided
+#else
         bool inside = dn > 0.0 && sphereHit;  // planes are two-sided: no inside
+#endif
         rvec3 nf = dn > 0.0 ? -s.n : s.n;
         rvec3 w = ray.weight;
 #if SHADES_GLASS && HAS_ABSORPTION
@@ -69,21 +73,21 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
 #endif
         real wLocal, wR, wT;
         branchWeights(s, dn, wLocal, wR, wT);
-        if (wLocal > 0.0) L += w * wLocal * localTerm(s, nf, Spawn(h.id, inside));
+        if (wLocal > 0.0) L += w * wLocal * localTerm(s, nf, LEAVING(h.id, inside, s));
 #if MAX_BOUNCES_CAP == 0
         break;
 #else
         bool deeper = ray.depth < MAX_BOUNCES;
         rvec3 weightR = w * wR;
         bool reflects = deeper && worthTracing(weightR);
-        Ray next = Ray(s.p, reflect(ray.rd, s.n), weightR, ray.depth + 1, Spawn(h.id, inside));
+        Ray next = Ray(s.p, reflect(ray.rd, s.n), weightR, ray.depth + 1, LEAVING(h.id, inside, s));
         bool haveNext = reflects;
 #if SHADES_GLASS
         rvec3 weightT = w * wT;
         rvec3 dt;
         bool bends = refractDir(-ray.rd, s.n, s.eta, dt);
         bool refracts = deeper && worthTracing(weightT) && bends;
-        Ray refracted = Ray(s.p, dt, weightT, ray.depth + 1, Spawn(h.id, sphereHit && !inside));
+        Ray refracted = Ray(s.p, dt, weightT, ray.depth + 1, LEAVING(h.id, sphereHit && !inside, s));
         if (reflects && refracts) stack[sp++] = refracted;
         next = reflects ? next : refracted;
         haveNext = reflects || refracts;

@@ -88,8 +88,12 @@ rvec3 indirectLight(rvec3 p, rvec3 nf, Spawn spawn) {
     if (h.id == NO_PRIM) return sky(w);
     Surface s = surfaceAt(h, p, w);
     real dn = dot(w, s.n);
+#if SHADES_MESHES
+    bool hitInside = dn > 0.0 && (isSphere(h.id) || (isMesh(h.id) && s.tau > 0.0));
+#else
     bool hitInside = dn > 0.0 && isSphere(h.id);
-    rvec3 L = s.rho * irradiance(s.p, dn > 0.0 ? -s.n : s.n, Spawn(h.id, hitInside));
+#endif
+    rvec3 L = s.rho * irradiance(s.p, dn > 0.0 ? -s.n : s.n, LEAVING(h.id, hitInside, s));
 #if HAS_ABSORPTION
     if (hitInside) L *= beerLambert(s.sigma_a, h.t);
 #endif

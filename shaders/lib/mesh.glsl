@@ -5,13 +5,15 @@
 // ============================================================================
 
 uniform samplerBuffer uMeshNodes;  // 2 texels per entry: (lo, ref), (hi, count); count 0: children ref, ref + 1
-uniform samplerBuffer uMeshTris;   // 3 texels per slot: (v0, face), (v1, 0), (v2, 0)
+uniform samplerBuffer uMeshTris;   // 3 texels per slot: (v0, face), (v1, mesh), (v2, 0)
+uniform samplerBuffer uMeshMaterial;  // MESH_SHADOW: 3 texels per mesh, (rho, k_r), (sigma_a, eta), (tau, smooth, 0, 0)
 
 #define MESH_STACK 40        // mesh_bvh.MESH_STACK: the build refuses deeper trees
 #define MESH_INF 3.0e38      // "no limit" (finite: no inf arithmetic)
 #define MESH_CLOSEST 0
 #define MESH_ANY 1
 #define MESH_CROSSINGS 2
+#define MESH_SHADOW 3
 
 struct MeshHit {
     float t;
@@ -40,7 +42,9 @@ float meshBoxEnter(vec3 lo, vec3 hi, vec3 ro, vec3 invD, float tMax) {
 // One ray through the BVH. MESH_CLOSEST keeps the nearest hit below h.t (the caller sets h.t = tMax);
 // MESH_ANY returns true at the first hit with t < tMax; MESH_CROSSINGS sums
 // acc = (sum t_entry, sum t_exit, entries, exits) over hits with t <= tMax and keeps in h the nearest hit
-// past tMax (the caller sets h.t = MESH_INF). `mode` is a literal at each call, so each copy compiles lean.
+// past tMax (the caller sets h.t = MESH_INF); MESH_SHADOW (meshes of several materials in one BVH, see
+// meshShadow) returns true at the first hit of an opaque mesh with t < tMax and sums the crossings of the
+// transparent ones over the whole ray into acc. `mode` is a literal at each call, so each copy compiles lean.
 bool meshTraverse(int mode, vec3 ro, vec3 rd, float tMax, inout MeshHit h, inout vec4 acc) {
     mat3 ray = triRay(rd);
     vec3 invD = meshInverseDir(rd);
@@ -65,7 +69,18 @@ bool meshTraverse(int mode, vec3 ro, vec3 rd, float tMax, inout MeshHit h, inout
                     if (t < tMax) return true;
                 } else if (mode == MESH_CROSSINGS && t <= tMax) {
                     acc += bary.w > 0.0 ? vec4(t, 0.0, 1.0, 0.0) : vec4(0.0, t, 0.0, 1.0);  // entering: rd . n < 0
-                } else if (t < h.t) {
+                } else if (mode == MESH_SHADOW) {
+                    int mesh = int(texelFetch(uMeshTris, 3 * k + 1).w);
+                    float tau = texelFetch(uMeshMaterial, 3 * mesh + 2).x;
+                    if (tau == 0.0) {
+                        if (t < tMax) return true;
+                    } else {
+                        // +-sigma min(t, tMax) and +-log tau per crossing: see meshShadow
+                        vec3 depth = texelFetch(uMeshMaterial, 3 * mesh + 1).xyz * min(t, tMax);
+                        float logTau = log(tau);
+                        acc += bary.w < 0.0 ? vec4(depth, logTau) : vec4(-depth, t > tMax ? -logTau : 0.0);
+                    }
+                } else if (t < h.t) {  // MESH_CLOSEST, and MESH_CROSSINGS past tMax
                     h = MeshHit(t, k, bary);
                     limit = t;
                 }
@@ -144,4 +159,16 @@ vec2 meshInsideLength(vec3 ro, vec3 rd, float tMax) {
 vec3 meshTransmittance(vec2 inside, float tau, vec3 sigma) {
     float tauC = inside.y == 0.0 ? 1.0 : pow(tau, inside.y);  // pow(0, 0) is undefined in GLSL
     return tauC * exp(-sigma * inside.x);
+}
+
+// Transmittance prod_m tau_m^c_m exp(-sigma_m l_m) of the segment [0, tMax] through all meshes of the BVH,
+// 0 if an opaque mesh crosses it (docs/model.md, "Shadow through a transparent mesh"). Each closed mesh
+// is crossed an even number of times along the whole ray and the ray ends outside, so for each mesh
+// l = sum_exits min(t, tMax) - sum_entries min(t, tMax) and c = exits - entries past tMax + exits
+// before it: sums in any order over all crossings, of all meshes at once (no per-mesh state).
+vec3 meshShadow(vec3 ro, vec3 rd, float tMax) {
+    MeshHit unused = MeshHit(MESH_INF, -1, vec4(0.0));
+    vec4 acc = vec4(0.0);  // (sum of +-sigma min(t, tMax), sum of +-log tau)
+    if (meshTraverse(MESH_SHADOW, ro, rd, tMax, unused, acc)) return vec3(0.0);
+    return exp(vec3(acc.w) - acc.xyz);
 }

@@ -7,15 +7,44 @@
 struct Hit {
     real t;
     int id;  // NO_PRIM on a miss
+#if HAS_MESHES
+    int slot;   // id MESH_PRIM: the triangle's BVH slot
+    vec4 bary;  // and triIntersect's (b0, b1, b2, s)
+#endif
 };
+#if HAS_MESHES
+#define NO_HIT(t) Hit(t, NO_PRIM, -1, vec4(0.0))
+#else
+#define NO_HIT(t) Hit(t, NO_PRIM)
+#endif
 
 // Where a ray starts, for the same-primitive rule: the primitive it leaves and whether it goes into it.
 struct Spawn {
     int from;   // NO_PRIM: the camera
     bool into;  // whether it goes into the sphere `from`
+#if HAS_MESHES
+    // Off a mesh (from == MESH_PRIM): the hit point in the BVH's frame with its error bound and the face
+    // normal, from which each ray's mesh-frame origin is offset to its side (triSpawnOrigin): no same-
+    // primitive rule for triangles, a mesh may shadow or refract into itself.
+    vec3 pB;
+    vec3 pError;
+    vec3 ng;
+#endif
 };
 
+#if HAS_MESHES
+const Spawn FROM_CAMERA = Spawn(NO_PRIM, false, vec3(0.0), vec3(0.0), vec3(0.0));
+#define SPAWN(id, into) Spawn(id, into, vec3(0.0), vec3(0.0), vec3(0.0))
+
+// Where a ray from ro (shader frame) along rd starts in the mesh BVH's frame.
+vec3 meshOrigin(Spawn spawn, rvec3 ro, rvec3 rd) {
+    return spawn.from == MESH_PRIM ? triSpawnOrigin(spawn.pB, spawn.pError, spawn.ng, vec3(rd))
+                                   : vec3(ro) + uMeshFrame;
+}
+#else
 const Spawn FROM_CAMERA = Spawn(NO_PRIM, false);
+#define SPAWN(id, into) Spawn(id, into)
+#endif
 
 // Rays traced by this fragment (closest-hit and shadow queries), written to alpha for the benchmark.
 real gRayCount = 0.0;
@@ -154,7 +183,7 @@ bool testsPlane(int j, bool primary) {
 }
 
 Hit closestHit(rvec3 ro, rvec3 rd, Spawn spawn, bool primary) {
-    Hit h = Hit(real(1e30), NO_PRIM);
+    Hit h = NO_HIT(real(1e30));
 #if USE_BVH
     if ((primary ? PRIMARY_SPHERES : CHILD_SPHERES) != 0) bvhClosest(ro, rd, spawn, primary, h);  // sky tiles: none
 #else
@@ -170,6 +199,11 @@ Hit closestHit(rvec3 ro, rvec3 rd, Spawn spawn, bool primary) {
         h.id = closer ? planeId(j) : h.id;
     }
 #endif
+#if SHADES_MESHES  // the full tracer only: a tile whose rays may reach a mesh is FULL (tiles.py)
+    MeshHit m;
+    if (MESHES_PRESENT && meshClosestHit(meshOrigin(spawn, ro, rd), vec3(rd), float(h.t), m))  // float32 too with doubles
+        h = Hit(real(m.t), MESH_PRIM, m.slot, m.bary);
+#endif
     return h;
 }
 
@@ -184,7 +218,15 @@ rvec3 shadowTransmittance(rvec3 p, rvec3 wl, real dist, Spawn spawn) {
         if (planeId(j) != spawn.from && t > 0.0 && t < dist) return rvec3(0.0);
     }
 #endif
+#if HAS_MESH_GLASS
+    rvec3 T = MESHES_PRESENT ? rvec3(meshShadow(meshOrigin(spawn, p, wl), vec3(wl), float(dist))) : rvec3(1.0);
+    if (T == rvec3(0.0)) return T;
+#elif HAS_MESHES
+    if (MESHES_PRESENT && meshAnyHit(meshOrigin(spawn, p, wl), vec3(wl), float(dist))) return rvec3(0.0);
     rvec3 T = rvec3(1.0);
+#else
+    rvec3 T = rvec3(1.0);
+#endif
 #if USE_BVH
     if (!bvhShadow(p, wl, dist, spawn, T)) return rvec3(0.0);
 #else

@@ -110,3 +110,19 @@ void planesBegin() {}
 const int NO_PRIM = -1;
 int planeId(int j) { return SPHERE_CAP + j; }
 bool isSphere(int id) { return id >= 0 && id < SPHERE_CAP; }
+
+// Meshes: one BVH over all their triangles in buffer textures (lib/mesh.glsl, raytracer/gpu/mesh_upload.py),
+// float32 in the BVH's frame (world minus its origin) also in the float64 variant; every mesh hit has the
+// id MESH_PRIM, Hit.slot names the triangle.
+#if HAS_MESHES
+uniform vec3 uMeshFrame;             // the shader frame's origin minus the BVH's: x + uMeshFrame is in the BVH's frame
+uniform samplerBuffer uMeshNormals;  // 3 texels per slot: the vertex normals of smooth meshes
+const int MESH_PRIM = SPHERE_CAP + PLANE_CAP;
+bool isMesh(int id) { return id == MESH_PRIM; }
+#if COUNTS_ARE_UNIFORMS
+uniform bool uHasMeshes;  // the general shader: whether this scene has meshes (and their buffers are bound)
+#define MESHES_PRESENT uHasMeshes
+#else
+#define MESHES_PRESENT true
+#endif
+#endif

@@ -10,7 +10,51 @@ struct Surface {
     real tau;     // transparency
     rvec3 sigma_a;  // absorption
     real eta;     // index of refraction
+#if HAS_MESHES
+    vec3 pB;      // a mesh hit: the point in the BVH's frame, its error bound and the face normal (Spawn)
+    vec3 pError;
+    vec3 ng;
+#endif
 };
+
+// The Spawn of rays leaving surface s of primitive id (lib/query.glsl).
+#if HAS_MESHES
+#define LEAVING(id, into, s) Spawn(id, into, s.pB, s.pError, s.ng)
+#else
+#define LEAVING(id, into, s) Spawn(id, into)
+#endif
+
+#if SHADES_MESHES
+int meshIndex(int slot) { return int(texelFetch(uMeshTris, 3 * slot + 1).w); }
+
+// A mesh hit (docs/model.md, "Meshes"): p = sum b_i v_i, the face normal n_f, and with `smooth` the
+// interpolated vertex normal for shading, unless it lies on the other side of the ray than n_f (a grazing
+// hit): inside and outside stay the face normal's.
+void meshSurface(Hit h, rvec3 rd, inout Surface s) {
+    vec3 v0, v1, v2;
+    meshTriangle(h.slot, v0, v1, v2);
+    s.pB = triHitPoint(h.bary, v0, v1, v2, s.pError);
+    s.ng = triNormal(v0, v1, v2);
+    s.p = rvec3(s.pB - uMeshFrame);
+    int mesh = meshIndex(h.slot);
+    vec4 color = texelFetch(uMeshMaterial, 3 * mesh);
+    vec4 medium = texelFetch(uMeshMaterial, 3 * mesh + 1);
+    vec4 extra = texelFetch(uMeshMaterial, 3 * mesh + 2);  // tau, smooth
+    vec3 n = s.ng;
+    if (extra.y != 0.0) {
+        vec3 ns = normalize(h.bary.x * texelFetch(uMeshNormals, 3 * h.slot).xyz +
+                            h.bary.y * texelFetch(uMeshNormals, 3 * h.slot + 1).xyz +
+                            h.bary.z * texelFetch(uMeshNormals, 3 * h.slot + 2).xyz);
+        n = dot(vec3(rd), ns) * dot(vec3(rd), s.ng) > 0.0 ? ns : s.ng;
+    }
+    s.n = rvec3(n);
+    s.rho = rvec3(color.rgb);
+    s.kr = real(color.w);
+    s.tau = real(extra.x);
+    s.sigma_a = rvec3(medium.xyz);
+    s.eta = real(medium.w);
+}
+#endif
 
 rvec3 planeColor(int j, rvec3 p) {
     rvec3 rho = PLANE_COLOR(j).rgb;
@@ -28,6 +72,16 @@ rvec3 planeColor(int j, rvec3 p) {
 Surface surfaceAt(Hit h, rvec3 ro, rvec3 rd) {
     Surface s;
     rvec3 p = ro + h.t * rd;  // eq. (1)
+#if HAS_MESHES
+    s.pB = vec3(0.0);
+    s.pError = vec3(0.0);
+    s.ng = vec3(0.0);
+#endif
+#if SHADES_MESHES
+    if (isMesh(h.id)) {
+        meshSurface(h, rd, s);
+    } else
+#endif
 #if SHADES_SPHERES
     if (isSphere(h.id)) {
         rvec4 sph = hitSphereGeom(h.id);

@@ -32,6 +32,9 @@ rvec4 debugView(rvec3 ro, rvec3 rd) {
     return rvec4(0.5 * s.n + 0.5, 1.0);
 #elif VIEW == VIEW_ID
     int sceneId = isSphere(h.id) ? sphereSceneId(h.id) : h.id - SPHERE_CAP + SPHERE_COUNT;  // spheres, then planes
+#if SHADES_MESHES
+    if (isMesh(h.id)) sceneId = SPHERE_COUNT + PLANE_COUNT + meshIndex(h.slot);  // then meshes
+#endif
     return rvec4(idColor(sceneId), real(sceneId));
 #elif VIEW == VIEW_DISTANCE
     return rvec4(rvec3(1.0 / (1.0 + 0.1 * h.t)), h.t);
