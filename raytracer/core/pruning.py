@@ -31,7 +31,7 @@ def radiance_bound(scene: Scene) -> float:
     the sky or a local term without indirect, so it is bounded by the bound without indirect."""
     sky = sky_bound(scene)
     irradiance = [scene.render.ambient[c] + sum(light.color[c] for light in scene.lights) for c in range(3)]
-    albedo = [o.color for o in (*scene.spheres, *scene.planes)] + [
+    albedo = [o.color for o in (*scene.spheres, *scene.planes, *scene.meshes)] + [
         o.checker_color for o in scene.planes if o.checker_color
     ]
     local = max((rho[c] * irradiance[c] for rho in albedo for c in range(3)), default=0.0)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.mesh_world import mesh_world
 from ..core.scene import Scene
 from .objects import BufferTexture
 
@@ -21,10 +22,13 @@ class SceneArrays:
     plane_points: np.ndarray
     plane_tangents: np.ndarray
     plane_bitangents: np.ndarray
+    mesh_centres: np.ndarray  # (N, 3) centre of each mesh's world bounding box
+    mesh_radii: np.ndarray  # (N,) half its diagonal: the sphere that holds the mesh (screen tiles)
 
     @classmethod
     def of(cls, scene: Scene) -> SceneArrays:
         frames = [p.tangent_frame() for p in scene.planes]
+        centres, radii = mesh_bounds(scene)
         return cls(
             np.array([s.position for s in scene.spheres], dtype=np.float64).reshape(-1, 3),
             np.array([s.radius for s in scene.spheres], dtype=np.float64),
@@ -32,7 +36,21 @@ class SceneArrays:
             np.array([p.position for p in scene.planes], dtype=np.float64).reshape(-1, 3),
             np.array([t for t, _ in frames], dtype=np.float64).reshape(-1, 3),
             np.array([b for _, b in frames], dtype=np.float64).reshape(-1, 3),
+            centres,
+            radii,
         )
+
+
+def mesh_bounds(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """(centres (N, 3), radii (N,)): per mesh the sphere about its world bounding box, float64."""
+    world = mesh_world(scene)
+    if world is None:
+        return np.zeros((0, 3)), np.zeros(0)
+    v = world.vertices
+    starts = world.vertex_start
+    lo = np.array([v[a:b].min(axis=0) for a, b in zip(starts[:-1], starts[1:], strict=True)])
+    hi = np.array([v[a:b].max(axis=0) for a, b in zip(starts[:-1], starts[1:], strict=True)])
+    return 0.5 * (lo + hi), 0.5 * np.linalg.norm(hi - lo, axis=1)
 
 
 class SphereBuffers:

@@ -15,7 +15,9 @@ Conservative, in float64: a tile's rays are taken through its rectangle widened 
 secondary rays a class restricts are the reflections off a plane, which can reach only the spheres
 whose mirror images lie in the tile's pyramid; anything else that spawns rays (a reflective or
 transparent sphere, a reflection that reaches one or another reflective plane, indirect light at any
-max_bounces) makes the tile FULL.
+max_bounces) makes the tile FULL. Meshes are taken as the spheres about their bounding boxes
+(SceneArrays.mesh_centres, mesh_radii): a tile whose primary rays or plane reflections may reach one is
+FULL, the only class whose closest-hit rays test meshes (shadow rays always test them).
 """
 
 from __future__ import annotations
@@ -247,9 +249,19 @@ def screen_tiles(
     if pyramid is None:
         return everything
     columns, rows = pyramid
+    # meshes: their bounding spheres, widened as the spheres are; a tile that may see one is FULL
+    m_centres = np.asarray(arrays.mesh_centres, dtype=np.float64).reshape(-1, 3)
+    m_scale = np.linalg.norm(m_centres - cam, axis=1) + np.linalg.norm(m_centres - origin, axis=1)
+    m_inflated = np.asarray(arrays.mesh_radii) * (1.0 + REL_ERROR) + REL_ERROR * (
+        m_scale + np.linalg.norm(cam - origin)
+    )
+    m_pyramid = in_pyramid(m_centres, m_inflated) if len(m_centres) else (np.zeros((0, ntx)), np.zeros((0, nty)))
+    if m_pyramid is None:
+        return everything
+    sees_mesh = (m_pyramid[1].T.astype(np.float32) @ m_pyramid[0].astype(np.float32)) > 0.0  # (nty, ntx)
     any_plane = np.logical_or.reduce(plane_hit) if planes else np.zeros((nty, ntx), dtype=bool)
     if len(centres) > MASK_BITS or not name_primitives:  # only sky tiles are told apart
-        hit = any_plane | ((rows.T.astype(np.float32) @ columns.astype(np.float32)) > 0.0)
+        hit = any_plane | sees_mesh | ((rows.T.astype(np.float32) @ columns.astype(np.float32)) > 0.0)
         return ScreenTiles(width, height, hit.astype(np.int64), (SKY, FULL), tile)
 
     spheres, planes_s = scene.spheres, scene.planes
@@ -260,7 +272,7 @@ def screen_tiles(
     p_planes = np.array(plane_hit, dtype=bool).reshape(len(planes), nty, ntx)
     c_spheres = np.zeros_like(p_spheres)
     c_planes = np.zeros_like(p_planes)
-    full = np.zeros((nty, ntx), dtype=bool)
+    full = sees_mesh.copy()
     bounces = scene.render.max_bounces > 0
     if scene.render.indirect:  # indirect rays leave every surface in any direction, at max_bounces 0 too
         full |= p_spheres.any(axis=0) | p_planes.any(axis=0)
@@ -275,6 +287,10 @@ def screen_tiles(
             reach = in_pyramid(images, inflated + REL_ERROR * FAR_HEIGHTS * abs(float(n @ (cam - q))))
             on_j = p_planes[j]
             full |= on_j & plane_far[j]
+            if len(m_centres):  # a reflection that may reach a mesh: FULL
+                m_images = m_centres - 2.0 * ((m_centres - q) @ n)[:, None] * n[None, :]
+                m_reach = in_pyramid(m_images, m_inflated + REL_ERROR * FAR_HEIGHTS * abs(float(n @ (cam - q))))
+                full |= on_j & (True if m_reach is None else (m_reach[1].T.astype(np.float32) @ m_reach[0]) > 0.0)
             if reach is None:
                 full |= on_j
                 continue
