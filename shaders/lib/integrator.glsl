@@ -62,7 +62,8 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
         real dn = dot(ray.rd, s.n);
         bool sphereHit = isSphere(h.id);
 #if SHADES_MESHES
-        bool inside = dn > 0.0 && (sphereHit || (isMesh(h.id) && s.tau > 0.0));  // opaque meshes: two-sided
+        // a mesh hit from behind: inside if it is glass (closed); opaque ones shade two-sided all the same
+        bool inside = dn > 0.0 && (sphereHit || isMesh(h.id));
 #else
         bool inside = dn > 0.0 && sphereHit;  // planes are two-sided: no inside
 #endif

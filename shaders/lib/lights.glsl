@@ -89,7 +89,7 @@ rvec3 indirectLight(rvec3 p, rvec3 nf, Spawn spawn) {
     Surface s = surfaceAt(h, p, w);
     real dn = dot(w, s.n);
 #if SHADES_MESHES
-    bool hitInside = dn > 0.0 && (isSphere(h.id) || (isMesh(h.id) && s.tau > 0.0));
+    bool hitInside = dn > 0.0 && (isSphere(h.id) || isMesh(h.id));
 #else
     bool hitInside = dn > 0.0 && isSphere(h.id);
 #endif
