@@ -6,6 +6,7 @@
     python -m raytracer.bench --suite crossover [--json PATH]   arrays against the BVH
     python -m raytracer.bench --suite profile [--json PATH]     the default scene stage by stage
     python -m raytracer.bench --suite probes [--json PATH]      each stage against its probe shader
+    python -m raytracer.bench --suite meshes [--json PATH]      teapots of 1k..1M triangles, beside Mitsuba 3
 
 Each row: median, p10 and p90 of the frame time over >= 20 frames after warm-up. On Mesa's
 llvmpipe a GL_TIME_ELAPSED query does not cover the rasteriser threads, so the frame time is the
@@ -196,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--height", type=int)
     p.add_argument("--frames", type=int, default=20, help="timed frames per row (>= 20 recommended)")
     p.add_argument(
-        "--suite", choices=("default", "specialisation", "crossover", "profile", "probes"), default="default"
+        "--suite", choices=("default", "specialisation", "crossover", "profile", "probes", "meshes"), default="default"
     )
     p.add_argument("--json", metavar="PATH", help="write the rows as a JSON list")
     add_gl_flags(p)
@@ -222,6 +223,10 @@ def main(argv: list[str] | None = None) -> int:
                 rows = crossover_rows(args.frames)
             elif args.suite == "probes":
                 rows = probe_rows(args.frames)
+            elif args.suite == "meshes":
+                from .bench_meshes import mesh_rows
+
+                rows = mesh_rows(args.frames, width=args.width or 1200, height=args.height or 800)
             else:
                 if args.scene:
                     from ..core.loader import load_scene

@@ -1,0 +1,95 @@
+"""The mesh benchmark (`python -m raytracer.bench --suite meshes`, issue #24; docs/performance.md, "Meshes").
+
+Newell's teapot tessellated ever finer (raytracer/tools/models.py: about 64 n^2 triangles), placed as in
+scenes/meshes.toml, over a matte plane under one point light, at 1200x800 and max_bounces 0: a primary
+ray and one shadow ray per pixel that hits. Each row: our frame time (median, p10, p90 of the timed frames
+after warm-up), Mrays/s, the BVH build time, the bytes of the mesh buffer textures, and Mitsuba 3's time
+for the same mesh, camera, light and rays (raytracer/tools/bench_mitsuba.py: `direct`, one emitter
+sample, no BSDF sample), run in its own interpreter (BENCH_PYTHON, default /tmp/mi/bin/python) when it is
+importable there, else reported as unavailable.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from ..core.mesh_bvh import build_mesh_bvh
+from ..core.scene import Camera, Light, Mesh, Plane, Render, Scene, Sky
+from .models import teapot
+
+TEAPOT_N = (4, 12, 40, 48, 125)  # ~1k, 9k, 102k, 147k (the Mitsuba anchor of the issue) and 1M triangles
+MITSUBA_PYTHON = os.environ.get("BENCH_PYTHON", "/tmp/mi/bin/python")
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def mesh_scene(n: int, width: int = 1200, height: int = 800) -> Scene:
+    """The benchmark scene of bench_mitsuba.py in our terms: the same camera, light, teapot and ground."""
+    vertices, faces = teapot(n)
+    mesh = Mesh.from_arrays(vertices, faces, scale=0.5, rotation=(-90.0, 0.0, 0.0), color=(0.8, 0.8, 0.8))
+    return Scene(
+        camera=Camera(position=(0.0, 1.6, 6.0), yaw=-90.0, pitch=-8.0, fov=60.0),
+        render=Render(width=width, height=height, max_bounces=0, ambient=(0.05, 0.05, 0.05)),
+        sky=Sky(),
+        planes=(Plane(position=(0.0, 0.0, 0.0), normal=(0.0, 1.0, 0.0), color=(0.8, 0.8, 0.8)),),
+        lights=(Light(position=(4.0, 5.0, 3.0), color=(1.0, 1.0, 1.0)),),
+        meshes=(mesh,),
+        source=f"teapot n={n}",
+    )
+
+
+def mitsuba_row(n: int, frames: int, width: int, height: int) -> dict:
+    """bench_mitsuba's JSON for teapot(n), or {"mitsuba": "unavailable: why"}."""
+    command = [MITSUBA_PYTHON, "-m", "raytracer.tools.bench_mitsuba", "--teapot-n", str(n), "--frames", str(frames)]
+    command += ["--width", str(width), "--height", str(height)]
+    try:
+        done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=1200, check=False)
+    except (OSError, subprocess.TimeoutExpired) as e:
+        return {"mitsuba": f"unavailable: {e}"}
+    if done.returncode != 0:
+        return {"mitsuba": "unavailable: " + (done.stderr.strip().splitlines() or ["no output"])[-1][:200]}
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def mesh_rows(frames: int, teapot_n: tuple[int, ...] = TEAPOT_N, width: int = 1200, height: int = 800) -> list[dict]:
+    from .bench import Case, measure
+
+    rows = []
+    for n in teapot_n:
+        scene = mesh_scene(n, width, height)
+        world_v = scene.meshes[0].world_vertices()
+        t0 = time.perf_counter()
+        bvh = build_mesh_bvh(world_v, scene.meshes[0].world_faces())
+        build_s = time.perf_counter() - t0
+        row = measure(Case(scene, scene.source), frames)
+        row.pop("image")
+        mi = mitsuba_row(n, max(5, frames // 2), width, height)
+        ours, theirs = row["median_ms"], mi.get("median_ms")
+        rows.append(
+            {
+                "triangles": bvh.triangle_count,
+                **{k: row[k] for k in ("width", "height", "median_ms", "p10_ms", "p90_ms", "mrays_per_s", "rays")},
+                "bvh_build_s": round(build_s, 2),
+                "bvh_depth": bvh.depth,
+                "gpu_bytes": _buffer_bytes(scene),
+                "mitsuba_ms": theirs if theirs is not None else mi.get("mitsuba"),
+                "ratio": round(ours / theirs, 2) if theirs else None,
+                "load_average": [round(x, 2) for x in os.getloadavg()],
+            }
+        )
+        print(
+            f"  {rows[-1]['triangles']} triangles: ours {ours:.1f} ms, Mitsuba {rows[-1]['mitsuba_ms']}",
+            file=sys.stderr,
+        )
+    return rows
+
+
+def _buffer_bytes(scene: Scene) -> int:
+    from ..core.mesh_world import mesh_world
+    from ..gpu.mesh_upload import mesh_texels
+
+    return sum(int(t.nbytes) for t in mesh_texels(mesh_world(scene)).values())
