@@ -226,7 +226,12 @@ def main(argv: list[str] | None = None) -> int:
             elif args.suite == "meshes":
                 from .bench_meshes import mesh_rows
 
-                rows = mesh_rows(args.frames, width=args.width or 1200, height=args.height or 800)
+                rows = mesh_rows(
+                    lambda scene, n: measure(Case(scene, scene.source), n),
+                    args.frames,
+                    width=args.width or 1200,
+                    height=args.height or 800,
+                )
             else:
                 if args.scene:
                     from ..core.loader import load_scene

@@ -16,6 +16,7 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from ..core.mesh_bvh import build_mesh_bvh
@@ -55,9 +56,14 @@ def mitsuba_row(n: int, frames: int, width: int, height: int) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def mesh_rows(frames: int, teapot_n: tuple[int, ...] = TEAPOT_N, width: int = 1200, height: int = 800) -> list[dict]:
-    from .bench import Case, measure
-
+def mesh_rows(
+    measure: Callable[[Scene, int], dict],
+    frames: int,
+    teapot_n: tuple[int, ...] = TEAPOT_N,
+    width: int = 1200,
+    height: int = 800,
+) -> list[dict]:
+    """One row per teapot; `measure(scene, frames)` is bench.py's timing of one scene (passed in: no cycle)."""
     rows = []
     for n in teapot_n:
         scene = mesh_scene(n, width, height)
@@ -65,7 +71,7 @@ def mesh_rows(frames: int, teapot_n: tuple[int, ...] = TEAPOT_N, width: int = 12
         t0 = time.perf_counter()
         bvh = build_mesh_bvh(world_v, scene.meshes[0].world_faces())
         build_s = time.perf_counter() - t0
-        row = measure(Case(scene, scene.source), frames)
+        row = measure(scene, frames)
         row.pop("image")
         mi = mitsuba_row(n, max(5, frames // 2), width, height)
         ours, theirs = row["median_ms"], mi.get("median_ms")
