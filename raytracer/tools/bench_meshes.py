@@ -19,6 +19,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from ..core.mesh_bvh import build_mesh_bvh
 from ..core.scene import Camera, Light, Mesh, Plane, Render, Scene, Sky
 from .models import teapot
@@ -62,8 +64,11 @@ def mesh_rows(
     teapot_n: tuple[int, ...] = TEAPOT_N,
     width: int = 1200,
     height: int = 800,
+    rounds: int = 3,
 ) -> list[dict]:
-    """One row per teapot; `measure(scene, frames)` is bench.py's timing of one scene (passed in: no cycle)."""
+    """One row per teapot; `measure(scene, frames)` is bench.py's timing of one scene (passed in: no cycle).
+    Ours and Mitsuba alternate `rounds` times (the machine is shared: A/B interleaved); median_ms and
+    mitsuba_ms are the medians of the rounds' medians, ratio the median of the rounds' ratios."""
     rows = []
     for n in teapot_n:
         scene = mesh_scene(n, width, height)
@@ -71,26 +76,30 @@ def mesh_rows(
         t0 = time.perf_counter()
         bvh = build_mesh_bvh(world_v, scene.meshes[0].world_faces())
         build_s = time.perf_counter() - t0
-        row = measure(scene, frames)
-        row.pop("image")
-        mi = mitsuba_row(n, max(5, frames // 2), width, height)
-        ours, theirs = row["median_ms"], mi.get("median_ms")
+        ours, theirs, mi = [], [], {}
+        for _ in range(rounds):
+            row = measure(scene, frames)
+            row.pop("image")
+            ours.append(row)
+            mi = mitsuba_row(n, max(5, frames // 2), width, height)
+            theirs.append(mi.get("median_ms"))
+        mid = sorted(ours, key=lambda r: r["median_ms"])[len(ours) // 2]
+        ratios = [o["median_ms"] / t for o, t in zip(ours, theirs, strict=True) if t]
         rows.append(
             {
                 "triangles": bvh.triangle_count,
-                **{k: row[k] for k in ("width", "height", "median_ms", "p10_ms", "p90_ms", "mrays_per_s", "rays")},
+                **{k: mid[k] for k in ("width", "height", "median_ms", "p10_ms", "p90_ms", "mrays_per_s", "rays")},
+                "rounds_ms": [o["median_ms"] for o in ours],
                 "bvh_build_s": round(build_s, 2),
                 "bvh_depth": bvh.depth,
                 "gpu_bytes": _buffer_bytes(scene),
-                "mitsuba_ms": theirs if theirs is not None else mi.get("mitsuba"),
-                "ratio": round(ours / theirs, 2) if theirs else None,
+                "mitsuba_ms": float(np.median(theirs)) if all(theirs) else mi.get("mitsuba", "unavailable"),
+                "mitsuba_rounds_ms": theirs,
+                "ratio": round(float(np.median(ratios)), 2) if ratios else None,
                 "load_average": [round(x, 2) for x in os.getloadavg()],
             }
         )
-        print(
-            f"  {rows[-1]['triangles']} triangles: ours {ours:.1f} ms, Mitsuba {rows[-1]['mitsuba_ms']}",
-            file=sys.stderr,
-        )
+        print(f"  {bvh.triangle_count} triangles: ours {rows[-1]['rounds_ms']} ms, Mitsuba {theirs}", file=sys.stderr)
     return rows
 
 
