@@ -137,6 +137,10 @@ REFERENCE_CASES = {
         Mesh(file=str(MODELS / "torus.ply"), position=(0.0, 1.2, 0.0), rotation=(60.0, 20.0, 10.0), smooth=True,
              color=(0.3, 0.6, 0.9), reflectivity=0.5)
     ],
+    "open opaque absorbing": lambda: [  # seen inside through its open top: no Beer-Lambert on opaque meshes
+        Mesh.from_arrays(CUBE_V, np.delete(CUBE_F, [6, 7], axis=0), position=(-0.3, 0.7, 0.0), scale=1.3,
+                         rotation=(0.0, 25.0, 0.0), absorption=2.0, reflectivity=0.3, color=(0.9, 0.8, 0.3))
+    ],
     "obj": lambda: [Mesh(file=str(MODELS / "capsule.obj"), position=(-0.8, 1.0, 0.0), rotation=(90.0, 0.0, 0.0))],
     "ply glass": lambda: [
         Mesh(file=str(MODELS / "capsule.ply"), position=(0.8, 1.0, 0.0), rotation=(90.0, 0.0, 30.0),

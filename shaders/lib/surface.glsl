@@ -51,7 +51,7 @@ void meshSurface(Hit h, rvec3 rd, inout Surface s) {
     s.rho = rvec3(color.rgb);
     s.kr = real(color.w);
     s.tau = real(extra.x);
-    s.sigma_a = rvec3(medium.xyz);
+    s.sigma_a = extra.x > 0.0 ? rvec3(medium.xyz) : rvec3(0.0);  // an open opaque mesh has no inside: no (12)
     s.eta = real(medium.w);
 }
 #endif
