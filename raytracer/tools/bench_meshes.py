@@ -5,7 +5,7 @@ scenes/meshes.toml, over a matte plane under one point light, at 1200x800 and ma
 ray and one shadow ray per pixel that hits. Each row: our frame time (median, p10, p90 of the timed frames
 after warm-up), Mrays/s, the BVH build time, the bytes of the mesh buffer textures, and Mitsuba 3's time
 for the same mesh, camera, light and rays (raytracer/tools/bench_mitsuba.py: `direct`, one emitter
-sample, no BSDF sample), run in its own interpreter (BENCH_PYTHON, default /tmp/mi/bin/python) when it is
+sample, no BSDF sample), run in its own interpreter (BENCH_PYTHON, default this one: pip install '.[bench]') when it is
 importable there, else reported as unavailable.
 """
 
@@ -26,7 +26,7 @@ from ..core.scene import Camera, Light, Mesh, Plane, Render, Scene, Sky
 from .models import teapot
 
 TEAPOT_N = (4, 12, 40, 48, 125)  # ~1k, 9k, 102k, 147k (the Mitsuba anchor of the issue) and 1M triangles
-MITSUBA_PYTHON = os.environ.get("BENCH_PYTHON", "/tmp/mi/bin/python")
+MITSUBA_PYTHON = os.environ.get("BENCH_PYTHON", sys.executable)  # pip install '.[bench]', or another venv
 ROOT = Path(__file__).resolve().parents[2]
 
 
