@@ -16,7 +16,8 @@ from .protocols import FrameRenderer, Target
 
 MAX_SAMPLES = 4096  # progressive refinement stops here; the converged image is shown as it is
 MOTION_FRAME_MS = 25.0  # while the view moves, render at 1/s of the size so a frame takes about this long
-MAX_MOTION_SCALE = 8
+MAX_MOTION_SCALE = 8  # light_motion "bands" (and the recordings made with it): 1/8 at the coarsest
+MAX_SCALED_MOTION_SCALE = 16  # "scaled": down to 1/16 (75x50 of 1200x800) where 1/8 is over budget (a 100k glass mesh)
 MAX_LIGHT_PHASES = 12  # light_motion "bands": while only the lights move, a frame traces at least 1/12 of the rows
 LIGHT_MOTIONS = ("scaled", "bands")  # how frames are drawn while only the lights move; the first is the default
 
@@ -45,7 +46,7 @@ class Progressive:
         self.last_scale = 1  # the scale the last frame was drawn at
         self.phases = 1  # while only the lights move: a frame traces the bands of one phase in `phases`
         self.bands: Bands | None = None  # the rows the last frame traced, if not all
-        self.governor = ScaleGovernor(MAX_MOTION_SCALE)  # light_motion "scaled": the scale from measured frame times
+        self.governor = ScaleGovernor(MAX_SCALED_MOTION_SCALE)  # "scaled": the scale from measured frame times
         self._traced = False  # the last frame traced something (a converged one does not)
         self._phase = 0
         self._view: tuple | None = None  # camera and context that every pixel of `target` was traced for

@@ -19,7 +19,7 @@ from typing import Any
 MAX_SPHERES = 10_000  # past shader_source.BVH_MIN_SPHERES the shader traverses a BVH (docs/performance.md)
 MAX_PLANES = 16
 MAX_LIGHTS = 16
-MAX_MESHES = 64  # [[mesh]] tables; each up to raytracer.mesh.MAX_TRIANGLES triangles
+MAX_MESHES = 64  # [[mesh]] tables; each up to raytracer.core.mesh.MAX_TRIANGLES triangles
 MAX_BOUNCES = 32
 MAX_PIXELS = 16384  # per side; GL_MAX_TEXTURE_SIZE on llvmpipe
 # Every number's magnitude: squares of camera-relative positions (1e18) stay far inside float32
