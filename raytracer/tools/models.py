@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.mesh import MeshGeometry, closed_defect, read_geometry, write_geometry
+from ..resources import SCENE_DIR
 
 # fmt: off
 # Newell's patches: 16 control-point numbers (1-based, as published) per patch, row by row.
@@ -330,7 +331,7 @@ def models(teapot_n: int = 10) -> dict[str, MeshGeometry]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m raytracer.tools.models", description=__doc__.splitlines()[0])
-    parser.add_argument("folder", nargs="?", default=str(Path(__file__).resolve().parent.parent / "scenes" / "models"))
+    parser.add_argument("folder", nargs="?", default=str(SCENE_DIR / "models"), help="default: scenes/models")
     parser.add_argument("--teapot-n", type=int, default=10, help="teapot tessellation per patch (n x n cells)")
     args = parser.parse_args(argv)
     folder = Path(args.folder)
