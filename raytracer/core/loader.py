@@ -10,16 +10,15 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import errno
 import os
 import re
-import stat
 import tomllib
 from pathlib import Path
 from typing import Any, NoReturn, TypeVar
 
 from ..errors import SceneError, one_line, path_argument
 from . import rules
+from .files import read_capped
 from .rules import MAX_LIGHTS, MAX_MESHES, MAX_PLANES, MAX_SPHERES
 from .scene import Camera, Light, Mesh, Plane, Render, Scene, Sky, Sphere
 
@@ -144,52 +143,10 @@ def parse_scene(data: dict[str, Any], file: str = "<scene>", base_dir: str | Non
     return Scene(camera, render, sky, spheres, planes, lights, meshes, source=file)
 
 
-def _read(path: str | os.PathLike[str], name: str) -> bytes:
-    """The bytes of a regular file of at most MAX_SCENE_BYTES; anything else is a one-line SceneError.
-
-    O_NONBLOCK makes opening a FIFO return at once (a plain open() would wait for a writer);
-    the fstat check then refuses FIFOs, devices (/dev/zero would never end) and sockets.
-    """
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    except FileNotFoundError:
-        raise SceneError(f"{name}: no such file") from None
-    except IsADirectoryError:
-        raise SceneError(f"{name}: is a directory, not a scene file") from None
-    except OSError as e:
-        if e.errno == errno.ELOOP:
-            raise SceneError(f"{name}: cannot read: a loop of symbolic links") from None
-        raise SceneError(f"{name}: cannot read: {e.strerror or e}") from None
-    except ValueError:  # a NUL byte in the name
-        raise SceneError(f"{name}: not a valid file name") from None
-    try:
-        st = os.fstat(fd)
-        if stat.S_ISDIR(st.st_mode):
-            raise SceneError(f"{name}: is a directory, not a scene file")
-        if not stat.S_ISREG(st.st_mode):
-            raise SceneError(f"{name}: not a regular file (a pipe, device or socket cannot be a scene)")
-        if st.st_size > MAX_SCENE_BYTES:
-            raise SceneError(f"{name}: too large for a scene file ({st.st_size} bytes, at most {MAX_SCENE_BYTES})")
-        chunks, total = [], 0
-        while True:  # read to the end, but never more than the cap (a file may grow while read)
-            chunk = os.read(fd, min(1 << 20, MAX_SCENE_BYTES + 1 - total))
-            if not chunk:
-                break
-            chunks.append(chunk)
-            total += len(chunk)
-            if total > MAX_SCENE_BYTES:
-                raise SceneError(f"{name}: too large for a scene file (more than {MAX_SCENE_BYTES} bytes)")
-        return b"".join(chunks)
-    except OSError as e:
-        raise SceneError(f"{name}: cannot read: {e.strerror or e}") from None
-    finally:
-        os.close(fd)
-
-
 def load_scene(path: str | os.PathLike[str]) -> Scene:
     """Read and validate a scene file; any problem is a one-line SceneError."""
     name = one_line(os.fsdecode(path_argument("load_scene", path, SceneError)))
-    raw = _read(path, name)
+    raw = read_capped(path, name, "scene", MAX_SCENE_BYTES)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:

@@ -15,7 +15,6 @@ import hashlib
 import io
 import logging
 import os
-import stat
 import sys
 import threading
 import time
@@ -25,6 +24,7 @@ import numpy as np
 
 from ..errors import SceneError, one_line
 from . import rules
+from .files import read_capped
 
 FORMATS = {".obj": "obj", ".ply": "ply", ".stl": "stl", ".glb": "glb", ".gltf": "gltf"}  # suffix -> trimesh type
 MAX_MESH_BYTES = 512 * 2**20  # a million triangles is ~25 MB as binary PLY, ~60 MB as OBJ
@@ -198,39 +198,6 @@ def closed_defect(vertices: np.ndarray, faces: np.ndarray) -> str | None:
 # --- files --------------------------------------------------------------------------------------------
 
 
-def _read_bytes(path: str, name: str) -> bytes:
-    """The bytes of a regular file of at most MAX_MESH_BYTES (O_NONBLOCK: a FIFO does not hang the open)."""
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    except FileNotFoundError:
-        raise SceneError(f"{name}: no such file") from None
-    except IsADirectoryError:
-        raise SceneError(f"{name}: is a directory, not a mesh file") from None
-    except OSError as e:
-        raise SceneError(f"{name}: cannot read: {e.strerror or e}") from None
-    except ValueError:  # a NUL byte in the name
-        raise SceneError(f"{name}: not a valid file name") from None
-    try:
-        st = os.fstat(fd)
-        if stat.S_ISDIR(st.st_mode):
-            raise SceneError(f"{name}: is a directory, not a mesh file")
-        if not stat.S_ISREG(st.st_mode):
-            raise SceneError(f"{name}: not a regular file (a pipe, device or socket cannot be a mesh)")
-        if st.st_size > MAX_MESH_BYTES:
-            raise SceneError(f"{name}: too large for a mesh file ({st.st_size} bytes, at most {MAX_MESH_BYTES})")
-        chunks, total = [], 0
-        while chunk := os.read(fd, min(16 << 20, MAX_MESH_BYTES + 1 - total)):
-            chunks.append(chunk)
-            total += len(chunk)
-            if total > MAX_MESH_BYTES:
-                raise SceneError(f"{name}: too large for a mesh file (more than {MAX_MESH_BYTES} bytes)")
-        return b"".join(chunks)
-    except OSError as e:
-        raise SceneError(f"{name}: cannot read: {e.strerror or e}") from None
-    finally:
-        os.close(fd)
-
-
 class Progress:
     """Prints `DOING ...` on stderr if the work is still running after PROGRESS_AFTER_S, and then how long
     it took; silent for fast work (a model's load, a BVH's build)."""
@@ -263,7 +230,7 @@ def read_geometry(path: str | os.PathLike[str]) -> MeshGeometry:
     if suffix not in FORMATS:
         allowed = ", ".join(FORMATS)
         raise SceneError(f"{name}: unknown mesh format {one_line(repr(suffix), 40)} (allowed: {allowed})")
-    data = _read_bytes(path, name)
+    data = read_capped(path, name, "mesh", MAX_MESH_BYTES)
     _trimesh(name)  # imported before the clock starts: the first import alone can take a second
     with Progress(f"loading {name} ({len(data) / 1e6:.1f} MB)", f"loaded {name}"):
         vertices, faces, normals = _parse(data, FORMATS[suffix], os.path.dirname(path), name)
