@@ -490,3 +490,13 @@ def test_ply_header_is_what_it_says():
     header, body = data.split(b"end_header\n")
     assert b"property double x" in header and len(body) == 4 * 3 * 8 + 4 * (1 + 3 * 4)
     assert struct.unpack("<3d", body[:24]) == (1.0, 1.0, 1.0)
+
+
+def test_an_obj_in_latin1_loads_as_its_ascii_twin(tmp_path):
+    # trimesh guesses a non-UTF-8 text's encoding with charset_normalizer, which a plain venv lacks
+    body = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+    (tmp_path / "ascii.obj").write_bytes(b"# plain\n" + body)
+    (tmp_path / "latin1.obj").write_bytes("# Würfel, café\n".encode("latin-1") + body)
+    ascii_geometry = read_geometry(tmp_path / "ascii.obj")
+    assert read_geometry(tmp_path / "latin1.obj") == ascii_geometry
+    assert ascii_geometry.faces.tolist() == [[0, 1, 2]]

@@ -252,10 +252,21 @@ def _trimesh(name: str) -> Any:
     return trimesh
 
 
+def _as_utf8(data: bytes) -> bytes:
+    """`data` as UTF-8: unchanged if it is UTF-8 already, else read as Latin-1 (every byte a character)."""
+    try:
+        data.decode("utf-8")
+        return data
+    except UnicodeDecodeError:
+        return data.decode("latin-1").encode("utf-8")
+
+
 def _parse(data: bytes, file_type: str, folder: str, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     trimesh = _trimesh(name)
     resolver = trimesh.resolvers.FilePathResolver(folder or ".") if file_type == "gltf" else None
     try:
+        if file_type == "obj":  # text: as UTF-8, else byte for byte (its numbers are ASCII), so trimesh
+            data = _as_utf8(data)  # never guesses the encoding (charset_normalizer, absent from a plain venv)
         loaded = trimesh.load(io.BytesIO(data), file_type=file_type, resolver=resolver, process=False)
         if isinstance(loaded, trimesh.Scene):
             if not any(isinstance(g, trimesh.Trimesh) and len(g.faces) for g in loaded.geometry.values()):
