@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from tests.test_panel_window import _pixel_of, grab
-from tests.test_window_e2e import SCENE, Session, headless, png
+from tests.test_window_e2e import SCENE, Session, headless, png, replayed_states
 
 pytestmark = [pytest.mark.window, pytest.mark.slow]
 SIZE = (800, 520)
@@ -109,21 +109,6 @@ def test_right_click_draws_the_tree_over_the_window_not_into_screenshots_and_rep
     assert now is not None and abs(now[0] - target[0]) > 15, "the camera did not move the point on the screen"
     assert _marker_near(flown, now) and not _marker_near(flown, target)
     # the recording replays the inspection at the same frames
-    (tmp_path / "replayed").mkdir()
-    r = headless(
-        "--scene",
-        str(tmp_path / "scene.toml"),
-        "--replay",
-        str(tmp_path / "flight.jsonl"),
-        "--output-dir",
-        str(tmp_path / "frames"),
-        "--every",
-        "1000000",
-        "--screenshot-dir",
-        str(tmp_path / "replayed"),
-        "--log-state",
-    )
-    assert r.returncode == 0, r.stderr
-    replayed = [json.loads(line) for line in r.stdout.splitlines()]
+    replayed = replayed_states(tmp_path)
     assert [(st["frame"], st["inspected"]) for st in replayed] == [(st["frame"], st["inspected"]) for st in s.states]
     assert any(st["inspected"] == list(target) for st in replayed)

@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 
-from tests.test_window_e2e import SCENE, Session, headless, png
+from tests.test_window_e2e import SCENE, Session, headless, png, replayed_states
 
 pytestmark = [pytest.mark.window, pytest.mark.slow]
 SIZE = (800, 520)
@@ -157,22 +157,7 @@ def test_panel_edits_show_save_render_headless_and_replay(display, tmp_path):
     assert headless(*args).returncode == 0
     assert np.array_equal(png(tmp_path / "from-saved.png"), two), "the saved scene renders the window's image"
 
-    (tmp_path / "replayed").mkdir()
-    r = headless(
-        "--scene",
-        str(tmp_path / "scene.toml"),
-        "--replay",
-        str(tmp_path / "flight.jsonl"),
-        "--output-dir",
-        str(tmp_path / "frames"),
-        "--every",
-        "1000000",
-        "--screenshot-dir",
-        str(tmp_path / "replayed"),
-        "--log-state",
-    )
-    assert r.returncode == 0, r.stderr
-    replayed = [json.loads(line) for line in r.stdout.splitlines()]
+    replayed = replayed_states(tmp_path)
     assert [(st["position"], st["yaw"], st["samples"], st["edited"]) for st in replayed] == [
         (st["position"], st["yaw"], st["samples"], st["edited"]) for st in s.states
     ]

@@ -134,6 +134,18 @@ def headless(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     )
 
 
+def replayed_states(tmp_path: Path) -> list[dict]:
+    """--log-state of a headless replay of tmp_path/flight.jsonl on tmp_path/scene.toml (no frame written)."""
+    (tmp_path / "replayed").mkdir()
+    r = headless(
+        *("--scene", str(tmp_path / "scene.toml"), "--replay", str(tmp_path / "flight.jsonl")),
+        *("--output-dir", str(tmp_path / "frames"), "--every", "1000000"),
+        *("--screenshot-dir", str(tmp_path / "replayed"), "--log-state"),
+    )
+    assert r.returncode == 0, r.stderr
+    return [json.loads(line) for line in r.stdout.splitlines()]
+
+
 def png(path: Path) -> np.ndarray:
     return np.asarray(Image.open(path).convert("RGB"))
 
