@@ -173,3 +173,11 @@ def test_usage_errors_name_the_command_as_typed(monkeypatch, capsys, argv0, prog
         cli.parse_options()
     assert e.value.code == 2
     assert capsys.readouterr().err == f"{prog}: error: argument --width: must be in [1, 16384], got 0\n"
+
+
+def test_info_runs_on_its_own(tmp_path):
+    from raytracer.cli.options import check_combinations, parse_options
+    from raytracer.errors import UserError
+
+    with pytest.raises(UserError, match="--info: prints the OpenGL context and exits"):
+        check_combinations(parse_options(["--info", "--output", str(tmp_path / "x.png")]))

@@ -432,6 +432,8 @@ def test_cli_rejects_bad_pixels_and_flags_in_one_line():
     assert_one_line_error(_run("--scene", scene, "--inspect", "1,1", "--output", "x.png"), 2, "--output")
     assert_one_line_error(_run("--scene", scene, "--inspect", "1,1", "--spp", "4"), 2, "--spp")
     assert_one_line_error(_run("--scene", scene, "--inspect", "1,1", "--json", "x.txt"), 2, "--json")
+    for flag in (["--light-motion", "bands"], ["--no-reload"], ["--headless"]):  # no window, no frame: refused
+        assert_one_line_error(_run("--scene", scene, "--inspect", "1,1", *flag), 2, flag[0])
 
 
 def _stable(scene: Scene, x: int, y: int, value: np.ndarray) -> bool:

@@ -500,3 +500,24 @@ def test_an_obj_in_latin1_loads_as_its_ascii_twin(tmp_path):
     ascii_geometry = read_geometry(tmp_path / "ascii.obj")
     assert read_geometry(tmp_path / "latin1.obj") == ascii_geometry
     assert ascii_geometry.faces.tolist() == [[0, 1, 2]]
+
+
+def test_a_utf8_byte_order_mark_does_not_hide_the_first_vertex(tmp_path):
+    body = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+    (tmp_path / "plain.obj").write_bytes(body)
+    (tmp_path / "bom.obj").write_bytes(b"\xef\xbb\xbf" + body)
+    assert read_geometry(tmp_path / "bom.obj") == read_geometry(tmp_path / "plain.obj")
+
+
+def test_a_folder_is_named_as_one_whatever_its_name(tmp_path):
+    (tmp_path / "d").mkdir()
+    with pytest.raises(SceneError, match=r"d: is a directory, not a mesh file$"):
+        read_geometry(tmp_path / "d")
+
+
+def test_complex_vertices_and_path_objects(tmp_path):
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    with pytest.raises(SceneError, match="real numbers"):
+        Mesh.from_arrays(v.astype(complex), [[0, 1, 2]])
+    Mesh.from_arrays(v, [[0, 1, 2]]).with_file(str(tmp_path / "t.ply"))
+    assert Mesh(file=tmp_path / "t.ply") == Mesh(file=str(tmp_path / "t.ply")), "a path is a file name"

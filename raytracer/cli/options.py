@@ -256,6 +256,8 @@ def check_combinations(opts: RunOptions) -> RunOptions:
 
     choice = resolve(opts.gl_backend, opts.gpu)  # a bad RAYTRACER_GL_BACKEND / _EGL_DEVICE is a usage error too
     headless = bool(opts.output or opts.output_dir or opts.video or opts.info)
+    if opts.info and (opts.output or opts.output_dir or opts.video or opts.replay or opts.record):
+        raise UserError("--info: prints the OpenGL context and exits; run it on its own")
     if not headless and opts.gl_backend not in (None, "auto", "glfw"):
         raise UserError(
             f"--gl-backend {opts.gl_backend}: the window's context comes from GLFW; this backend is for "

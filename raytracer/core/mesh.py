@@ -4,7 +4,8 @@ the closedness check a transparent mesh must pass (docs/model.md, "Meshes"; form
 `MeshGeometry` is immutable and compares by content: its arrays are private read-only copies, so two
 scenes read from the same files compare equal and a Scene stays a value.  Files are read by trimesh
 (OBJ, PLY, STL, glTF/GLB; a glTF scene is concatenated with its node transforms) with `process=False`:
-the faces and vertices stay as the file has them, nothing merged, dropped or reordered.
+the faces and vertices stay as the file has them, nothing merged or reordered (trimesh's OBJ reader
+leaves out vertices that no face uses; PLY keeps them).
 
 Every problem is a one-line `SceneError` naming the model file (`Mesh` adds the key, the loader the scene).
 """
@@ -117,6 +118,8 @@ class MeshGeometry:
 
 def _vectors(key: str, value: Any) -> np.ndarray:
     """(n, 3) finite float64 within MAX_MAGNITUDE."""
+    if np.iscomplexobj(value):  # numpy would drop the imaginary part with only a warning
+        raise _fail(key, "must be an (n, 3) array of real numbers, got complex ones")
     try:
         a = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as e:
@@ -227,6 +230,8 @@ def read_geometry(path: str | os.PathLike[str]) -> MeshGeometry:
     path = os.fsdecode(path)
     name = one_line(path, 300)
     suffix = os.path.splitext(path)[1].lower()
+    if os.path.isdir(path):  # before the suffix: "d" is a folder, not a file of unknown format
+        raise SceneError(f"{name}: is a directory, not a mesh file")
     if suffix not in FORMATS:
         allowed = ", ".join(FORMATS)
         raise SceneError(f"{name}: unknown mesh format {one_line(repr(suffix), 40)} (allowed: {allowed})")
@@ -253,7 +258,9 @@ def _trimesh(name: str) -> Any:
 
 
 def _as_utf8(data: bytes) -> bytes:
-    """`data` as UTF-8: unchanged if it is UTF-8 already, else read as Latin-1 (every byte a character)."""
+    """`data` as UTF-8 without a byte-order mark: unchanged if it is UTF-8 already, else read as Latin-1
+    (every byte a character)."""
+    data = data.removeprefix(b"\xef\xbb\xbf")  # a BOM glued to the first 'v' line lost that vertex
     try:
         data.decode("utf-8")
         return data

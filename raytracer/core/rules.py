@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from collections.abc import Callable
 from typing import Any
 
@@ -196,7 +197,9 @@ def scale(key: str, value: Any) -> tuple[float, float, float]:
 
 
 def file_name(key: str, value: Any) -> str:
-    """A non-empty file name (a mesh's model file)."""
+    """A non-empty file name (a mesh's model file); an os.PathLike becomes its string."""
+    if isinstance(value, os.PathLike):
+        value = os.fspath(value)
     if not isinstance(value, str):
         raise Invalid(key, f"must be a file name (a string), got {kind(value)}")
     if not value:
