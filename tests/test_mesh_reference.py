@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import trimesh
 
+import raytracer
 from raytracer.app.frame_sources import Recorder, ReplayFrames
 from raytracer.app.picking import pick
 from raytracer.app.record_file import read_record
@@ -355,3 +356,18 @@ def test_a_panel_edit_of_a_mesh_colour_and_rotation_replays_bit_for_bit(make, tm
     a = render_reference(dataclasses.replace(scenes[-1], render=Render(width=12, height=8)))
     b = render_reference(dataclasses.replace(replayed[-1], render=Render(width=12, height=8)))
     assert a.tobytes() == b.tobytes()
+
+
+def test_the_inspector_shows_an_opaque_mesh_seen_from_behind_from_its_outside():
+    # two-sided like a plane: no inside, so n1 = 1 and n2 = ior on the side the ray sees (F is 0 anyway)
+    tri = Mesh.from_arrays([[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]], [[0, 1, 2]], ior=1.5)
+    scene = Scene(
+        camera=Camera(position=(0.0, 0.0, -3.0), yaw=90.0, pitch=0.0, fov=30.0),  # looks down +z: the back
+        render=Render(width=9, height=9, max_bounces=1),
+        lights=(Light(position=(0.0, 0.0, -5.0)),),
+        meshes=(tri,),
+    )
+    hit = raytracer.inspect(scene, 4, 4, renderer="reference").to_dict()["root"]["hit"]
+    assert hit["object"] == "mesh[0]" and hit["normal"][2] > 0.0, "the face normal points away from the ray"
+    assert hit["inside"] is False and (hit["n1"], hit["n2"]) == (1.0, 1.5) and hit["fresnel"] == 0.0
+    assert math.isclose(hit["sin2_theta_t"], (1.0 / 1.5) ** 2 * (1.0 - hit["cos_i"] ** 2), rel_tol=1e-12)

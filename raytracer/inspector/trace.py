@@ -147,9 +147,12 @@ class _Tracer:
 
     def _hit(self, h: Surface, prim: int, attenuation: np.ndarray, weights: tuple, local: LocalTerm) -> Hit:
         dn = float(h.d_dot_n[0])
-        f = fr_dielectric_terms(-h.d_dot_n, h.ior)  # (8)-(11) as fr_dielectric forms them
+        has_inside = bool(h.is_sphere[0] or (h.is_mesh[0] and h.tau[0] > 0.0))
+        # planes and opaque meshes are two-sided (docs/model.md): the side the ray sees is its outside
+        side_dn = h.d_dot_n if has_inside else -np.abs(h.d_dot_n)
+        f = fr_dielectric_terms(-side_dn, h.ior)  # (8)-(11) as fr_dielectric forms them
         k, fresnel = reflectances(h, h.d_dot_n)
-        entering = dn < 0.0
+        entering = float(side_dn[0]) < 0.0
         ior = float(h.ior[0])
         sin2 = float(f.sin2_t[0])
         tir = sin2 >= 1.0  # (11): fr_dielectric's F = 1 and refract_dir's "no ray" there
@@ -162,7 +165,7 @@ class _Tracer:
             t=float(h.t[0]),
             point=_v(h.point[0]),
             normal=_v(h.normal[0]),
-            inside=bool((h.is_sphere[0] or (h.is_mesh[0] and h.tau[0] > 0.0)) and dn > 0.0),
+            inside=has_inside and dn > 0.0,
             cos_i=float(f.cos_i[0]),
             n1=1.0 if entering else ior,
             n2=ior if entering else 1.0,
