@@ -331,3 +331,29 @@ def test_mesh_upload_sizes():
         assert len(t["uMeshNodes"]) == 2 * world.bvh.node_count and len(t["uMeshTris"]) == 36
         assert len(t["uMeshNormals"]) == normals and len(t["uMeshMaterial"]) == 3
         assert np.all(t["uMeshTris"][1::3, 3] == world.face_mesh[world.bvh.order])
+
+
+def test_one_renderer_uploads_its_meshes_once_and_a_material_edit_reuses_them(gl, monkeypatch):
+    from raytracer.gpu import mesh_upload
+    from raytracer.gpu.renderer import GpuRenderer
+
+    uploads = []
+    real = mesh_upload.MeshBuffers.__init__
+    monkeypatch.setattr(mesh_upload.MeshBuffers, "__init__", lambda self, s: uploads.append(1) or real(self, s))
+    scene, camera = _mesh_scene(3)
+    edited = replace(scene, meshes=(replace(scene.meshes[0], color=(0.9, 0.1, 0.2), reflectivity=0.4),))
+    r = GpuRenderer(scene)
+    try:
+        r.prepare(camera, 64, 48)  # the screen tiles' programs besides the full tracer
+        r.render(camera, scene.lights_at(0.0), 64, 48)
+        assert len(r._programs) > 1 and len(uploads) == 1, "every program draws from the one upload"
+        r.set_scene(edited)
+        image = r.render(camera, edited.lights_at(0.0), 64, 48)
+        assert len(uploads) == 1, "a material edit writes the material texels in place"
+    finally:
+        r.delete()
+    fresh = GpuRenderer(edited)
+    try:
+        assert np.array_equal(image, fresh.render(camera, edited.lights_at(0.0), 64, 48)), "as a fresh upload draws"
+    finally:
+        fresh.delete()

@@ -1,6 +1,7 @@
 """The scene's meshes as the shader reads them (shaders/lib/mesh.glsl, mesh_shading.glsl): buffer textures
-(samplerBuffer, GL 3.1; no SSBOs, so macOS's 4.1 core context works) filled once per scene from
-core.mesh_world.MeshWorld, and per frame only the offset from the shader's frame to the BVH's.
+(samplerBuffer, GL 3.1; no SSBOs, so macOS's 4.1 core context works) filled from core.mesh_world.MeshWorld
+once per geometry and shared by every program of a renderer (MeshBufferCache: a material edit rewrites the
+material texels alone), and per frame only the offset from the shader's frame to the BVH's.
 
 Textures (RGBA32F texels; integers stored as floats are exact below 2^24):
 
@@ -16,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.mesh_world import MeshWorld, mesh_world
+from ..core.mesh_world import MeshWorld, geometry_key, mesh_world
 from ..core.scene import Scene
 from .objects import BufferTexture
 
@@ -58,6 +59,11 @@ class MeshBuffers:
         self.nbytes = sum(int(t.nbytes) for t in texels.values())  # GPU memory of the buffers
         self.textures = {name: BufferTexture(t) for name, t in texels.items()}
 
+    def set_materials(self, world: MeshWorld) -> None:
+        """The same geometry with other materials (a panel edit): only uMeshMaterial is written again."""
+        self.world = world
+        self.textures["uMeshMaterial"].update(mesh_texels(world)["uMeshMaterial"])
+
     def frame_offset(self, origin: np.ndarray) -> np.ndarray:
         """uMeshFrame: the shader frame's origin minus the BVH's (float64, rounded once to float32 by GL):
         a position x in the shader's frame is x + uMeshFrame in the BVH's."""
@@ -71,3 +77,32 @@ class MeshBuffers:
         for texture in self.textures.values():
             texture.delete()
         self.textures.clear()
+
+
+class MeshBufferCache:
+    """The mesh buffers of the scene a renderer draws, shared by all its programs (a tile class's program
+    would otherwise upload its own copy: 4 programs of a 102,720-triangle scene held 49 MB four times).
+    Uploaded again when the meshes' geometry or transforms change; a material edit updates them in place."""
+
+    def __init__(self) -> None:
+        self._scene: Scene | None = None
+        self._key: object = None
+        self.buffers: MeshBuffers | None = None
+
+    def get(self, scene: Scene) -> MeshBuffers | None:
+        """The buffers of `scene`'s meshes (None: it has none); the scene drawn last costs an identity test."""
+        if scene is self._scene:
+            return self.buffers
+        key = geometry_key(tuple(scene.meshes)) if scene.meshes else None
+        if key is not None and self.buffers is not None and key == self._key:
+            self.buffers.set_materials(mesh_world(scene))  # type: ignore[arg-type]
+        else:
+            self.delete()
+            self.buffers = MeshBuffers(scene) if key is not None else None
+        self._scene, self._key = scene, key
+        return self.buffers
+
+    def delete(self) -> None:
+        if self.buffers is not None:
+            self.buffers.delete()
+        self.buffers, self._scene, self._key = None, None, None

@@ -16,6 +16,7 @@ from ..core.rules import VIEWS
 from ..core.scene import Scene, Vec3
 from ..core.schedule import Bands, Sampling, passes
 from ..errors import UserError
+from .mesh_upload import MeshBufferCache
 from .objects import FullscreenQuad, RenderTarget
 from .presenter import Presenter
 from .shader_source import MAX_ARRAY_SPHERES, ShaderConfig
@@ -46,6 +47,7 @@ class GpuRenderer:
         self.view = VIEWS.index(view)
         self.naive_intersect = naive_intersect
         self.quad = FullscreenQuad()
+        self._meshes = MeshBufferCache()  # one upload of the meshes for all programs
         self._programs: dict[ShaderConfig, TracerProgram] = {}
         self._presenter: Presenter | None = None
         self._tiles: tuple[Scene, tuple, ScreenTiles] | None = None  # scene, view, its tiles
@@ -78,7 +80,8 @@ class GpuRenderer:
     def _compiled(self, scene: Scene, config: ShaderConfig) -> TracerProgram:
         program = self._programs.get(config)
         if program is None:
-            program = self._programs[config] = TracerProgram(scene, config, self.quad, self.prune, self.rebase)
+            program = TracerProgram(scene, config, self.quad, self.prune, self.rebase, self._meshes)
+            self._programs[config] = program
         elif program.scene is not scene:
             program.set_scene(scene)
         return program
@@ -231,4 +234,5 @@ class GpuRenderer:
         self._programs.clear()
         if self._presenter:
             self._presenter.delete()
+        self._meshes.delete()
         self.quad.delete()

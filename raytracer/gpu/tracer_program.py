@@ -12,7 +12,7 @@ from ..core.pruning import prune_weight
 from ..core.rules import VIEWS
 from ..core.scene import Scene, Vec3
 from ..core.schedule import Sampling
-from .mesh_upload import MeshBuffers
+from .mesh_upload import MeshBufferCache, MeshBuffers
 from .objects import FullscreenQuad, RenderTarget
 from .program import Uniforms, link_program
 from .scene_upload import SceneArrays, SphereBuffers
@@ -98,8 +98,15 @@ class TracerProgram:
     """The ray-tracing program compiled for one ShaderConfig, and its uniforms fed from one Scene."""
 
     def __init__(
-        self, scene: Scene, config: ShaderConfig, quad: FullscreenQuad, prune: bool = True, rebase: bool = True
+        self,
+        scene: Scene,
+        config: ShaderConfig,
+        quad: FullscreenQuad,
+        prune: bool = True,
+        rebase: bool = True,
+        meshes: MeshBufferCache | None = None,
     ) -> None:
+        """`meshes`: the renderer's mesh buffers, shared by its programs (None: this program's own)."""
         self.config = config
         self.prune = prune
         self.rebase = rebase
@@ -108,7 +115,8 @@ class TracerProgram:
         self.program = link_program(assemble("fullscreen.vert"), ray_tracer_source(config))
         self.uniforms = Uniforms(self.program, ALL_UNIFORMS, "raytrace.frag", required=_required_uniforms(config))
         self.spheres: SphereBuffers | None = None
-        self.meshes: MeshBuffers | None = None
+        self._own_meshes = meshes is None
+        self._mesh_cache = MeshBufferCache() if meshes is None else meshes
         GL.glUseProgram(self.program)
         for name, unit in (SphereBuffers.UNITS | MeshBuffers.UNITS).items():
             self._set(name, GL.glUniform1i, unit)
@@ -137,6 +145,11 @@ class TracerProgram:
     def _floats(self, name: str, values: np.ndarray) -> None:
         self._reals(name, values, 1)
 
+    @property
+    def meshes(self) -> MeshBuffers | None:
+        """This scene's mesh buffers, if the program traces meshes."""
+        return self._mesh_cache.get(self.scene) if self.config.meshes else None
+
     def set_scene(self, scene: Scene) -> None:
         """Upload what does not change per frame: materials, colours, sky, counts."""
         self.scene = scene
@@ -147,11 +160,6 @@ class TracerProgram:
             self.spheres = None
         if self.config.bvh and s:
             self.spheres = SphereBuffers(scene, self.arrays)
-        if self.meshes is not None:
-            self.meshes.delete()
-            self.meshes = None
-        if self.config.meshes and scene.meshes:
-            self.meshes = MeshBuffers(scene)
         GL.glUseProgram(self.program)
         self._vec4s("uSphereColor", np.array([(*o.color, o.reflectivity) for o in s]).reshape(-1, 4))
         self._vec4s("uSphereMedium", np.array([(*o.absorption, o.ior) for o in s]).reshape(-1, 4))
@@ -174,7 +182,7 @@ class TracerProgram:
         self._set("uPlaneCount", GL.glUniform1i, len(p))
         self._set("uLightCount", GL.glUniform1i, len(scene.lights))
         self._set("uMaxBounces", GL.glUniform1i, scene.render.max_bounces)
-        self._set("uHasMeshes", GL.glUniform1i, int(self.meshes is not None))
+        self._set("uHasMeshes", GL.glUniform1i, int(self.meshes is not None))  # the general shader's switch
         self._floats("uPruneWeight", [prune_weight(scene, self.prune)])
         GL.glUseProgram(0)
 
@@ -254,6 +262,6 @@ class TracerProgram:
     def delete(self) -> None:
         if self.spheres is not None:
             self.spheres.delete()
-        if self.meshes is not None:
-            self.meshes.delete()
+        if self._own_meshes:
+            self._mesh_cache.delete()
         GL.glDeleteProgram(self.program)
