@@ -20,7 +20,7 @@ import sys
 from ..errors import GLEnvironmentError, ShaderCompileError, UserError, one_line, report
 from ..gl.failure import gl_failure
 from . import inspect
-from .options import build_parser, check_combinations, parse_options
+from .options import build_parser, check_combinations, check_inspect, parse_options
 from .run import load, print_info, render_headless, replay_headless, run_window
 
 __all__ = ["build_parser", "main", "parse_options"]
@@ -30,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     opts = parse_options(argv)
     try:
         if opts.inspect is not None or opts.json is not None:  # the ray inspector, headless (inspect.py)
-            opts = inspect.check(opts)
+            opts = check_inspect(opts)
             inspect.run(opts, load(opts))
             return 0
         opts = check_combinations(opts)

@@ -18,7 +18,6 @@ from ..errors import UserError, one_line
 from ..gl import CHOICES as GL_BACKENDS
 from ..resources import DEFAULT_SCENE
 from ..version import version as package_version
-from . import inspect
 
 
 class _Parser(argparse.ArgumentParser):
@@ -96,7 +95,7 @@ class RunOptions:
     every: int | None
     video: str | None
     fps: float | None
-    inspect: tuple[int, int] | None  # the ray inspector's two flags (raytracer/cli/inspect.py)
+    inspect: tuple[int, int] | None  # the ray inspector's two flags (check_inspect)
     json: str | None
 
 
@@ -234,7 +233,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument(
         "--fps", type=parse_fps, help="with --video: frames per second (default: the recorded flight's duration)"
     )
-    inspect.add_flags(p)
+    _add_inspect_flags(p)
     return p
 
 
@@ -244,8 +243,8 @@ def parse_options(argv: list[str] | None = None) -> RunOptions:
 
 
 # Flags that mean nothing for a single headless render (--frames is ignored there, as it always was).
-_WINDOW_ONLY = ("max_samples", "motion_frame_ms", "screenshot_dir", "no_reload", "log_state", "record", "video", "fps")
-_WINDOW_ONLY += ("light_motion",)
+WINDOW_ONLY = ("max_samples", "motion_frame_ms", "screenshot_dir", "no_reload", "log_state", "light_motion")
+WINDOW_ONLY += ("record", "video", "fps")  # the window's, and a replay's video
 _FLAG = lambda name: "--" + name.replace("_", "-")  # noqa: E731
 
 
@@ -268,7 +267,7 @@ def check_combinations(opts: RunOptions) -> RunOptions:
     if opts.headless and not (opts.output or opts.output_dir):
         raise UserError("--headless: needs --output FILE (or --replay FILE --output-dir DIR)")
     if opts.output:
-        for name in (*_WINDOW_ONLY, "replay", "output_dir", "every"):
+        for name in (*WINDOW_ONLY, "replay", "output_dir", "every"):
             if getattr(opts, name) not in (None, False):
                 raise UserError(
                     f"{_FLAG(name)}: not for a single headless render (--output)"
@@ -295,3 +294,61 @@ def check_combinations(opts: RunOptions) -> RunOptions:
     if opts.output:
         opts = dataclasses.replace(opts, view=opts.view or "shaded", seed=opts.seed or 0, time=opts.time or 0.0)
     return opts
+
+
+# Flags that make no sense for one pixel's tree (with the reason in the message): every window-only one,
+# so a new window flag is refused here too, and the headless render's, the replay's and the shader's.
+_NOT_WITH_INSPECT = {
+    **dict.fromkeys(("frames", *WINDOW_ONLY), "the window"),
+    **dict.fromkeys(("replay", "output_dir", "video", "every"), "a replay"),
+    "fps": "a video",
+    **dict.fromkeys(("output", "headless", "progressive"), "a headless render"),
+    "info": "--info",
+    **dict.fromkeys(("general_shader", "double", "naive_intersect"), "the GPU's shader choice"),
+}
+
+
+def parse_pixel(text: str) -> tuple[int, int]:
+    """X,Y as two non-negative integers (argparse type of --inspect)."""
+    parts = text.split(",")
+    try:
+        x, y = (int(p.strip()) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be X,Y (two integers, row 0 at the top), got '{text}'") from None
+    if x < 0 or y < 0:
+        raise argparse.ArgumentTypeError(f"must be X,Y with X, Y >= 0, got '{text}'")
+    return x, y
+
+
+def _add_inspect_flags(parser: argparse.ArgumentParser) -> None:
+    """--inspect and --json, in their own group of --help."""
+    g = parser.add_argument_group("ray inspector (the float64 reference's ray tree of one pixel)")
+    g.add_argument(
+        "--inspect",
+        type=parse_pixel,
+        metavar="X,Y",
+        help="print the ray tree of pixel X,Y (row 0 at the top, as in .npy) with every term, and exit",
+    )
+    g.add_argument("--json", metavar="FILE", help="with --inspect: write the tree as JSON to FILE (- for stdout)")
+
+
+def check_inspect(opts: RunOptions) -> RunOptions:
+    """Reject the flags that do not go with --inspect / --json (one-line UserError, exit 2); returns
+    the options with the headless GL backend resolved (as for --output)."""
+    from ..gl import resolve
+
+    if opts.inspect is None:
+        raise UserError("--json: needs --inspect X,Y")
+    for name, what in _NOT_WITH_INSPECT.items():
+        if getattr(opts, name) not in (None, False):
+            raise UserError(f"{_FLAG(name)}: not for --inspect (that is for {what})")
+    if opts.view not in (None, "shaded"):
+        raise UserError("--view: not for --inspect (the tree is the shaded view's)")
+    if opts.spp != 1 or opts.seed not in (None, 0):
+        raise UserError("--spp/--seed: not for --inspect (the tree is sample 0's, seed 0)")
+    if opts.json not in (None, "-"):
+        from ..core.image_io import check_output_path
+
+        check_output_path(opts.json, "--json", (".json",), "file")
+    choice = resolve(opts.gl_backend, opts.gpu)
+    return dataclasses.replace(opts, gl_backend=choice.backend, gpu=choice.gpu)
