@@ -1,0 +1,7 @@
+"""python -m raytracer.farm: see raytracer/farm/cli.py."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())
