@@ -1,6 +1,6 @@
 """An interactive GPU raytracer after the term paper in shared/seed (see docs/model.md).
 
-From Python (README, "From Python"; raytracer/api.py):
+From Python (README, "From Python"; docs/python-api.md; raytracer/api.py):
 
     import raytracer
     scene = raytracer.load_scene("scenes/default.toml")
@@ -20,10 +20,12 @@ from .core.scene import Camera, Light, Mesh, Plane, Render, Scene, Sky, Sphere
 from .core.writer import save_scene, scene_to_dict
 from .errors import GLEnvironmentError, RaytracerError, SceneError, UserError
 from .inspector import RayTree
+from .notebook.image import Image, show  # a notebook cell shows Image; raytracer.Viewer: raytracer.notebook
 
 __all__ = [
     "Camera",
     "GLEnvironmentError",
+    "Image",
     "Light",
     "Mesh",
     "MeshGeometry",
@@ -44,5 +46,6 @@ __all__ = [
     "save_image",
     "save_scene",
     "scene_to_dict",
+    "show",
     "to_srgb8",
 ]

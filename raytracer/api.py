@@ -1,4 +1,4 @@
-"""The Python API: scenes in, NumPy images out (README, "From Python").
+"""The Python API: scenes in, NumPy images out (README, "From Python"; docs/python-api.md).
 
 After Mitsuba's `mi.load_file` / `mi.render(scene)` and pyrender's `OffscreenRenderer`:
 
@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .core import rules
-from .core.rules import MAX_SEED, MAX_SPP, VIEWS
+from .core.rules import MAX_FIRST_SAMPLE, MAX_SEED, MAX_SPP, VIEWS
 from .core.scene import Camera, Scene
 from .errors import GLEnvironmentError, RaytracerError, UserError, path_argument
 from .gl.failure import gl_failure
@@ -92,6 +92,11 @@ def _frame(where: str, scene: Scene, camera: Any, time: Any, spp: Any, seed: Any
     return camera, time, spp, seed
 
 
+def _first_sample(where: str, first_sample: Any) -> int:
+    """The index of a render's first sample (0: the image from its start), checked."""
+    return _check(where, "first_sample", rules.int_range(0, MAX_FIRST_SAMPLE), first_sample)
+
+
 @contextlib.contextmanager
 def _typed_gl_errors():
     """A GL failure inside (a shader the driver rejects, a GL error such as out of memory, an OpenGL
@@ -114,7 +119,7 @@ class Renderer:
             img = r.render(camera=raytracer.Camera(position=(0, 1, 5)), time=0.5)
 
     width, height and max_bounces override the scene's [render] values; `view` is a debug view
-    (shaded, normals, id, distance, bounces, fresnel); `renderer` is "gpu" (the shader) or
+    (shaded, normals, id, distance, bounces, fresnel, albedo); `renderer` is "gpu" (the shader) or
     "reference" (the float64 CPU renderer, no context).  `gl_backend` and `gpu` choose the headless
     context as --gl-backend and --gpu do (default: RAYTRACER_GL_BACKEND / RAYTRACER_EGL_DEVICE, else
     auto).  `general_shader`, `naive_intersect` and `double` are the shader switches of the flags of
@@ -140,14 +145,19 @@ class Renderer:
         general_shader: bool = False,
         naive_intersect: bool = False,
         double: bool = False,
+        prune: bool = True,
     ) -> None:
-        """Check the arguments, open the context and compile the scene's program (GPU only)."""
+        """Check the arguments, open the context and compile the scene's program (GPU only).
+        prune=False traces every branch of the ray tree, however small its weight (the error report's
+        converged reference; GPU only, the reference never prunes)."""
         self._context = self._gpu = None
         self._overrides = (width, height, max_bounces)
         self.scene, self.view, self.renderer = _setup("Renderer", scene, width, height, max_bounces, view, renderer)
         self._switches = {"general": general_shader, "naive_intersect": naive_intersect, "double": double}
         if renderer == "reference" and any(self._switches.values()):
             raise UserError("Renderer: general_shader, naive_intersect and double are switches of the GPU shader")
+        if not prune:
+            self._switches["prune"] = False
         if renderer == "gpu":
             self._open(gl_backend, gpu)
 
@@ -198,22 +208,27 @@ class Renderer:
         spp: int = 1,
         seed: int = 0,
         progressive: bool = False,
+        first_sample: int = 0,
     ) -> np.ndarray:
         """One image: float32 (H, W, 3), linear radiance, row 0 at the top.
 
         camera: a raytracer.Camera (default: the scene's); time: seconds of light orbiting;
         spp: samples per pixel (jittered inside the pixel when > 1, as the CLI's --spp); seed: the
         Monte Carlo seed (--seed); progressive: sample as the window does (--progressive: sample 0
-        through the pixel centres, the rest jittered; GPU only).
+        through the pixel centres, the rest jittered; GPU only); first_sample: S renders samples
+        S..S+spp-1 of the sequence spp=S+spp draws, averaged (--first-sample; a batch of a longer
+        render: docs/distributed.md).
         """
         camera, time, spp, seed = _frame("Renderer.render", self.scene, camera, time, spp, seed)
+        first_sample = _first_sample("Renderer.render", first_sample)
         if self.renderer == "reference":
             from .reference import render_reference
 
             if progressive:
                 raise UserError("Renderer.render: progressive is the window's sampling, a GPU-only switch")
             scene = dataclasses.replace(self.scene, camera=camera)
-            return np.asarray(render_reference(scene, time=time, spp=spp, seed=seed), dtype=np.float32)
+            image = render_reference(scene, time=time, spp=spp, seed=seed, first_sample=first_sample)
+            return np.asarray(image, dtype=np.float32)
         if self._gpu is None:
             raise UserError("Renderer.render: the renderer is closed")
         from .core.fly_camera import FlyCamera
@@ -223,9 +238,24 @@ class Renderer:
         with _typed_gl_errors():
             lights = self.scene.lights_at(time)
             image = self._gpu.render(
-                FlyCamera.from_scene(camera), lights, w, h, spp=spp, seed=seed, progressive=progressive
+                FlyCamera.from_scene(camera),
+                lights,
+                w,
+                h,
+                spp=spp,
+                seed=seed,
+                progressive=progressive,
+                first_sample=first_sample,
             )
         return np.asarray(image, dtype=np.float32)
+
+    def frame_renderer(self):
+        """This renderer's context made current, and its gpu.renderer.GpuRenderer, for a loop that draws
+        frame by frame into targets of its own (raytracer.notebook.Viewer); a UserError once closed."""
+        if self._gpu is None:
+            raise UserError("Renderer.frame_renderer: the renderer is closed (or is the reference renderer)")
+        self._context.make_current()
+        return self._gpu
 
     def close(self) -> None:
         """Delete the programs and release the context (the one current before it is current again)."""
@@ -266,17 +296,19 @@ def render(
     camera: Camera | None = None,
     view: str = "shaded",
     renderer: str = "gpu",
+    first_sample: int = 0,
 ) -> np.ndarray:
     """One image of `scene`: float32 (H, W, 3), linear radiance, row 0 at the top.
 
     The same as `raytracer --scene S --output x.npy` with --width, --height, --max-bounces, --spp,
-    --seed, --time, --view and --renderer set alike (camera: --camera-position, --yaw, --pitch),
-    bit for bit.  Opens and closes a context each call: for many images use `Renderer`.
+    --seed, --time, --view, --renderer and --first-sample set alike (camera: --camera-position, --yaw,
+    --pitch), bit for bit.  Opens and closes a context each call: for many images use `Renderer`.
     """
     sized, _, _ = _setup("render", scene, width, height, max_bounces, view, renderer)  # named "render" in errors
     _frame("render", sized, camera, time, spp, seed)
+    _first_sample("render", first_sample)
     with Renderer(scene, width=width, height=height, max_bounces=max_bounces, view=view, renderer=renderer) as r:
-        return r.render(camera=camera, time=time, spp=spp, seed=seed)
+        return r.render(camera=camera, time=time, spp=spp, seed=seed, first_sample=first_sample)
 
 
 def inspect(
@@ -321,17 +353,26 @@ def _image(where: str, img: Any) -> np.ndarray:
     return a
 
 
-def to_srgb8(img: np.ndarray) -> np.ndarray:
-    """Linear radiance (H, W, 3) as 8-bit sRGB (H, W, 3) uint8: clamped to [0, 1], IEC 61966-2-1 curve,
-    rounded; the pixels of a .png the CLI writes (NaN becomes 0)."""
+def _display(where: str, exposure: Any, tone_map: Any) -> tuple[float, str]:
+    """exposure (EV in [-20, 20]) and tone_map (rules.TONE_MAPS), checked as [render]'s keys are."""
+    return _check(where, "exposure", rules.exposure, exposure), _check(where, "tone_map", rules.tone_map, tone_map)
+
+
+def to_srgb8(img: np.ndarray, exposure: float = 0.0, tone_map: str = "clamp") -> np.ndarray:
+    """Linear radiance (H, W, 3) as 8-bit sRGB (H, W, 3) uint8: times 2^exposure, the tone curve `tone_map`
+    (clamp, reinhard, aces, agx, neutral; docs/model.md), clamped to [0, 1], IEC 61966-2-1 curve, rounded;
+    the pixels of a .png the CLI writes (NaN becomes 0)."""
     from .core.image_io import to_srgb8 as encode
 
-    return encode(_image("to_srgb8", img))
+    exposure, tone_map = _display("to_srgb8", exposure, tone_map)
+    return encode(_image("to_srgb8", img), exposure, tone_map)
 
 
-def save_image(img: np.ndarray, path: str | os.PathLike[str]) -> None:
-    """Write linear radiance (H, W, 3) by suffix, as --output does: .png (8-bit sRGB), .npy (float32)
-    or .pfm; atomically (a reader sees the old file or the whole new one, never a part)."""
+def save_image(img: np.ndarray, path: str | os.PathLike[str], exposure: float = 0.0, tone_map: str = "clamp") -> None:
+    """Write linear radiance (H, W, 3) by suffix, as --output does: .png (8-bit sRGB after `exposure` and
+    `tone_map`, as to_srgb8), .npy (float32), .pfm or .exr (float32 RGB; linear, no exposure); atomically
+    (a reader sees the old file or the whole new one, never a part)."""
     from .core.image_io import write_image
 
-    write_image(path_argument("save_image", path), _image("save_image", img), flag="save_image")
+    exposure, tone_map = _display("save_image", exposure, tone_map)
+    write_image(path_argument("save_image", path), _image("save_image", img), "save_image", exposure, tone_map)

@@ -1,8 +1,13 @@
 #version 330 core
-// Shows the linear radiance image in the window: clamp to [0,1], encode with the sRGB curve.
+// Shows the linear radiance image in the window: exposure and tone curve (lib/tonemap.glsl), then
+// clamp to [0,1] and the sRGB curve.
 uniform sampler2D uImage;
 uniform vec2 uWindowSize;
+uniform float uExposureScale;  // 2^EV (1: exposure 0, and c * 1 == c exactly)
+uniform int uToneMap;          // TONE_* (0: clamp, today's image bit for bit)
 out vec4 fragColor;
+
+#include "lib/tonemap.glsl"
 
 // IEC 61966-2-1 piecewise sRGB encoding, the same curve the PNG writer uses.
 vec3 srgbEncode(vec3 c) {
@@ -14,5 +19,5 @@ vec3 srgbEncode(vec3 c) {
 
 void main() {
     vec3 linear = texture(uImage, gl_FragCoord.xy / uWindowSize).rgb;
-    fragColor = vec4(srgbEncode(linear), 1.0);
+    fragColor = vec4(srgbEncode(toneMap(linear * uExposureScale, uToneMap)), 1.0);
 }

@@ -5,15 +5,24 @@
 #include "lib/precision.glsl"
 #include "lib/scene.glsl"
 #include "lib/sampling.glsl"
+#include "lib/environment.glsl"
 #include "lib/intersect.glsl"
 #if HAS_MESHES
 #include "lib/triangle.glsl"
 #include "lib/mesh.glsl"
 #endif
+#if HAS_TERMINATOR
+#include "lib/terminator.glsl"
+#endif
+#if HAS_MESH_MATERIALS
+#include "lib/texture.glsl"
+#include "lib/material.glsl"
+#endif
 #include "lib/fresnel.glsl"
 #include "lib/query.glsl"
 #include "lib/sky.glsl"
 #include "lib/surface.glsl"
+#include "lib/env_light.glsl"
 #include "lib/lights.glsl"
 #include "lib/integrator.glsl"
 #include "lib/camera.glsl"

@@ -127,6 +127,7 @@ def mesh() -> st.SearchStrategy[dict]:
             "ior": IOR,
             "absorption": scalar_or_colour(),
             "smooth": st.booleans(),
+            "materials": st.sampled_from(["file", "scene"]),
         },
     )
 
@@ -157,6 +158,8 @@ def scene_dicts(
             "max_bounces": st.integers(0, max_bounces),
             "ambient": scalar_or_colour(),
             "indirect": st.booleans(),
+            "exposure": st.floats(-20.0, 20.0),  # display only: never changes the linear image
+            "tone_map": st.sampled_from(["clamp", "reinhard", "aces", "agx", "neutral"]),
         },
     )
     sky = _table(
@@ -190,8 +193,20 @@ def scene_dicts(
 # this lists exactly the loader's keys, so a new key fails loudly until it is added here.
 KINDS = {
     "camera": {"position": "vec", "yaw": "num", "pitch": "num", "fov": "fov"},
-    "render": {"width": "pixels", "height": "pixels", "max_bounces": "bounces", "ambient": "soc", "indirect": "bool"},
+    "render": {
+        "width": "pixels",
+        "height": "pixels",
+        "max_bounces": "bounces",
+        "ambient": "soc",
+        "indirect": "bool",
+        "exposure": "exposure",
+        "tone_map": "tone_map",
+    },
     "sky": {
+        "image": "file",  # a model file, a missing one or no file name: never a readable HDR map
+        "intensity": "intensity",
+        "rotation": "rotation",
+        "light": "bool",
         "zenith": "colour",
         "horizon": "colour",
         "follow_lights": "bool",
@@ -230,6 +245,8 @@ KINDS = {
         "ior": "pos",
         "absorption": "soc",
         "smooth": "bool",
+        "materials": "materials",
+        "material": "material",
     },
 }
 REQUIRED = {"sphere": ("position", "radius"), "plane": ("position",), "light": ("position",), "mesh": ("file",)}

@@ -68,6 +68,9 @@ def _finite_leaves(value) -> bool:
     return True
 
 
+_CHOICES = {("tone_map", t) for t in ("clamp", "reinhard", "aces", "agx", "neutral")}
+
+
 @examples(150)
 @given(scene_dicts())
 def test_valid_documents_load_with_finite_values(doc):
@@ -76,7 +79,8 @@ def test_valid_documents_load_with_finite_values(doc):
     for obj in (s.camera, s.render, s.sky, *s.spheres, *s.planes, *s.lights):
         for name, value in vars(obj).items():
             assert _finite_leaves(value), (name, value)
-            assert not isinstance(value, str), "only numbers reach the renderer"
+            # numbers only, but for a choice from a fixed list (the display's tone curve) and a file name
+            assert not isinstance(value, str) or (name, value) in _CHOICES or name == "image", (name, value)
     for p in s.planes:
         assert math.isclose(math.hypot(*p.unit_normal), 1.0, rel_tol=1e-12)
 
@@ -119,6 +123,13 @@ _BAD_BY_KIND = {
     "bounces": st.one_of(st.integers(-(10**6), -1), st.integers(33, 10**30), st.floats(0.0, 5.0)),
     "normal": st.one_of(st.just([0, 0, 0]), st.just([0.0, -0.0, 0.0]), st.just([1e-170, 0.0, 1e-200])),
     "bool": st.one_of(st.integers(0, 1), st.floats(0, 1), st.sampled_from(["true", "yes"])),
+    "materials": st.sampled_from(["", "File", "paint", "scenes", "file "]),
+    "exposure": st.one_of(st.floats(-1e9, -20.000001), st.floats(20.000001, 1e9)),
+    "tone_map": st.sampled_from(["", "Reinhard", "filmic", "aces ", "linear", "ACES"]),
+    "intensity": st.one_of(st.floats(-1e9, -1e-12), st.floats(1.0000001e6, 1e300)),
+    "rotation": st.one_of(st.floats(-1e9, -360.00001), st.floats(360.00001, 1e9)),
+    "material": st.sampled_from([{"paint": {"colour": 1}}, {"paint": {"color": [-1, 0, 0]}}, {"paint": 3},
+                                 {"paint": {"ior": 0.0}}, {"paint": {"reflectivity": 2.0}}]),
     "scale": st.one_of(
         st.sampled_from([0, 0.0, -0.0, 1e-10, -5e-10]),
         st.permutations([0.0, 1.0, 2.0]),
@@ -448,6 +459,7 @@ def test_pathological_toml_is_one_line(tmp_path):
         _load_error(tmp_path / name)
 
 
+@pytest.mark.soak  # a wall-clock bound (10 s): CI runs it alone (-m soak); it failed at 16 s beside a loaded machine
 def test_ten_thousand_spheres_load_quickly(tmp_path):
     """10,000 spheres: within MAX_SPHERES since the BVH; one more is a clear error. Both fast."""
     body = "".join(f"[[sphere]]\nposition = [{i % 100}.0, {i // 100}.0, -20.0]\nradius = 0.4\n" for i in range(10_000))

@@ -33,7 +33,7 @@ def test_keys_beyond_the_paper():
     assert action_for_key("R") == "reset" and action_for_key("F") == "fullscreen" and action_for_key("H") == "help"
     assert action_for_key("EQUAL") == action_for_key("KP_ADD") == "faster"
     assert action_for_key("MINUS") == action_for_key("KP_SUBTRACT") == "slower"
-    assert [action_for_key(str(i)) for i in range(1, 7)] == [f"view:{v}" for v in VIEWS]
+    assert [action_for_key(str(i)) for i in range(1, len(VIEWS) + 1)] == [f"view:{v}" for v in VIEWS]  # 1-7
     assert movement({"screenshot", "view:normals", "forward"}) == (1, 0, 0)
 
 
@@ -45,10 +45,10 @@ def test_every_key_is_bound_once_and_is_a_glfw_key():
     assert all(hasattr(glfw, f"KEY_{k}") for k in keys)
 
 
-def test_readme_shows_the_same_key_table():
+def test_the_controls_page_shows_the_same_key_table():
     from pathlib import Path
 
     from raytracer.app.input_map import markdown_table
 
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    assert markdown_table() in readme, "README.md's Controls table differs from raytracer/app/input_map.py"
+    page = (Path(__file__).resolve().parent.parent / "docs" / "controls.md").read_text()
+    assert markdown_table() in page, "docs/controls.md's key table differs from raytracer/app/input_map.py"

@@ -1,4 +1,4 @@
-"""The tree in README.md ("Layout") is the package's map, and the imports follow it.
+"""The tree in docs/development.md ("Layout") is the package's map, and the imports follow it.
 
 Each line of the tree is one layer; a module may import only from its own line and the lines above
 it, at module level and inside functions alike, and no two modules import each other round a cycle.
@@ -24,9 +24,9 @@ _ENTRY = re.compile(r"^[├└]── ((?:[\w.]+(?:\.py|/))(?: [\w.]+(?:\.py|/))
 
 
 def _layers() -> list[tuple[str, list[str]]]:
-    """(layer, members) per line of the README's tree of raytracer/, top line first; a member is a
+    """(layer, members) per line of docs/development.md's tree of raytracer/, top line first; a member is a
     module or a subpackage of raytracer, as `_member` names files."""
-    layout = (ROOT / "README.md").read_text().split("## Layout", 1)[1].split("\n## ", 1)[0]
+    layout = (ROOT / "docs" / "development.md").read_text().split("## Layout", 1)[1].split("\n## ", 1)[0]
     rows = []
     for line in layout.splitlines():
         m = _ENTRY.match(line.strip())
@@ -103,7 +103,7 @@ def test_the_tree_has_the_layer_packages_and_few_flat_modules():
     assert len(packages) >= 6, f"at least six layer packages, found {packages}"
     flat = sorted(p.name for p in PACKAGE.glob("*.py"))
     assert len(flat) <= MAX_FLAT_MODULES, f"{len(flat)} modules sit flat in raytracer/: {flat}"
-    assert len(_layers()) >= 6, "the README's tree of raytracer/ is missing"
+    assert len(_layers()) >= 6, "docs/development.md's tree of raytracer/ is missing"
 
 
 def test_every_module_is_in_exactly_one_line_of_the_tree():
@@ -111,7 +111,7 @@ def test_every_module_is_in_exactly_one_line_of_the_tree():
     assert len(listed) == len(set(listed)), "a module is on two lines"
     members = {_member(p) for p in _files()}
     missing = sorted(members - set(listed))
-    assert not missing, f"add {missing} to the tree in README.md"
+    assert not missing, f"add {missing} to the tree in docs/development.md"
     stale = sorted(set(listed) - members)
     assert not stale, f"{stale} are in the tree but not in raytracer/"
 

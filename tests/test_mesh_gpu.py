@@ -56,8 +56,20 @@ def gpu_image(scene: Scene, view: str = "shaded", channels: int = 3, **options) 
 def brute_force(o: np.ndarray, d: np.ndarray, v0: np.ndarray, v1: np.ndarray, v2: np.ndarray):
     """Möller-Trumbore in float64 of rays o + t d (d: (R, 3)) against every triangle: (t, margin) per
     (ray, triangle), t = inf where it misses; margin = the least barycentric over the triangle's size,
-    negative outside (how far the ray passes from an edge, relative)."""
+    negative outside (how far the ray passes from an edge, relative). `o` is one origin (3,) or one per
+    ray (R, 3)."""
     e1, e2 = v1 - v0, v2 - v0
+    if np.ndim(o) == 2:  # the same formulas with s = o - v0 per (ray, triangle)
+        p = np.cross(d[:, None, :], e2[None])
+        det = np.einsum("tk,rtk->rt", e1, p)
+        s = o[:, None, :] - v0[None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.einsum("rtk,rtk->rt", s, p) / det
+            q = np.cross(s, e1[None])
+            v = np.einsum("rk,rtk->rt", d, q) / det
+            t = np.einsum("tk,rtk->rt", e2, q) / det
+            margin = np.minimum(np.minimum(u, v), 1.0 - u - v)
+        return np.where((margin >= 0.0) & (t > 0.0), t, np.inf), np.nan_to_num(margin, nan=-1.0)
     p = np.cross(d[:, None, :], e2[None])
     det = np.einsum("tk,rtk->rt", e1, p)
     s = o - v0
@@ -252,10 +264,8 @@ def _mesh_hit_pixels(scene: Scene, camera: FlyCamera, width: int, height: int) -
             on = tp > 0.0
             p = o + tp[on, None] * flat[on]
             r = flat[on] - 2.0 * (flat[on] @ n)[:, None] * n
-            for v in tris:
-                hits = np.zeros(len(r), bool)
-                for k in range(len(r)):  # per ray: each starts at its own point
-                    hits[k] = np.isfinite(brute_force(p[k], r[k : k + 1], *v)[0]).any()
+            for v in tris:  # each reflected ray starts at its own point on the plane
+                hits = np.isfinite(brute_force(p, r, *v)[0]).any(axis=1)
                 hit[np.flatnonzero(on)[hits]] = True
         out |= hit.reshape(height, width)
     return out

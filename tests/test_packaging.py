@@ -41,8 +41,8 @@ def test_runtime_dependencies_match_requirements_runtime_part():
     extras = project["optional-dependencies"]
     assert {"report", "test"} <= set(extras)
     for extra, names in extras.items():
-        # ruff and the Mitsuba yardstick (dev, bench) are tools beside the program, not pinned for users
-        if extra not in ("dev", "bench"):
+        # ruff, the Mitsuba yardstick and the docs site (dev, bench, docs): tools beside the program, not pinned
+        if extra not in ("dev", "bench", "docs"):
             assert set(map(_name, names)) <= pinned, f"extra {extra!r} names a package requirements.txt does not pin"
     if "imgui-bundle" in pinned:  # the window's panel
         assert "imgui-bundle" in map(_name, extras.get("gui", [])), "the gui extra must carry imgui-bundle"

@@ -372,7 +372,8 @@ def test_branch_weights_sum_to_one() -> None:
     rng = np.random.default_rng(9)
     n = 2000
     kr, tau, ior = rng.choice([0.0, 0.04, 0.5, 1.0], n), rng.choice([0.0, 0.3, 1.0], n), rng.choice([1.0, 1.5, 2.4], n)
-    s = SimpleNamespace(kr=kr, tau=tau, ior=ior)
+    thin = rng.choice([False, True], n)  # thin-walled glTF transmission: F at |d.n| from either side
+    s = SimpleNamespace(kr=kr, tau=tau, ior=ior, thin=thin)
     dn = rng.uniform(-1.0, 1.0, n)
     w_local, w_r, w_t = branch_weights(s, dn)
     np.testing.assert_allclose(w_local + w_r + w_t, 1.0, rtol=0, atol=1e-15)

@@ -163,6 +163,8 @@ def test_cpu_converged_reference_option(tmp_path):
         (["--reference-spp", "0"], "--reference-spp and --frames must be >= 1"),
         (["--max-bounces", "-1"], "--max-bounces (default: the scene's max_bounces) must be in [0, 28]"),
         (["--max-bounces", "29"], "the converged reference traces 4 more, got 29"),
+        (["--farm", "--cpu-reference"], "--farm: renders the shader's converged reference"),
+        (["--address", "auto"], "--address: needs --farm"),
     ],
 )
 def test_bad_flags_are_one_line_errors_before_anything_runs(tmp_path, capsys, flags, problem):

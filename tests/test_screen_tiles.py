@@ -265,7 +265,7 @@ def _draw_both(renderer, camera, lights, target, **kw):
     return culled, target.read(4)
 
 
-@pytest.mark.parametrize("view", ["shaded", "normals", "id", "distance", "bounces", "fresnel"])
+@pytest.mark.parametrize("view", ["shaded", "normals", "id", "distance", "bounces", "fresnel", "albedo"])
 def test_drawing_tiles_class_by_class_changes_no_pixel(gl, view):
     from raytracer.core.schedule import Bands, Sampling
 

@@ -36,6 +36,7 @@ def test_the_counters_see_a_leak(gl):
     assert GL.glGenTextures is original, "uninstall restores PyOpenGL's functions"
 
 
+@pytest.mark.soak  # measures frame-time drift: CI runs it alone (-m soak), not beside the parallel suite
 def test_300_frames_keep_memory_and_gl_objects_flat(gl):
     report = soak_headless(300, 64, 48, samples=6, resize_every=100, warmup=30)
     print(report.summary())

@@ -61,9 +61,26 @@ def headless_argv(flags: tuple[str, ...] | list[str], state: dict[str, Any], out
         "--seed",
         str(state["seed"]),
         "--progressive",
+        *_display_flags(state),
         "--output",
         output,
     ]
+
+
+def _display_flags(state: dict[str, Any]) -> list[str]:
+    """--exposure/--tone-map of the state (the scene's [render] values; absent: the defaults, no flags)."""
+    flags = []
+    if "exposure" in state:
+        flags.append(f"--exposure={float(state['exposure'])!r}")
+    if "tone_map" in state:
+        flags += ["--tone-map", state["tone_map"]]
+    return flags
+
+
+def display_of(app: Any) -> tuple[float, str]:
+    """The exposure and tone map the window shows `app`'s scene with ([render] exposure, tone_map)."""
+    render = getattr(getattr(app, "scene", None), "render", None)
+    return (getattr(render, "exposure", 0.0), getattr(render, "tone_map", "clamp"))
 
 
 def save(folder: Path, image: np.ndarray, state: dict[str, Any], flags: tuple[str, ...] = (), scene=None) -> Path:
@@ -82,7 +99,7 @@ def save(folder: Path, image: np.ndarray, state: dict[str, Any], flags: tuple[st
         state = {**state, "scene": copy.name}
     sidecar = {"image": path.name, **state, "headless": headless_argv(flags, state, headless)}
     write_atomic(path.with_suffix(".json"), (json.dumps(sidecar, indent=1) + "\n").encode(), "screenshot")
-    write_image(path, image)
+    write_image(path, image, exposure=float(state.get("exposure", 0.0)), tone_map=state.get("tone_map", "clamp"))
     return path
 
 
@@ -140,11 +157,15 @@ class FrameOutput:
         """Whether frame `frame_index` goes to the output folder or the video."""
         return (self.output_dir is not None or self.video is not None) and frame_index % self.every == 0
 
-    def write(self, image: np.ndarray, frame_index: int) -> None:
+    def write(self, image: np.ndarray, frame_index: int, exposure: float = 0.0, tone_map: str = "clamp") -> None:
         if self.output_dir is not None:
-            write_image(self.output_dir / f"frame-{frame_index:06d}.png", image)
+            path = self.output_dir / f"frame-{frame_index:06d}.png"
+            write_image(path, image, exposure=exposure, tone_map=tone_map)
         if self.video is not None:
-            self.video.write(image)
+            if exposure == 0.0 and tone_map == "clamp":
+                self.video.write(image)
+            else:
+                self.video.write(image, exposure=exposure, tone_map=tone_map)
 
     def after_draw(self, app: Any, target: Any) -> None:
         """Screenshot, frame output and the periodic NaN check, sharing one read-back."""
@@ -152,6 +173,9 @@ class FrameOutput:
         if self.screenshot_wanted:
             image = target.read()
             state = {**camera_state(app), "width": target.width, "height": target.height}
+            exposure, tone_map = display_of(app)
+            if (exposure, tone_map) != (0.0, "clamp"):
+                state.update(exposure=exposure, tone_map=tone_map)
             state["nonfinite_pixels"] = _check(app, image)
             flags, edited = app.panel.screenshot_source(self.headless_flags) if app.panel else (None, None)
             self.take_screenshot(image, state, flags, edited)
@@ -159,7 +183,7 @@ class FrameOutput:
             if image is None:
                 image = target.read()
                 _check(app, image)
-            self.write(image, app.frame_index)
+            self.write(image, app.frame_index, *display_of(app))
         elif image is None and app.nan.due(app.clock):
             if app.panel is not None and app.panel.shown:  # the shaded view's alpha counts each pixel's rays
                 rgba = target.read(channels=4)

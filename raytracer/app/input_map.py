@@ -1,4 +1,4 @@
-"""Key bindings: one table, used by the window, `--help` and the README. No GLFW here."""
+"""Key bindings: one table, used by the window, `--help` and docs/controls.md. No GLFW here."""
 
 from __future__ import annotations
 
@@ -23,6 +23,7 @@ class Binding:
 _VIEW_HELP = {
     "shaded": "the shaded image (default)", "normals": "surface normals", "id": "object id",
     "distance": "hit distance", "bounces": "bounce count", "fresnel": "Fresnel term",
+    "albedo": "linear albedo rho, unlit",
 }
 # fmt: on
 
@@ -141,7 +142,7 @@ def help_text() -> str:
 
 
 def markdown_table() -> str:
-    """The key table as README.md shows it (a test keeps the two equal)."""
+    """The key table as docs/controls.md shows it (a test keeps the two equal)."""
     lines = ["| key | action |", "|---|---|"]
     lines += [f"| {k} | {h} |" for k, h in help_rows()]
     return "\n".join(lines)

@@ -40,6 +40,7 @@ FIELDS: dict[str, tuple[str, ...]] = {
 _ARRAYS = {"sphere": "spheres", "plane": "planes", "light": "lights", "mesh": "meshes"}  # kind -> Scene field
 _TABLES = ("sky", "render")  # Scene fields holding one dataclass, edited field by field
 _KEY = re.compile(r"(?:(sphere|plane|light|mesh)\[(\d+)\]|(sky|render))\.([a-z_]+)")
+_MATERIAL_KEY = re.compile(r"mesh\[(\d+)\]\.material\[(\d+)\]\.([a-z_]+)")  # a file material's value
 
 
 def _is_int(v: Any) -> bool:
@@ -68,6 +69,8 @@ SETTINGS: dict[str, tuple[Any, str]] = {
 def parse_key(key: str) -> tuple[str, int | None, str]:
     """'sphere[2].radius' -> ('sphere', 2, 'radius'); 'sky.zenith' -> ('sky', None, 'zenith')."""
     m = _KEY.fullmatch(key) if isinstance(key, str) else None
+    if m is None and isinstance(key, str) and (mm := _MATERIAL_KEY.fullmatch(key)):  # mesh[i].material[k].name
+        return ("mesh", int(mm[1]), f"material[{mm[2]}].{mm[3]}")
     if m is None:
         raise UserError(f"not a scene key: {one_line(str(key), 80)}")
     kind, index, table, name = m.groups()
@@ -80,6 +83,10 @@ def key_of(kind: str, index: int | None, name: str) -> str:
 
 def value_of(scene: Scene, key: str) -> Any:
     kind, index, name = parse_key(key)
+    if name.startswith("material["):
+        from ..core.mesh_materials import material_value
+
+        return material_value(scene.meshes[index], name)
     obj = getattr(scene, _ARRAYS[kind])[index] if index is not None else getattr(scene, kind)
     return getattr(obj, name)
 
@@ -96,6 +103,11 @@ def apply_edit(scene: Scene, key: str, value: Any) -> Scene:
         items = getattr(scene, _ARRAYS[kind])
         if index >= len(items):
             raise UserError(f"{key}: the scene has {len(items)} {_ARRAYS[kind]}")
+        if kind == "mesh" and name.startswith("material["):  # one file material (core/mesh_materials.py)
+            from ..core.mesh_materials import with_material_value
+
+            changed = with_material_value(items[index], name, value)
+            return dataclasses.replace(scene, **{_ARRAYS[kind]: (*items[:index], changed, *items[index + 1 :])})
         if name not in FIELDS[kind]:
             raise UserError(f"{key}: the panel does not edit {kind} {name}")
         changed = dataclasses.replace(items[index], **{name: value})

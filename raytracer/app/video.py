@@ -127,15 +127,15 @@ class VideoWriter:
 
             self._bar = tqdm(total=total, unit="frame", desc=f"video {path.name}", file=sys.stderr, leave=True)
 
-    def write(self, image: np.ndarray) -> None:
-        """Append one linear H x W x 3 frame, encoded as the PNGs of --output-dir are."""
+    def write(self, image: np.ndarray, exposure: float = 0.0, tone_map: str = "clamp") -> None:
+        """Append one linear H x W x 3 frame, encoded as the PNGs of --output-dir are (exposure, tone map)."""
         if (image.shape[1], image.shape[0]) != self.size:
             image = scale_as_shown(image, self.size)
         if not self._started:
             self._writer.send(None)  # starts ffmpeg
             self._started = True
         try:
-            self._writer.send(np.ascontiguousarray(to_srgb8(image)).tobytes())
+            self._writer.send(np.ascontiguousarray(to_srgb8(image, exposure, tone_map)).tobytes())
         except (OSError, RuntimeError) as e:
             raise UserError(f"{one_line(str(self.path))}: --video: ffmpeg failed: {one_line(str(e), 300)}") from None
         self.frames += 1

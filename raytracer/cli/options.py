@@ -13,29 +13,24 @@ from dataclasses import dataclass
 from ..app.input_map import help_text
 from ..app.progressive import LIGHT_MOTIONS
 from ..app.video import parse_fps
-from ..core.rules import MAX_BOUNCES, MAX_MAGNITUDE, MAX_PIXELS, MAX_SEED, MAX_SPP, VIEWS
-from ..errors import UserError, one_line
+from ..core.flags import OneLineParser, int_in
+from ..core.rules import (
+    MAX_BOUNCES,
+    MAX_EXPOSURE,
+    MAX_FIRST_SAMPLE,
+    MAX_MAGNITUDE,
+    MAX_PIXELS,
+    MAX_SEED,
+    MAX_SPP,
+    VIEWS,
+)
+from ..errors import UserError
 from ..gl import CHOICES as GL_BACKENDS
 from ..resources import DEFAULT_SCENE
 from ..version import version as package_version
 
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2 (argparse prints usage too)
-        self.exit(2, f"{self.prog}: error: {one_line(message)}\n")
-
-
-def _int_in(lo: int, hi: int):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be an integer, got '{text}'") from None
-        if not lo <= v <= hi:
-            raise argparse.ArgumentTypeError(f"must be in [{lo}, {hi}], got {v}")
-        return v
-
-    return parse
+_Parser = OneLineParser
+_int_in = int_in
 
 
 def _finite(text: str) -> float:
@@ -97,6 +92,9 @@ class RunOptions:
     fps: float | None
     inspect: tuple[int, int] | None  # the ray inspector's two flags (check_inspect)
     json: str | None
+    first_sample: int | None = None  # --first-sample (a batch of a longer render; docs/distributed.md)
+    exposure: float | None = None  # display: overrides [render] exposure (EV)
+    tone_map: str | None = None  # display: overrides [render] tone_map
 
 
 def _prog() -> str:
@@ -114,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     p.add_argument("--scene", default=str(DEFAULT_SCENE), help="scene file (TOML); default: scenes/default.toml")
-    p.add_argument("--output", metavar="FILE", help="render one frame headless to FILE (.png, .npy or .pfm)")
+    p.add_argument("--output", metavar="FILE", help="render one frame headless to FILE (.png, .npy, .pfm or .exr)")
     p.add_argument("--headless", action="store_true", help="render offscreen (needs --output)")
     p.add_argument("--width", type=_int_in(1, MAX_PIXELS), help="image width, overrides [render] width")
     p.add_argument("--height", type=_int_in(1, MAX_PIXELS), help="image height, overrides [render] height")
@@ -128,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--general-shader", action="store_true", help="use the shader with every feature on")
     p.add_argument(
-        "--view", choices=VIEWS, help="debug view: shaded (default), normals, id, distance, bounces, fresnel"
+        "--view", choices=VIEWS, help="debug view: shaded (default), normals, id, distance, bounces, fresnel, albedo"
     )
     p.add_argument(
         "--double", action="store_true", help="float64 arithmetic in the shader (GLSL 4.00 doubles; up to 256 spheres)"
@@ -145,6 +143,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="headless: samples per pixel (jittered when > 1; docs/model.md, 'Sampling')",
     )
     p.add_argument("--seed", type=_int_in(0, MAX_SEED), help="seed of the Monte Carlo samples (default 0)")
+    p.add_argument(
+        "--first-sample",
+        type=_int_in(0, MAX_FIRST_SAMPLE),
+        metavar="S",
+        help="headless: render samples S..S+spp-1 of the sequence --spp S+spp draws (a batch to merge; "
+        "docs/distributed.md)",
+    )
     p.add_argument(
         "--progressive",
         action="store_true",
@@ -234,7 +239,24 @@ def build_parser() -> argparse.ArgumentParser:
         "--fps", type=parse_fps, help="with --video: frames per second (default: the recorded flight's duration)"
     )
     _add_inspect_flags(p)
+    _add_display_flags(p)
     return p
+
+
+def _exposure(text: str) -> float:
+    v = _finite(text)
+    if not -MAX_EXPOSURE <= v <= MAX_EXPOSURE:
+        raise argparse.ArgumentTypeError(f"must be in [-{MAX_EXPOSURE:g}, {MAX_EXPOSURE:g}] EV, got '{text}'")
+    return v
+
+
+def _add_display_flags(parser: argparse.ArgumentParser) -> None:
+    """--exposure and --tone-map: the display of the window, .png, --output-dir, --video (docs/model.md)."""
+    from ..core.rules import TONE_MAPS
+
+    g = parser.add_argument_group("display (the window, .png and video frames; .npy/.pfm/.exr stay linear)")
+    g.add_argument("--exposure", type=_exposure, metavar="EV", help="overrides [render] exposure: radiance x 2^EV")
+    g.add_argument("--tone-map", choices=TONE_MAPS, help="overrides [render] tone_map (default clamp)")
 
 
 def parse_options(argv: list[str] | None = None) -> RunOptions:
@@ -283,6 +305,8 @@ def check_combinations(opts: RunOptions) -> RunOptions:
         raise UserError("--fps: needs --video FILE.mp4")
     if opts.progressive and not opts.output:
         raise UserError("--progressive: only for a headless render (--output FILE)")
+    if opts.first_sample is not None and not opts.output:
+        raise UserError("--first-sample: only for a headless render (--output FILE)")
     if opts.record and opts.replay:
         raise UserError("--record and --replay: choose one")
     if (opts.output_dir or opts.video) and opts.record:
@@ -302,7 +326,7 @@ _NOT_WITH_INSPECT = {
     **dict.fromkeys(("frames", *WINDOW_ONLY), "the window"),
     **dict.fromkeys(("replay", "output_dir", "video", "every"), "a replay"),
     "fps": "a video",
-    **dict.fromkeys(("output", "headless", "progressive"), "a headless render"),
+    **dict.fromkeys(("output", "headless", "progressive", "first_sample"), "a headless render"),
     "info": "--info",
     **dict.fromkeys(("general_shader", "double", "naive_intersect"), "the GPU's shader choice"),
 }

@@ -30,8 +30,14 @@ def render_headless(opts: RunOptions, scene) -> None:
         scene, view=opts.view, renderer=opts.renderer, gl_backend=opts.gl_backend, gpu=opts.gpu, **switches
     ) as renderer:
         _warn_software(renderer.software_warning())
-        image = renderer.render(time=opts.time, spp=opts.spp, seed=opts.seed, progressive=opts.progressive)
-    write_image(opts.output, image)
+        image = renderer.render(
+            time=opts.time,
+            spp=opts.spp,
+            seed=opts.seed,
+            progressive=opts.progressive,
+            first_sample=opts.first_sample or 0,
+        )
+    write_image(opts.output, image, exposure=scene.render.exposure, tone_map=scene.render.tone_map)
 
 
 def _reload_targets(scene: str) -> tuple[Path | None, str | None]:
@@ -101,6 +107,9 @@ def load(opts: RunOptions):
     from ..core.loader import load_scene
 
     scene = load_scene(opts.scene).with_overrides(opts.width, opts.height, opts.max_bounces)
+    display = {k: v for k, v in (("exposure", opts.exposure), ("tone_map", opts.tone_map)) if v is not None}
+    if display:
+        scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, **display))
     cam = {
         k: v for k, v in (("position", opts.camera_position), ("yaw", opts.yaw), ("pitch", opts.pitch)) if v is not None
     }

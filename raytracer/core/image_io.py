@@ -1,4 +1,4 @@
-"""Write renders by suffix (.png 8-bit sRGB, .npy float32 linear, .pfm), atomically.
+"""Write renders by suffix (.png 8-bit sRGB, .npy float32 linear, .pfm, .exr float32 RGB linear), atomically.
 
 An image is first written to a temporary file beside the target and then renamed over it,
 so a failed write (a full disk, a read-only folder, Ctrl-C half-way) leaves neither a partial
@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import UserError, one_line
 
-SUFFIXES = (".png", ".npy", ".pfm")
+SUFFIXES = (".png", ".npy", ".pfm", ".exr")
 
 
 def srgb_encode(linear: np.ndarray) -> np.ndarray:
@@ -25,16 +25,27 @@ def srgb_encode(linear: np.ndarray) -> np.ndarray:
     return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
 
 
-def to_srgb8(linear: np.ndarray) -> np.ndarray:
+def srgb_decode(c8: np.ndarray) -> np.ndarray:
+    """8-bit sRGB codes to linear [0, 1] in float64, the inverse of srgb_encode (IEC 61966-2-1):
+    c <= 0.04045 ? c / 12.92 : ((c + 0.055) / 1.055)^2.4 with c = code / 255."""
+    c = np.asarray(c8, np.float64) / 255.0
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def to_srgb8(linear: np.ndarray, exposure: float = 0.0, tone_map: str = "clamp") -> np.ndarray:
+    """8-bit sRGB of linear radiance after exposure and the tone curve (core/tonemap.py; the defaults: the clamp)."""
+    from .tonemap import display
+
     finite = np.nan_to_num(linear.astype(np.float64), nan=0.0)  # NaN would warn in the uint8 cast; +-inf clip
-    return np.floor(srgb_encode(finite) * 255.0 + 0.5).astype(np.uint8)
+    shown = display(finite, exposure, tone_map)
+    return np.floor(srgb_encode(np.nan_to_num(shown, nan=0.0)) * 255.0 + 0.5).astype(np.uint8)
 
 
-def _png_bytes(image: np.ndarray) -> bytes:
+def _png_bytes(image: np.ndarray, exposure: float = 0.0, tone_map: str = "clamp") -> bytes:
     from PIL import Image
 
     buf = io.BytesIO()
-    Image.fromarray(to_srgb8(image), "RGB").save(buf, format="PNG")
+    Image.fromarray(to_srgb8(image, exposure, tone_map), "RGB").save(buf, format="PNG")
     return buf.getvalue()
 
 
@@ -51,7 +62,14 @@ def _pfm_bytes(image: np.ndarray) -> bytes:
     return header + np.ascontiguousarray(image[::-1], dtype="<f4").tobytes()
 
 
-_ENCODERS = {".png": _png_bytes, ".npy": _npy_bytes, ".pfm": _pfm_bytes}
+def _exr_bytes(image: np.ndarray) -> bytes:
+    """OpenEXR, float32 RGB, linear radiance (core/hdr_io.py)."""
+    from .hdr_io import exr_bytes
+
+    return exr_bytes(image)
+
+
+_ENCODERS = {".png": _png_bytes, ".npy": _npy_bytes, ".pfm": _pfm_bytes, ".exr": _exr_bytes}
 
 
 def check_output_path(
@@ -104,11 +122,20 @@ def _fsync_folder(folder: Path) -> None:
         os.close(fd)
 
 
-def write_image(path: str | os.PathLike[str], image: np.ndarray, flag: str = "--output") -> None:
+def write_image(
+    path: str | os.PathLike[str],
+    image: np.ndarray,
+    flag: str = "--output",
+    exposure: float = 0.0,
+    tone_map: str = "clamp",
+) -> None:
     """Encode `image` (H, W, 3 linear radiance, row 0 = top) by suffix and write it atomically;
-    `flag` names what asked for the file in a one-line error (raytracer.save_image: 'save_image')."""
+    `flag` names what asked for the file in a one-line error (raytracer.save_image: 'save_image').
+    `exposure` and `tone_map` (display only) shape a .png; the linear formats ignore them."""
     p = check_output_path(path, flag)
-    write_atomic(p, _ENCODERS[p.suffix.lower()](image), flag)
+    suffix = p.suffix.lower()
+    data = _png_bytes(image, exposure, tone_map) if suffix == ".png" else _ENCODERS[suffix](image)
+    write_atomic(p, data, flag)
 
 
 def write_atomic(path: str | os.PathLike[str], data: bytes, what: str) -> None:

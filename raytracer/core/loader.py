@@ -45,7 +45,7 @@ class _Table:
     def get(self, name: str, default: Any) -> Any:
         return self.data.get(name, default)
 
-    def build(self, cls: type[T]) -> T:
+    def build(self, cls: type[T], **extra: Any) -> T:
         """`cls` from this table's keys: a missing required key, a value breaking its rule
         (scene_rules, run by the dataclass) or an unknown key is a SceneError naming the key."""
         names = _keys(cls)
@@ -53,7 +53,7 @@ class _Table:
             if f.name in names and f.name not in self.data and _required(f):
                 self.fail(self.key(f.name), "is required but missing")
         try:
-            obj = cls(**{name: self.data[name] for name in names if name in self.data})
+            obj = cls(**{name: self.data[name] for name in names if name in self.data}, **extra)
         except SceneError as e:
             assert e.key is not None
             self.fail(f"{self.path}.{e.key}" if self.path else e.key, e.problem or "")
@@ -132,14 +132,28 @@ def parse_scene(data: dict[str, Any], file: str = "<scene>", base_dir: str | Non
         name = t.data["file"]
         if isinstance(name, str) and name and not os.path.isabs(name):
             t.data = {**t.data, "file": os.path.join(base_dir, name)}
-        return t.build(Mesh)
+        if "materials" in t.data:  # its message names the model file too, as every file-material problem does
+            try:
+                rules.choice("file", "scene")(t.key("materials"), t.data["materials"])
+            except rules.Invalid as e:
+                t.fail(e.key, f"{e.problem} (model file {rules.show(name)})")
+        keys = tuple(k for k in ("color", "reflectivity", "transparency", "ior", "absorption") if k in t.data)
+        return t.build(Mesh, overrides=keys)  # the keys set here win over the file's values
 
+    sky_data = top.get("sky", {})
+    if isinstance(sky_data, dict) and isinstance(sky_data.get("image"), str) and sky_data["image"]:
+        if not os.path.isabs(sky_data["image"]):  # [sky] image is relative to the scene file, as a mesh's file
+            top.data = {**top.data, "sky": {**sky_data, "image": os.path.join(base_dir, sky_data["image"])}}
     camera, render, sky = table("camera", Camera), table("render", Render), table("sky", Sky)
     spheres = array("sphere", Sphere, MAX_SPHERES)
     planes = array("plane", Plane, MAX_PLANES)
     lights = array("light", Light, MAX_LIGHTS)
     top.finish(_TOP_KEYS)  # before the meshes: their files may take seconds to read
     meshes = array("mesh", Mesh, MAX_MESHES)
+    from .mesh_materials import texture_budget_problem
+
+    if (problem := texture_budget_problem(meshes)) is not None:  # one texture array for the whole scene
+        top.fail("mesh", problem)
     return Scene(camera, render, sky, spheres, planes, lights, meshes, source=file)
 
 

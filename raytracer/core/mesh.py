@@ -48,9 +48,11 @@ class MeshGeometry:
     vertex normals float64 (n, 3).  `source` is the file they came from (None: arrays); it is not
     part of the comparison."""
 
-    __slots__ = ("vertices", "faces", "normals", "source", "_digest", "_defect")
+    __slots__ = ("vertices", "faces", "normals", "source", "look", "_digest", "_defect")
 
-    def __init__(self, vertices: Any, faces: Any, normals: Any = None, source: str | None = None) -> None:
+    def __init__(
+        self, vertices: Any, faces: Any, normals: Any = None, source: str | None = None, look: Any = None
+    ) -> None:
         v = _vectors("vertices", vertices)
         if len(v) < 3:
             raise _fail("vertices", f"a mesh needs at least 3 vertices, got {len(v)}")
@@ -65,6 +67,10 @@ class MeshGeometry:
         for name, value in (("vertices", v), ("faces", f), ("normals", n)):
             object.__setattr__(self, name, None if value is None else _frozen(value))
         object.__setattr__(self, "source", source)
+        if look is not None:  # the file's materials, uv and vertex colours (core/model_look.py)
+            if len(look.face_material) != len(f) or (look.uv is not None and len(look.uv) != len(v)):
+                raise _fail("look", "materials and texture coordinates must match the faces and vertices")
+        object.__setattr__(self, "look", look)
         object.__setattr__(self, "_digest", None)
         object.__setattr__(self, "_defect", ...)
 
@@ -72,7 +78,7 @@ class MeshGeometry:
         raise AttributeError(f"MeshGeometry is immutable (cannot set {name})")
 
     def __reduce__(self):
-        return (MeshGeometry, (self.vertices, self.faces, self.normals, self.source))
+        return (MeshGeometry, (self.vertices, self.faces, self.normals, self.source, self.look))
 
     def __deepcopy__(self, memo: dict) -> MeshGeometry:
         return self  # immutable: a copy would be the same value
@@ -86,6 +92,8 @@ class MeshGeometry:
             h = hashlib.sha1()
             for a in (self.vertices, self.faces, self.normals):
                 h.update(b"-" if a is None else str(a.shape).encode() + a.tobytes())
+            if self.look is not None:
+                h.update(self.look.digest())
             object.__setattr__(self, "_digest", h.digest())
         return self._digest
 
@@ -94,7 +102,7 @@ class MeshGeometry:
             return NotImplemented
         if self is other:
             return True
-        if (self.normals is None) != (other.normals is None):
+        if (self.normals is None) != (other.normals is None) or self.look != other.look:
             return False
         return (
             np.array_equal(self.vertices, other.vertices)
@@ -238,9 +246,9 @@ def read_geometry(path: str | os.PathLike[str]) -> MeshGeometry:
     data = read_capped(path, name, "mesh", MAX_MESH_BYTES)
     _trimesh(name)  # imported before the clock starts: the first import alone can take a second
     with Progress(f"loading {name} ({len(data) / 1e6:.1f} MB)", f"loaded {name}"):
-        vertices, faces, normals = _parse(data, FORMATS[suffix], os.path.dirname(path), name)
+        vertices, faces, normals, look = _parse(data, FORMATS[suffix], os.path.dirname(path), name)
         try:
-            return MeshGeometry(vertices, faces, normals, source=path)
+            return MeshGeometry(vertices, faces, normals, source=path, look=look)
         except SceneError as e:
             raise SceneError(f"{name}: {e.key}: {e.problem}") from None
 
@@ -268,9 +276,18 @@ def _as_utf8(data: bytes) -> bytes:
         return data.decode("latin-1").encode("utf-8")
 
 
-def _parse(data: bytes, file_type: str, folder: str, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def _parse(
+    data: bytes, file_type: str, folder: str, name: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, Any]:
+    from .material_files import read_look
+
     trimesh = _trimesh(name)
-    resolver = trimesh.resolvers.FilePathResolver(folder or ".") if file_type == "gltf" else None
+    # OBJ: the resolver lets trimesh split faces by usemtl and keep uv (model_look reads the MTL itself)
+    resolver = trimesh.resolvers.FilePathResolver(folder or ".") if file_type in ("gltf", "obj") else None
+    if file_type == "obj":  # trimesh sees only the material names (material_files.mtl_materials reads the rest)
+        from .material_files import names_only_resolver
+
+        resolver = names_only_resolver(folder, _as_utf8(data).decode("utf-8", errors="replace"))
     try:
         if file_type == "obj":  # text: as UTF-8, else byte for byte (its numbers are ASCII), so trimesh
             data = _as_utf8(data)  # never guesses the encoding (charset_normalizer, absent from a plain venv)
@@ -278,12 +295,22 @@ def _parse(data: bytes, file_type: str, folder: str, name: str) -> tuple[np.ndar
         if isinstance(loaded, trimesh.Scene):
             if not any(isinstance(g, trimesh.Trimesh) and len(g.faces) for g in loaded.geometry.values()):
                 raise SceneError(f"{name}: contains no triangles (an empty or unreadable {file_type.upper()} file)")
-            loaded = loaded.to_mesh()  # all triangle geometry, each with its node transform
-        if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
+            parts = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]  # each with its node transform
+        else:
+            parts = [loaded]
+        if not parts or not all(isinstance(g, trimesh.Trimesh) for g in parts) or not sum(len(g.faces) for g in parts):
             raise SceneError(f"{name}: contains no triangles (an empty or unreadable {file_type.upper()} file)")
+        # what Scene.to_mesh does, without merging the visuals (trimesh would pack textures into an atlas)
+        offsets = np.cumsum([0] + [len(g.vertices) for g in parts])
+        vertices = np.concatenate([np.asarray(g.vertices) for g in parts])
+        faces = np.concatenate([np.asarray(g.faces) + offsets[i] for i, g in enumerate(parts)])
         # Only normals the file gave (trimesh keeps them in its cache); never trimesh's computed ones.
-        normals = getattr(getattr(loaded, "_cache", None), "cache", {}).get("vertex_normals")
-        return np.asarray(loaded.vertices), np.asarray(loaded.faces), normals
+        normals = None
+        if any(getattr(getattr(g, "_cache", None), "cache", {}).get("vertex_normals") is not None for g in parts):
+            normals = np.concatenate([np.asarray(g.vertex_normals) for g in parts])
+        names = list(loaded.geometry) if isinstance(loaded, trimesh.Scene) else None  # trimesh's primitive order
+        look = read_look(parts, file_type, data, folder, name, names)
+        return vertices, faces, normals, look
     except SceneError:
         raise
     except Exception as e:  # trimesh's parsers raise anything (ValueError, KeyError, struct.error, ...)

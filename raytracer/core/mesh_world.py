@@ -15,8 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import SceneError
 from .mesh import Progress
 from .mesh_bvh import MeshBVH, build_mesh_bvh
+from .mesh_materials import mesh_materials, uses_file
+from .model_look import MAX_TEXTURE_BYTES, MAX_TEXTURE_LAYERS, common_layer_size, resize_linear
 from .scene import Mesh, Scene
 
 CACHE_SIZE = 8  # geometry sets kept: a live edit of one transform makes a new one each frame
@@ -52,6 +55,7 @@ class MeshWorld(MeshGeometryWorld):
     ior: np.ndarray  # (N,) float64 eta
     sigma: np.ndarray  # (N, 3) float64 absorption sigma_a per unit length
     smooth: np.ndarray  # (N,) bool: shade with interpolated vertex normals
+    materials: MaterialTable | None = None  # the file materials (issue #27); None: one material per mesh
 
     @property
     def n_meshes(self) -> int:
@@ -65,6 +69,28 @@ class MeshWorld(MeshGeometryWorld):
         """(mesh index, triangle index inside that mesh's world_faces()) of combined face indices."""
         mesh = self.face_mesh[np.asarray(face)]
         return mesh, np.asarray(face) - self.face_start[mesh]
+
+
+@dataclass(frozen=True, eq=False)
+class MaterialTable:
+    """Per-triangle materials of all meshes (core/mesh_materials.py), index k over every mesh's materials."""
+
+    face_material: np.ndarray  # (F,) int64 material of each combined face
+    color: np.ndarray  # (K, 3) the factor of rho
+    kr: np.ndarray  # (K,)
+    tau: np.ndarray  # (K,)
+    ior: np.ndarray  # (K,)
+    sigma: np.ndarray  # (K, 3)
+    thin: np.ndarray  # (K,) bool: thin-walled transmission
+    layer: np.ndarray  # (K,) int64 texture layer, -1: none
+    wrap: np.ndarray  # (K, 2) int64 wrap modes along u and v (reference/texture.py)
+    vertex_colors: np.ndarray  # (K,) bool: rho times the interpolated vertex colour
+    mesh: np.ndarray  # (K,) int64 the mesh each material belongs to
+    names: tuple[str, ...]
+    uv: np.ndarray  # (V, 2) float64 per combined vertex, trimesh's convention (v up); 0 where none
+    vertex_color: np.ndarray  # (V, 3) float64 linear; 1 where none
+    textures: np.ndarray  # (L, H, W, 3) float32 linear texels of one common size (L = 0: (0, 1, 1, 3))
+    texture_bytes: int  # what the textures take (RGB32F)
 
 
 GeometryKey = tuple[tuple[object, tuple[float, ...], tuple[float, ...], tuple[float, ...], bool], ...]
@@ -116,4 +142,64 @@ def mesh_world(scene: Scene) -> MeshWorld | None:
         ior=_frozen(rows[:, 5]),
         sigma=_frozen(rows[:, 6:9]),
         smooth=_frozen(np.array([bool(m.smooth) for m in meshes])),
+        materials=material_table(meshes, geo) if any(uses_file(m) for m in meshes) else None,
+    )
+
+
+def material_table(meshes: tuple[Mesh, ...], geo: MeshGeometryWorld) -> MaterialTable:
+    """The per-triangle materials of meshes of which some use their file's (the rest: one material each).
+    Textures of differing sizes are resampled to the largest width and height present (model_look)."""
+    rows, face_material, names, sources = [], [], [], []
+    uv = np.zeros((len(geo.vertices), 2))
+    vcolor = np.ones((len(geo.vertices), 3))
+    for i, mesh in enumerate(meshes):
+        base = len(rows)
+        look = mesh.geometry.look if uses_file(mesh) else None
+        layer_of = {}
+        for m in mesh_materials(mesh):
+            layer = -1
+            if m.texture >= 0:
+                if m.texture not in layer_of:
+                    layer_of[m.texture] = len(sources)
+                    sources.append(look.textures[m.texture])
+                layer = layer_of[m.texture]
+            rows.append((m, layer, i))
+            names.append(m.name)
+        n_faces = geo.face_start[i + 1] - geo.face_start[i]
+        local = look.face_material if look is not None else np.zeros(n_faces, np.int64)
+        face_material.append(local + base)
+        v0, v1 = geo.vertex_start[i], geo.vertex_start[i + 1]
+        if look is not None and look.uv is not None:
+            uv[v0:v1] = look.uv
+        if look is not None and look.colors is not None:
+            vcolor[v0:v1] = look.colors
+    if len(sources) > MAX_TEXTURE_LAYERS:
+        raise SceneError(f"the scene's meshes have {len(sources)} textures; at most {MAX_TEXTURE_LAYERS} are supported")
+    if sources:
+        w, h = common_layer_size(tuple(sources))
+        nbytes = len(sources) * w * h * 3 * 4
+        if nbytes > MAX_TEXTURE_BYTES:
+            raise SceneError(f"the scene's {len(sources)} textures at {w}x{h} take {nbytes / 2**20:.0f} MiB, "
+                             f"over the budget of {MAX_TEXTURE_BYTES / 2**20:.0f} MiB")
+        textures = np.stack([resize_linear(t, w, h) for t in sources])
+    else:
+        nbytes, textures = 0, np.zeros((0, 1, 1, 3), np.float32)
+    f = np.array
+    return MaterialTable(
+        face_material=_frozen(np.concatenate(face_material).astype(np.int64)),
+        color=_frozen(f([m.color for m, _, _ in rows], float)),
+        kr=_frozen(f([m.reflectivity for m, _, _ in rows], float)),
+        tau=_frozen(f([m.transparency for m, _, _ in rows], float)),
+        ior=_frozen(f([m.ior for m, _, _ in rows], float)),
+        sigma=_frozen(f([m.absorption for m, _, _ in rows], float)),
+        thin=_frozen(f([m.thin for m, _, _ in rows], bool)),
+        layer=_frozen(f([layer for _, layer, _ in rows], np.int64)),
+        wrap=_frozen(f([m.wrap for m, _, _ in rows], np.int64).reshape(-1, 2)),
+        vertex_colors=_frozen(f([m.vertex_colors for m, _, _ in rows], bool)),
+        mesh=_frozen(f([i for _, _, i in rows], np.int64)),
+        names=tuple(names),
+        uv=_frozen(uv),
+        vertex_color=_frozen(vcolor),
+        textures=_frozen(textures),
+        texture_bytes=nbytes,
     )

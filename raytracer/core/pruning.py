@@ -17,6 +17,8 @@ def sky_bound(scene: Scene) -> float:
     """The largest value of sky(d) over every direction and time (docs/model.md, "The sky"): with
     follow_lights, per channel max(zenith, horizon, dusk) + glow * sum of the light colours."""
     s = scene.sky
+    if s.environment is not None:  # the map's largest texel, scaled (bilinear weights sum to 1)
+        return s.intensity * s.environment.max_value()
     if not s.follow_lights:
         return max(*s.zenith, *s.horizon)
     return max(
@@ -31,6 +33,8 @@ def radiance_bound(scene: Scene) -> float:
     the sky or a local term without indirect, so it is bounded by the bound without indirect."""
     sky = sky_bound(scene)
     irradiance = [scene.render.ambient[c] + sum(light.color[c] for light in scene.lights) for c in range(3)]
+    if scene.sky.environment is not None and scene.sky.light:  # image-based lighting: at most the map's maximum
+        irradiance = [e + sky for e in irradiance]
     albedo = [o.color for o in (*scene.spheres, *scene.planes, *scene.meshes)] + [
         o.checker_color for o in scene.planes if o.checker_color
     ]

@@ -28,7 +28,8 @@ MAX_PIXELS = 16384  # per side; GL_MAX_TEXTURE_SIZE on llvmpipe
 MAX_MAGNITUDE = 1e9
 MAX_SPP = 1 << 16  # samples per pixel: --spp, the window's --max-samples, the API's spp
 MAX_SEED = 2**32 - 1  # the Monte Carlo seed: --seed, a record's seed, the API's seed
-VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel")  # index = VIEW define in views.glsl
+MAX_FIRST_SAMPLE = 2**32 - MAX_SPP  # --first-sample / first_sample: the shader's uint sample index never wraps
+VIEWS = ("shaded", "normals", "id", "distance", "bounces", "fresnel", "albedo")  # index = VIEW define in views.glsl
 MIN_POSITIVE = 1e-9  # radius, ior, checker_size: 1 / MIN_POSITIVE is within float32 as well
 
 Rule = Callable[[str, Any], Any]
@@ -183,6 +184,23 @@ glow_size = in_range(0.1, 180.0)  # degrees: below 0.1 the glow is smaller than 
 dusk_elevation = in_range(MIN_POSITIVE, 90.0)  # degrees; sin > 0 divides in smoothstep (5e-324 underflowed to 0)
 
 
+intensity = in_range(0.0, 1e6)  # [sky] intensity: a scale of the map's radiance
+rotation = in_range(-360.0, 360.0)  # [sky] rotation in degrees about +Y
+MAX_EXPOSURE = 20.0  # EV: 2^20 ~ 1e6 either way is far past any useful display scale
+exposure = in_range(-MAX_EXPOSURE, MAX_EXPOSURE)  # [render] exposure, --exposure, the panels' sliders
+TONE_MAPS = ("clamp", "reinhard", "aces", "agx", "neutral")  # [render] tone_map; index = TONE_* in tonemap.glsl
+
+
+def tone_map(key: str, value: Any) -> str:
+    """One of TONE_MAPS."""
+    if not isinstance(value, str):
+        raise Invalid(key, f"must be a string, one of {', '.join(TONE_MAPS)}; got {kind(value)}")
+    if value not in TONE_MAPS:
+        shown = value if len(value) <= 40 else value[:40] + "..."
+        raise Invalid(key, f"unknown tone map {shown!r} (use {', '.join(TONE_MAPS)})")
+    return value
+
+
 def scale(key: str, value: Any) -> tuple[float, float, float]:
     """A mesh's scale: one number or [sx, sy, sz], each non-zero with magnitude >= MIN_POSITIVE; a negative
     component mirrors (the mesh flips its faces then, so they still face outward)."""
@@ -244,3 +262,15 @@ def text(key: str, value: Any) -> str:
     if not isinstance(value, str):
         raise Invalid(key, f"must be a string, got {kind(value)}")
     return value
+
+
+def choice(*names: str) -> Rule:
+    """The rule: one of `names` (a string)."""
+
+    def rule(key: str, value: Any) -> str:
+        if not isinstance(value, str) or value not in names:
+            got = repr(value)[:40] if isinstance(value, str) else kind(value)
+            raise Invalid(key, f"must be one of {', '.join(repr(n) for n in names)}, got {got}")
+        return value
+
+    return rule

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import SceneError, one_line
 from . import rules
+from .environment import EnvironmentMap
 from .mesh import MeshGeometry, read_geometry, rotation_matrix, vertex_normals
 
 Vec3 = tuple[float, float, float]
@@ -51,6 +52,8 @@ class Render:
     max_bounces: int = 5
     ambient: Vec3 = (0.1, 0.1, 0.1)
     indirect: bool = False  # one-bounce diffuse indirect light (Monte Carlo, docs/model.md)
+    exposure: float = 0.0  # EV for display: radiance times 2^exposure before tone_map (docs/model.md)
+    tone_map: str = "clamp"  # display curve: clamp, reinhard, aces, agx, neutral (core/tonemap.py)
 
     def __post_init__(self) -> None:
         _validate(self, _RENDER_RULES)
@@ -66,9 +69,46 @@ class Sky:
     dusk: Vec3 = (1.0, 0.45, 0.2)  # horizon colour with the lights on the horizon
     dusk_elevation: float = 15.0  # degrees: lights at least this high leave the gradient as it is
     night: float = 0.05  # gradient brightness with every light dusk_elevation or more below the horizon
+    # The environment map (docs/model.md, "The environment map"): an .hdr or .exr file replaces the gradient.
+    image: str | None = field(default=None, compare=False)  # the map's file (relative: to the scene's folder);
+    # not compared (as Mesh.file): equal texels and values are equal skies
+    intensity: float = 1.0  # the map's radiance scale, >= 0
+    rotation: float = 0.0  # degrees about +Y; the map turns counter-clockwise seen from above
+    light: bool = False  # the map lights diffuse surfaces (image-based lighting)
+    environment: EnvironmentMap | None = field(default=None, repr=False, metadata={"key": False})  # the texels
 
     def __post_init__(self) -> None:
         _validate(self, _SKY_RULES)
+        _check_environment(self)
+
+
+def _sky_fail(key: str, problem: str) -> SceneError:
+    return SceneError(f"Sky.{key}: {problem}", key=key, problem=problem)
+
+
+def _check_environment(sky: Sky) -> None:
+    """The map's rules: it is read (once per file: a replace() keeping `image` keeps the texels), it cannot
+    follow the lights, and a map that lights the scene must have something to sample."""
+    env = sky.environment
+    if env is not None and not isinstance(env, EnvironmentMap):
+        raise _sky_fail("environment", f"must be an EnvironmentMap, got {rules.kind(env)}")
+    if sky.image is None:
+        if env is not None and env.source is not None:
+            env = None  # the file was unset: its texels go with it
+        if sky.light and env is None:
+            raise _sky_fail("light", "image-based lighting needs an environment map ([sky] image)")
+    elif env is None or env.source != sky.image:
+        from .hdr_io import HdrError, read_environment
+
+        try:
+            env = EnvironmentMap(read_environment(sky.image), source=sky.image)
+        except HdrError as e:
+            raise _sky_fail("image", f"{one_line(sky.image, 200)}: {e}") from None
+    object.__setattr__(sky, "environment", env)
+    if env is not None and sky.follow_lights:
+        raise _sky_fail("follow_lights", "the sky cannot follow the lights with an environment map ([sky] image)")
+    if sky.light and env is not None and not env.tables().total > 0.0:
+        raise _sky_fail("light", "the environment map is black everywhere: image-based lighting has nothing to sample")
 
 
 @dataclass(frozen=True)
@@ -159,7 +199,10 @@ class Mesh:
     ior: float = 1.5  # eta
     absorption: Vec3 = (0.0, 0.0, 0.0)  # sigma_a per unit length (Beer-Lambert)
     smooth: bool = False  # shade with interpolated vertex normals; inside/outside stays the face normal's
+    materials: str = "file"  # "file": the model file's materials (core/mesh_materials.py); "scene": ignore them
+    material: tuple = ()  # per file material, by name: ((name, ((key, value), ...)), ...); TOML [mesh.material.NAME]
     geometry: MeshGeometry | None = field(default=None, repr=False, metadata={"key": False})  # no TOML key
+    overrides: tuple[str, ...] = field(default=(), metadata={"key": False})  # material keys the scene file set
 
     def __post_init__(self) -> None:
         _validate(self, _MESH_RULES)
@@ -176,7 +219,21 @@ class Mesh:
             problem = "a mesh needs a file or geometry (Mesh.from_arrays)"
             raise SceneError(f"Mesh.geometry: {problem}", key="geometry", problem=problem)
         object.__setattr__(self, "geometry", geometry)
-        if self.transparency > 0.0 and (defect := geometry.closed_defect()) is not None:
+        from .mesh_materials import check_material, mesh_materials, needs_closed, overridden, uses_file
+
+        # normalised: the keys that win over the file's (none without file materials), so equal meshes compare equal
+        object.__setattr__(self, "overrides", tuple(sorted(overridden(self))) if uses_file(self) else ())
+
+        if uses_file(self):
+            for m in mesh_materials(self):
+                if (problem := check_material(m)) is not None:
+                    what = one_line(geometry.source or "the mesh", 300)
+                    problem = f"{what}: material {one_line(m.name, 60)}: {problem}"
+                    raise SceneError(f"Mesh.materials: {problem}", key="materials", problem=problem)
+            glass = needs_closed(self)
+        else:
+            glass = self.transparency > 0.0
+        if glass and (defect := geometry.closed_defect()) is not None:
             what = one_line(geometry.source, 300) if geometry.source is not None else "the mesh"
             problem = f"a transparent mesh must be closed and consistently wound, but {what}: {defect}"
             raise SceneError(f"Mesh.transparency: {problem}", key="transparency", problem=problem)
@@ -256,6 +313,29 @@ class Scene:
         return tuple(light.position_at(time) for light in self.lights)
 
 
+def material_edits(key: str, value: Any) -> tuple:
+    """[mesh.material.NAME] tables: {name: {key: value}} (or the normalised tuples) with the mesh keys' rules,
+    as sorted tuples ((name, ((key, value), ...)), ...)."""
+    own = {"color": rules.colour, "reflectivity": rules.unit, "transparency": rules.unit, "ior": rules.positive,
+           "absorption": rules.scalar_or_colour}
+    if not isinstance(value, (dict, tuple, list)):  # a string would iterate as no tables at all
+        raise rules.Invalid(key, f"must be a table of material tables, got {rules.kind(value)}")
+    items = value.items() if isinstance(value, dict) else value
+    try:
+        items = [(name, dict(table.items() if isinstance(table, dict) else table)) for name, table in items]
+    except (TypeError, ValueError, AttributeError):
+        raise rules.Invalid(key, f"must be a table of material tables, got {rules.kind(value)}") from None
+    out = []
+    for name, table in items:
+        if not isinstance(name, str):
+            raise rules.Invalid(key, f"material names are strings, got {rules.kind(name)}")
+        for k in table:
+            if k not in own:
+                raise rules.Invalid(f"{key}.{name}.{k}", f"unknown key (allowed: {', '.join(own)})")
+        out.append((name, tuple(sorted((k, own[k](f"{key}.{name}.{k}", v)) for k, v in table.items()))))
+    return tuple(sorted(out))
+
+
 # Each field's rule (raytracer/core/rules.py); the loader's TOML keys are these field names.
 # fmt: off
 _CAMERA_RULES: dict[str, rules.Rule] = {
@@ -264,10 +344,13 @@ _CAMERA_RULES: dict[str, rules.Rule] = {
 _RENDER_RULES: dict[str, rules.Rule] = {
     "width": rules.pixels, "height": rules.pixels, "max_bounces": rules.bounces,
     "ambient": rules.scalar_or_colour, "indirect": rules.boolean,
+    "exposure": rules.exposure, "tone_map": rules.tone_map,
 }
 _SKY_RULES: dict[str, rules.Rule] = {
     "zenith": rules.colour, "horizon": rules.colour, "follow_lights": rules.boolean, "glow": rules.nonnegative,
     "glow_size": rules.glow_size, "dusk": rules.colour, "dusk_elevation": rules.dusk_elevation, "night": rules.unit,
+    "image": rules.optional(rules.file_name), "intensity": rules.intensity, "rotation": rules.rotation,
+    "light": rules.boolean,
 }
 _SPHERE_RULES: dict[str, rules.Rule] = {
     "position": rules.vec3, "radius": rules.positive, "color": rules.colour, "reflectivity": rules.unit,
@@ -284,7 +367,8 @@ _LIGHT_RULES: dict[str, rules.Rule] = {
 _MESH_RULES: dict[str, rules.Rule] = {
     "file": rules.optional(rules.file_name), "position": rules.vec3, "scale": rules.scale, "rotation": rules.vec3,
     "color": rules.colour, "reflectivity": rules.unit, "transparency": rules.unit, "ior": rules.positive,
-    "absorption": rules.scalar_or_colour, "smooth": rules.boolean,
+    "absorption": rules.scalar_or_colour, "smooth": rules.boolean, "materials": rules.choice("file", "scene"),
+    "material": lambda key, value: material_edits(key, value),
 }
 _SCENE_RULES: dict[str, rules.Rule] = {
     "camera": rules.instance(Camera), "render": rules.instance(Render), "sky": rules.instance(Sky),

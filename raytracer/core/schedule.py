@@ -13,6 +13,7 @@ class Sampling:
     index: int = 0
     seed: int = 0
     jitter: bool = False
+    offset: int = 0  # samples before this image's first (first_sample): the RNG draws sample index + offset
 
 
 @dataclass(frozen=True)
@@ -40,11 +41,15 @@ def window_sampling(index: int, seed: int) -> Sampling:
     return Sampling(index, seed=seed, jitter=index > 0)
 
 
-def passes(spp: int, seed: int = 0, jitter: bool | None = None, progressive: bool = False) -> list[Sampling]:
+def passes(
+    spp: int, seed: int = 0, jitter: bool | None = None, progressive: bool = False, first_sample: int = 0
+) -> list[Sampling]:
     """The samples of one image of `spp` samples per pixel, in order: with `progressive` the window's
     scheme (so the image equals a window screenshot after spp samples); otherwise all jittered when
-    spp > 1, unless `jitter` says otherwise."""
+    spp > 1, unless `jitter` says otherwise.  `first_sample` S makes them samples S..S+spp-1 of the
+    sequence of `first_sample + spp` samples (jittered as that image is), averaged among themselves:
+    the running mean's weight counts from 0, the random numbers from S."""
     if progressive:
-        return [window_sampling(index, seed) for index in range(spp)]
-    jitter = spp > 1 if jitter is None else jitter
-    return [Sampling(index, seed, jitter) for index in range(spp)]
+        return [Sampling(index, seed, jitter=index + first_sample > 0, offset=first_sample) for index in range(spp)]
+    jitter = first_sample + spp > 1 if jitter is None else jitter
+    return [Sampling(index, seed, jitter, first_sample) for index in range(spp)]

@@ -20,6 +20,7 @@ from typing import Any
 import tomli_w
 
 from ..errors import UserError, path_argument
+from .mesh_materials import MATERIAL_KEYS, overridden, uses_file
 from .scene import Mesh, Scene
 
 # Scene field -> the TOML array-of-tables name the loader reads.
@@ -69,7 +70,35 @@ def scene_to_dict(scene: Scene, folder: str | os.PathLike[str] | None = None) ->
             doc[f.name] = _table(value)
     for i, (mesh, table) in enumerate(zip(scene.meshes, doc.get("mesh", []), strict=True)):
         table["file"] = _mesh_file(mesh, i, folder)
+        table.pop("material", None)
+        if mesh.material:  # [mesh.material.NAME] tables
+            table["material"] = {
+                n: {k: list(v) if isinstance(v, tuple) else v for k, v in kv} for n, kv in mesh.material
+            }
+        if uses_file(mesh):  # file materials: only the keys that override them, so the file's come back
+            keep = overridden(mesh)
+            for key in MATERIAL_KEYS:
+                if key not in keep:
+                    table.pop(key, None)
+    if scene.sky.image is not None:  # the environment map's file, as a mesh's
+        doc["sky"]["image"] = _relative_file(scene.sky.image, folder)
+    elif scene.sky.environment is not None:
+        raise UserError(
+            "cannot write [sky]: its environment map was made from arrays and has no file to refer to; "
+            "write it as .exr or .hdr first and set Sky.image"
+        )
     return doc
+
+
+def _relative_file(name: str, folder: str | None) -> str:
+    """A file the scene refers to: relative to `folder` (the saved scene's), else absolute; POSIX separators."""
+    target = os.path.abspath(name)
+    if folder is not None:
+        try:
+            target = os.path.relpath(target, os.path.abspath(folder))
+        except ValueError:
+            pass
+    return target.replace(os.sep, "/")
 
 
 # tomli-w puts each array element on its own line; a scene's arrays hold only numbers, so

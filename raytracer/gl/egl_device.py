@@ -19,6 +19,7 @@ from .hints import install_hint
 EGL_PLATFORM_DEVICE_EXT = 0x313F
 EGL_DRM_DEVICE_FILE_EXT = 0x3233
 EGL_DRM_RENDER_NODE_FILE_EXT = 0x3377
+EGL_CUDA_DEVICE_NV = 0x323A  # EGL_NV_device_cuda: the device's CUDA ordinal (eglQueryDeviceAttribEXT)
 MAX_DEVICES = 32
 
 
@@ -30,6 +31,7 @@ class Device:
     extensions: tuple[str, ...]
     path: str | None = None  # the DRM node, where the driver says
     handle: object = None  # the EGLDeviceEXT (None in tests' fake lists)
+    cuda: int | None = None  # EGL_CUDA_DEVICE_NV where the driver has it (NVIDIA), else None
 
     @property
     def software(self) -> bool:
@@ -90,8 +92,52 @@ def enumerate_devices() -> list[Device]:
             path = string(h, EGL_DRM_RENDER_NODE_FILE_EXT)
         if path is None and "EGL_EXT_device_drm" in ext:
             path = string(h, EGL_DRM_DEVICE_FILE_EXT)
-        devices.append(Device(i, ext, path, h))
+        devices.append(Device(i, ext, path, h, _cuda_ordinal(h) if "EGL_NV_device_cuda" in ext else None))
     return devices
+
+
+def _cuda_ordinal(handle) -> int | None:
+    """The device's EGL_CUDA_DEVICE_NV attribute, or None where the query fails."""
+    try:
+        from OpenGL.EGL.EXT.device_query import eglQueryDeviceAttribEXT
+
+        value = (ctypes.c_int64 * 1)(-1)  # EGLAttrib: an intptr_t
+        if eglQueryDeviceAttribEXT(handle, EGL_CUDA_DEVICE_NV, value):
+            return int(value[0])
+    except Exception:  # no eglQueryDeviceAttribEXT in this EGL or PyOpenGL
+        pass
+    return None
+
+
+def device_for_cuda(devices: list[Device], cuda_visible: str | None, gpu: int | None) -> tuple[int | None, str | None]:
+    """The EGL device of the CUDA device a scheduler gave this process, as (--gpu index, warning).
+
+    Ray (and SLURM, Kubernetes' device plugin) hand a worker its GPU as CUDA_VISIBLE_DEVICES, which
+    EGL's enumeration does not follow (NVIDIA/cuda-python#2865, google-deepmind/mujoco#3245).  The
+    driver reports CUDA ordinals relative to that variable (RLinf/RLinf#1458), so the worker's GPU is
+    the EGL device whose EGL_CUDA_DEVICE_NV is 0, the first visible ordinal.  Devices without the
+    attribute (Mesa, other vendors) are skipped; if none has it, `gpu` (--gpu N) stands, with a warning.
+    No variable, or an empty one, leaves `gpu` as it is and says nothing."""
+    if cuda_visible is None or not cuda_visible.strip():
+        return gpu, None
+    for d in devices:
+        if d.cuda == 0:
+            return d.index, None
+    fallback = f"EGL device {gpu} (--gpu)" if gpu is not None else "EGL's default device order"
+    return gpu, (
+        f"warning: CUDA_VISIBLE_DEVICES={cuda_visible}: no EGL device reports a CUDA ordinal "
+        f"(EGL_CUDA_DEVICE_NV) of 0; using {fallback}"
+    )
+
+
+def gpu_for_this_process(gpu: int | None = None) -> tuple[int | None, str | None]:
+    """device_for_cuda over this process's EGL devices and CUDA_VISIBLE_DEVICES (a farm worker's choice)."""
+    import os
+
+    visible = os.environ.get("CUDA_VISIBLE_DEVICES")
+    if visible is None or not visible.strip():
+        return gpu, None
+    return device_for_cuda(enumerate_devices(), visible, gpu)
 
 
 class DeviceContext(EglContext):

@@ -11,6 +11,10 @@ Textures (RGBA32F texels; integers stored as floats are exact below 2^24):
 - uMeshNormals: 3 texels per slot, the vertex normals of smooth meshes (zero for the others); one zero
   texel when no mesh is smooth.
 - uMeshMaterial: 3 texels per mesh, (rho, k_r), (sigma_a, eta), (tau, smooth, 0, 0).
+
+With file materials (MeshWorld.materials, HAS_MESH_MATERIALS; gpu/material_upload.py) the third uMeshTris
+texel's w holds the slot's material, uMeshMaterial has 4 texels per material, and uMeshAttribs and the
+texture array uMaterialTextures are added.
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ import numpy as np
 from ..core.mesh_world import MeshWorld, geometry_key, mesh_world
 from ..core.scene import Scene
 from .objects import BufferTexture
+
+MATERIAL_TEXTURE_UNIT = 8  # uMaterialTextures (sampler2DArray); units 9-11 are the environment map's
 
 
 def mesh_texels(world: MeshWorld) -> dict[str, np.ndarray]:
@@ -32,6 +38,11 @@ def mesh_texels(world: MeshWorld) -> dict[str, np.ndarray]:
         normals[:, :, :3] = world.normals[world.faces[bvh.order]]  # (slot, corner, xyz)
     else:
         normals = np.zeros((1, 4), np.float32)
+    if world.materials is not None:  # per-triangle file materials (issue #27)
+        from .material_upload import material_texels
+
+        return {"uMeshNodes": bvh.nodes, "uMeshTris": tris.reshape(-1, 4), "uMeshNormals": normals.reshape(-1, 4),
+                **material_texels(world, tris)}
     material = np.zeros((world.n_meshes, 3, 4))
     material[:, 0, :3], material[:, 0, 3] = world.color, world.kr
     material[:, 1, :3], material[:, 1, 3] = world.sigma, world.ior
@@ -47,7 +58,7 @@ def mesh_texels(world: MeshWorld) -> dict[str, np.ndarray]:
 class MeshBuffers:
     """The buffer textures of one scene's meshes, and the per-frame uMeshFrame."""
 
-    UNITS = {"uMeshNodes": 4, "uMeshTris": 5, "uMeshNormals": 6, "uMeshMaterial": 7}
+    UNITS = {"uMeshNodes": 4, "uMeshTris": 5, "uMeshNormals": 6, "uMeshMaterial": 7, "uMeshAttribs": 12}
 
     def __init__(self, scene: Scene) -> None:
         world = mesh_world(scene)
@@ -58,10 +69,31 @@ class MeshBuffers:
         texels = mesh_texels(world)
         self.nbytes = sum(int(t.nbytes) for t in texels.values())  # GPU memory of the buffers
         self.textures = {name: BufferTexture(t) for name, t in texels.items()}
+        self.images = None  # the file materials' texture array (gpu/material_upload.py)
+        if world.materials is not None:
+            from .material_upload import MaterialTextures
+
+            self.images = MaterialTextures(world.materials)
+            self.nbytes += self.images.nbytes
 
     def set_materials(self, world: MeshWorld) -> None:
         """The same geometry with other materials (a panel edit): only uMeshMaterial is written again."""
         self.world = world
+        if world.materials is not None or self.images is not None:  # the table may have changed shape
+            texels = mesh_texels(world)
+            for name in ("uMeshTris", "uMeshMaterial", "uMeshAttribs"):
+                if name in texels:
+                    if name in self.textures:
+                        self.textures[name].delete()
+                    self.textures[name] = BufferTexture(texels[name])
+            if self.images is not None:
+                self.images.delete()
+            self.images = None
+            if world.materials is not None:
+                from .material_upload import MaterialTextures
+
+                self.images = MaterialTextures(world.materials)
+            return
         self.textures["uMeshMaterial"].update(mesh_texels(world)["uMeshMaterial"])
 
     def frame_offset(self, origin: np.ndarray) -> np.ndarray:
@@ -72,11 +104,16 @@ class MeshBuffers:
     def bind(self) -> None:
         for name, texture in self.textures.items():
             texture.bind(self.UNITS[name])
+        if self.images is not None:
+            self.images.bind(MATERIAL_TEXTURE_UNIT)
 
     def delete(self) -> None:
         for texture in self.textures.values():
             texture.delete()
         self.textures.clear()
+        if self.images is not None:
+            self.images.delete()
+            self.images = None
 
 
 class MeshBufferCache:

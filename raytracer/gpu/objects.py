@@ -46,15 +46,21 @@ class FullscreenQuad:
 
 
 class RenderTarget:
-    """An offscreen RGBA32F framebuffer holding linear radiance."""
+    """An offscreen framebuffer: RGBA32F holding linear radiance, or with `bytes8` RGBA8 holding the presenter's
+    8-bit sRGB output (gpu/srgb8.py, for the notebook's frames)."""
 
-    def __init__(self, width: int, height: int) -> None:
+    def __init__(self, width: int, height: int, bytes8: bool = False) -> None:
         self.width, self.height = width, height
+        self.bytes8 = bytes8
+        if bytes8:
+            internal, kind, filt = GL.GL_RGBA8, GL.GL_UNSIGNED_BYTE, GL.GL_NEAREST
+        else:  # LINEAR: the window may show it scaled
+            internal, kind, filt = GL.GL_RGBA32F, GL.GL_FLOAT, GL.GL_LINEAR
         self.texture = GL.glGenTextures(1)
         GL.glBindTexture(GL.GL_TEXTURE_2D, self.texture)
-        GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA32F, width, height, 0, GL.GL_RGBA, GL.GL_FLOAT, None)
+        GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, internal, width, height, 0, GL.GL_RGBA, kind, None)
         for param in (GL.GL_TEXTURE_MIN_FILTER, GL.GL_TEXTURE_MAG_FILTER):
-            GL.glTexParameteri(GL.GL_TEXTURE_2D, param, GL.GL_LINEAR)  # the window may show it scaled
+            GL.glTexParameteri(GL.GL_TEXTURE_2D, param, filt)
         for param in (GL.GL_TEXTURE_WRAP_S, GL.GL_TEXTURE_WRAP_T):
             GL.glTexParameteri(GL.GL_TEXTURE_2D, param, GL.GL_CLAMP_TO_EDGE)
         self.fbo = GL.glGenFramebuffers(1)
@@ -64,21 +70,24 @@ class RenderTarget:
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
         if status != GL.GL_FRAMEBUFFER_COMPLETE:
             self.delete()
+            name = "RGBA8" if bytes8 else "RGBA32F"
             raise GLEnvironmentError(
-                f"this OpenGL cannot render into a {width}x{height} RGBA32F framebuffer (status 0x{status:x})"
+                f"this OpenGL cannot render into a {width}x{height} {name} framebuffer (status 0x{status:x})"
             )
 
     def read(self, channels: int = 3) -> np.ndarray:
-        """Float32 (H, W, channels), row 0 = top (GL rows run bottom-up: flipped once here).
+        """Float32 (H, W, channels), row 0 = top (GL rows run bottom-up: flipped once here); uint8 sRGB for a
+        `bytes8` target.
 
         RGB is the linear radiance; alpha (channels=4) the number of rays each pixel traced.
         """
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
         GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
         fmt = GL.GL_RGBA if channels == 4 else GL.GL_RGB
-        data = GL.glReadPixels(0, 0, self.width, self.height, fmt, GL.GL_FLOAT)
+        kind, dtype = (GL.GL_UNSIGNED_BYTE, np.uint8) if self.bytes8 else (GL.GL_FLOAT, _F32)
+        data = GL.glReadPixels(0, 0, self.width, self.height, fmt, kind)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
-        image = np.frombuffer(data, dtype=_F32).reshape(self.height, self.width, channels)
+        image = np.frombuffer(data, dtype=dtype).reshape(self.height, self.width, channels)
         return np.ascontiguousarray(image[::-1])
 
     def delete(self) -> None:

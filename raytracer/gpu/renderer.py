@@ -16,10 +16,11 @@ from ..core.rules import VIEWS
 from ..core.scene import Scene, Vec3
 from ..core.schedule import Bands, Sampling, passes
 from ..errors import UserError
+from .env_upload import EnvTextureCache
 from .mesh_upload import MeshBufferCache
 from .objects import FullscreenQuad, RenderTarget
 from .presenter import Presenter
-from .shader_source import MAX_ARRAY_SPHERES, ShaderConfig
+from .shader_source import MAX_ARRAY_SPHERES, ShaderConfig, environment_fields
 from .tiles import FULL, Rect, ScreenTiles, TileClass, clip_rows, screen_tiles
 from .tracer_program import TracerProgram, full_config, tile_class_of
 
@@ -48,6 +49,7 @@ class GpuRenderer:
         self.naive_intersect = naive_intersect
         self.quad = FullscreenQuad()
         self._meshes = MeshBufferCache()  # one upload of the meshes for all programs
+        self._env = EnvTextureCache()  # and of the environment map
         self._programs: dict[ShaderConfig, TracerProgram] = {}
         self._presenter: Presenter | None = None
         self._tiles: tuple[Scene, tuple, ScreenTiles] | None = None  # scene, view, its tiles
@@ -70,8 +72,12 @@ class GpuRenderer:
                 f"{scene.source}: --double: the float64 shader holds at most {MAX_ARRAY_SPHERES} "
                 f"spheres, the scene has {len(scene.spheres)}"
             )
-        if self.general:
-            return ShaderConfig.general(self.naive_intersect, view, self.double)
+        if self.general:  # every feature on, the scene's environment map (none: today's shader), file materials
+            config = ShaderConfig.general(self.naive_intersect, view, self.double)
+            own = ShaderConfig.for_scene(scene)
+            if own.mesh_materials or own.mesh_smooth:  # file materials, smooth meshes: the general shader's variant
+                config = replace(config, mesh_materials=own.mesh_materials, mesh_smooth=own.mesh_smooth)
+            return replace(config, **environment_fields(scene))
         return ShaderConfig.for_scene(scene, self.naive_intersect, view, self.double)
 
     def _program_for(self, scene: Scene, view: int) -> TracerProgram:
@@ -80,7 +86,7 @@ class GpuRenderer:
     def _compiled(self, scene: Scene, config: ShaderConfig) -> TracerProgram:
         program = self._programs.get(config)
         if program is None:
-            program = TracerProgram(scene, config, self.quad, self.prune, self.rebase, self._meshes)
+            program = TracerProgram(scene, config, self.quad, self.prune, self.rebase, self._meshes, self._env)
             self._programs[config] = program
         elif program.scene is not scene:
             program.set_scene(scene)
@@ -198,7 +204,8 @@ class GpuRenderer:
     def present(self, target: RenderTarget, width: int, height: int) -> None:
         if self._presenter is None:
             self._presenter = Presenter(self.quad)
-        self._presenter.draw(target, width, height)
+        render = self.scene.render  # [render] exposure and tone_map: display only
+        self._presenter.draw(target, width, height, exposure=render.exposure, tone_map=render.tone_map)
 
     def accumulate(
         self, camera: FlyCamera, lights: tuple[Vec3, ...], target: RenderTarget, samplings: list[Sampling]
@@ -217,13 +224,14 @@ class GpuRenderer:
         seed: int = 0,
         jitter: bool | None = None,
         progressive: bool = False,
+        first_sample: int = 0,
     ) -> np.ndarray:
         """One offscreen image as float32 (H, W, 3) linear radiance, the mean of `spp` samples per pixel
         (core.schedule.passes: jittered when spp > 1 unless `jitter` says otherwise; `progressive`: the
-        window's scheme)."""
+        window's scheme; `first_sample`: samples first_sample.. of the longer sequence)."""
         target = RenderTarget(width, height)
         try:
-            self.accumulate(camera, lights, target, passes(spp, seed, jitter, progressive))
+            self.accumulate(camera, lights, target, passes(spp, seed, jitter, progressive, first_sample))
             return target.read()
         finally:
             target.delete()
@@ -235,4 +243,5 @@ class GpuRenderer:
         if self._presenter:
             self._presenter.delete()
         self._meshes.delete()
+        self._env.delete()
         self.quad.delete()

@@ -11,6 +11,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..core.mesh_materials import mesh_materials, uses_file
 from ..resources import SHADER_DIR  # inside the package when installed, beside it in a checkout
 
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
@@ -136,18 +137,24 @@ class ShaderConfig:
     shades_glass: bool = True
     meshes: bool = False  # triangle meshes in buffer textures (HAS_MESHES; float32 even with `double`)
     mesh_glass: bool = False  # some mesh is transparent: shadow rays sum crossings instead of any-hit
+    env_map: bool = False  # [sky] image: the environment map is the sky (HAS_ENV_MAP)
+    env_light: bool = False  # [sky] light: image-based lighting of diffuse surfaces (HAS_ENV_LIGHT)
+    env_strategy: int = 0  # its samples: 0 both by MIS, 1 the map's alone, 2 the cosine one alone (benchmark)
+    mesh_materials: bool = False  # some mesh has its file's materials, textures or vertex colours (issue #27)
+    mesh_smooth: bool = False  # some mesh is smooth: its shadow rays start from the terminator offset
 
     @classmethod
     def for_scene(cls, scene, naive_intersect: bool = False, view: int = 0, double: bool = False) -> ShaderConfig:
         s, p, m = scene.spheres, scene.planes, scene.meshes
+        f = tuple(x for o in m if uses_file(o) for x in mesh_materials(o))  # the meshes' file materials
         return cls(
             spheres=len(s),
             planes=len(p),
             lights=len(scene.lights),
             max_bounces=scene.render.max_bounces,
-            reflective=any(o.reflectivity > 0.0 for o in (*s, *p, *m)),
-            transparent=any(o.transparency > 0.0 for o in (*s, *m)),
-            absorption=any(o.transparency > 0.0 and max(o.absorption) > 0.0 for o in (*s, *m)),
+            reflective=any(o.reflectivity > 0.0 for o in (*s, *p, *m, *f)),
+            transparent=any(o.transparency > 0.0 for o in (*s, *m, *f)),
+            absorption=any(o.transparency > 0.0 and max(o.absorption) > 0.0 for o in (*s, *m, *f)),
             checker=any(o.checker_color is not None for o in p),
             area_lights=any(light.radius > 0.0 for light in scene.lights),
             indirect=scene.render.indirect,
@@ -158,7 +165,10 @@ class ShaderConfig:
             bvh=len(s) > BVH_MIN_SPHERES and not double,
             glass_mask=_glass_mask(s),
             meshes=bool(m),
-            mesh_glass=any(o.transparency > 0.0 for o in m),
+            **environment_fields(scene),
+            mesh_glass=any(o.transparency > 0.0 for o in (*m, *f)),
+            mesh_materials=any(uses_file(o) for o in m),
+            mesh_smooth=any(o.smooth for o in m),
         )
 
     @classmethod
@@ -213,12 +223,25 @@ class ShaderConfig:
         d["GLASS_MASK"] = self.glass_mask if known else 0
         d["HAS_MESHES"] = int(self.meshes)
         d["HAS_MESH_GLASS"] = int(self.meshes and self.mesh_glass and self.transparent)
+        d["HAS_MESH_MATERIALS"] = int(self.meshes and self.mesh_materials)  # 0: the code compiles out
+        full = all(getattr(self, k) == -1 for k in _MASKS) and self.shades_glass  # as SHADES_MESHES
+        d["HAS_TERMINATOR"] = int(self.meshes and self.mesh_smooth and full)
         # only the full tracer's closest-hit rays test meshes: tiles.py makes every tile that may see one FULL
         d["SHADES_MESHES"] = int(self.meshes and all(getattr(self, k) == -1 for k in _MASKS) and self.shades_glass)
+        d["HAS_ENV_MAP"] = int(self.env_map)
+        d["HAS_ENV_LIGHT"] = int(self.env_map and self.env_light)
+        d["ENV_STRATEGY"] = self.env_strategy
         if not self.counts_are_uniforms:
             d.update({f"{key}_COUNT": n for key, n in counts.items()})
             d["MAX_BOUNCES"] = self.max_bounces
         return d
+
+
+def environment_fields(scene) -> dict[str, bool]:
+    """The ShaderConfig fields of a scene's environment map (the general shader takes them from the scene too:
+    without a map every shader is today's, bit for bit)."""
+    env = scene.sky.environment is not None
+    return {"env_map": env, "env_light": env and scene.sky.light}
 
 
 def ray_tracer_source(config: ShaderConfig) -> Source:

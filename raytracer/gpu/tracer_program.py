@@ -12,6 +12,8 @@ from ..core.pruning import prune_weight
 from ..core.rules import VIEWS
 from ..core.scene import Scene, Vec3
 from ..core.schedule import Sampling
+from .env_upload import ENV_UNIFORMS, EnvTextureCache, EnvTextures, env_uniforms
+from .env_upload import UNITS as ENV_UNITS
 from .mesh_upload import MeshBufferCache, MeshBuffers
 from .objects import FullscreenQuad, RenderTarget
 from .program import Uniforms, link_program
@@ -37,7 +39,9 @@ ALL_UNIFORMS = [
     "uLightPos", "uLightColor", "uLightRadius", "uIndirect", "uSeed", "uSample", "uJitter",
     "uBvhNodes", "uSphereFrame", "uSphereMaterial", "uFrameToBvh", "uBoxSlack",
     "uMeshNodes", "uMeshTris", "uMeshNormals", "uMeshMaterial", "uMeshFrame", "uHasMeshes",
+    "uMeshAttribs", "uMaterialTextures",
     *SKY_UNIFORMS,
+    *ENV_UNIFORMS,
 ]
 # fmt: on
 
@@ -91,6 +95,11 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
         names.append("uIndirect")
     if config.max_bounces > 0 and (config.spheres or config.planes):
         names.append("uPruneWeight")
+    if config.env_map:  # the map replaces the gradient's uniforms (HAS_ENV_MAP)
+        gradient = ["uSkyZenith", "uSkyHorizon", *SKY_UNIFORMS]
+        names = [n for n in names if n not in gradient] + ["uEnvMap", "uEnvIntensity", "uEnvRotation"]
+        if config.env_light and config.env_strategy != 2 and (config.spheres or config.planes):  # its CDFs
+            names += ["uEnvMarginal", "uEnvConditional"]
     return names
 
 
@@ -105,8 +114,10 @@ class TracerProgram:
         prune: bool = True,
         rebase: bool = True,
         meshes: MeshBufferCache | None = None,
+        env: EnvTextureCache | None = None,
     ) -> None:
-        """`meshes`: the renderer's mesh buffers, shared by its programs (None: this program's own)."""
+        """`meshes`, `env`: the renderer's mesh buffers and environment textures, shared by its programs (None:
+        this program's own)."""
         self.config = config
         self.prune = prune
         self.rebase = rebase
@@ -118,8 +129,10 @@ class TracerProgram:
         self._own_meshes = meshes is None
         self._mesh_cache = MeshBufferCache() if meshes is None else meshes
         GL.glUseProgram(self.program)
-        for name, unit in (SphereBuffers.UNITS | MeshBuffers.UNITS).items():
+        for name, unit in (SphereBuffers.UNITS | MeshBuffers.UNITS | ENV_UNITS | {"uMaterialTextures": 8}).items():
             self._set(name, GL.glUniform1i, unit)
+        self._own_env = env is None
+        self._env_cache = EnvTextureCache() if env is None else env
         GL.glUseProgram(0)
         self.set_scene(scene)
 
@@ -149,6 +162,12 @@ class TracerProgram:
     def meshes(self) -> MeshBuffers | None:
         """This scene's mesh buffers, if the program traces meshes."""
         return self._mesh_cache.get(self.scene) if self.config.meshes else None
+
+    @property
+    def env(self) -> EnvTextures | None:
+        """This scene's environment map textures, if the program draws the map (HAS_ENV_MAP)."""
+        env = self.scene.sky.environment if self.config.env_map else None
+        return self._env_cache.get(env, self.config.env_light, self.scene.source)
 
     def set_scene(self, scene: Scene) -> None:
         """Upload what does not change per frame: materials, colours, sky, counts."""
@@ -184,7 +203,16 @@ class TracerProgram:
         self._set("uMaxBounces", GL.glUniform1i, scene.render.max_bounces)
         self._set("uHasMeshes", GL.glUniform1i, int(self.meshes is not None))  # the general shader's switch
         self._floats("uPruneWeight", [prune_weight(scene, self.prune)])
+        self._set_environment(scene)
         GL.glUseProgram(0)
+
+    def _set_environment(self, scene: Scene) -> None:
+        """[sky] image: the map's textures (shared by the renderer's programs, uploaded again only for another
+        map; here so that a map over the GL limit fails at set_scene) and uniforms."""
+        if self.env is not None:
+            u = env_uniforms(scene.sky)  # float uniforms even in the float64 shader (the texture is float)
+            self._set("uEnvIntensity", GL.glUniform1f, float(u["uEnvIntensity"][0]))
+            self._set("uEnvRotation", GL.glUniform2f, *(float(c) for c in u["uEnvRotation"]))
 
     def _upload_frame(self, camera: FlyCamera, lights: tuple[Vec3, ...], width: int, height: int) -> None:
         """Camera and lights, with every position made camera-relative in float64 first.
@@ -244,12 +272,14 @@ class TracerProgram:
         GL.glUseProgram(self.program)
         self._upload_frame(camera, lights, target.width, target.height)
         self._set("uSeed", GL.glUniform1ui, s.seed & 0xFFFFFFFF)
-        self._set("uSample", GL.glUniform1ui, s.index & 0xFFFFFFFF)
+        self._set("uSample", GL.glUniform1ui, (s.index + s.offset) & 0xFFFFFFFF)  # offset: first_sample
         self._set("uJitter", GL.glUniform1i, int(s.jitter))
         if self.spheres is not None:
             self.spheres.bind()
         if self.meshes is not None:
             self.meshes.bind()
+        if (env := self.env) is not None:
+            env.bind()
         if s.index > 0:
             GL.glEnable(GL.GL_BLEND)
             GL.glBlendColor(0.0, 0.0, 0.0, 1.0 / (s.index + 1))
@@ -260,6 +290,8 @@ class TracerProgram:
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
 
     def delete(self) -> None:
+        if self._own_env:
+            self._env_cache.delete()
         if self.spheres is not None:
             self.spheres.delete()
         if self._own_meshes:

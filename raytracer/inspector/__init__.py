@@ -2,11 +2,27 @@
 the float64 reference's own functions (trace), and its nodes, text and JSON (tree).  No GL."""
 
 from .trace import inspect_scene
-from .tree import FORMAT, VERSION, Hit, LightTerm, LocalTerm, RayNode, RayTree, hit_lines, node_title
+from .tree import (
+    FORMAT,
+    VERSION,
+    EnvLookup,
+    EnvSampleTerm,
+    Hit,
+    LightTerm,
+    LocalTerm,
+    RayNode,
+    RayTree,
+    hit_lines,
+    node_title,
+    sky_line,
+)
 
 __all__ = [
     "FORMAT",
     "VERSION",
+    "EnvLookup",
+    "EnvSampleTerm",
+    "sky_line",
     "Hit",
     "LightTerm",
     "LocalTerm",

@@ -4,6 +4,7 @@ ray inspector"): every node's terms come from raytracer/reference, nothing is de
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 
 import numpy as np
 
@@ -20,7 +21,34 @@ from ..reference.sky import sky
 from ..reference.surface import Surface, spawn_origin, surface_at
 from ..reference.vectors import normalize
 from ..reference.world import NO_PRIMITIVE, World, world_at
-from .tree import MAX_RAYS, SEED, Hit, LightTerm, LocalTerm, RayNode, RayTree, _v
+from .tree import (
+    MAX_RAYS,
+    SEED,
+    EnvLookup,
+    EnvSampleTerm,
+    Hit,
+    LightTerm,
+    LocalTerm,
+    MeshMaterialHit,
+    RayNode,
+    RayTree,
+    _v,
+)
+
+
+def env_lookup(world: World, direction: np.ndarray) -> EnvLookup | None:
+    """The environment map's (u, v), texel and E along one escaping direction (1, 3); None without a map."""
+    env = world.sky.environment
+    if env is None:
+        return None
+    from ..reference.environment import env_uv
+    from ..reference.texture import WRAP_CLAMP, WRAP_REPEAT, bilinear
+
+    u, v = env_uv(direction, env.cos_r, env.sin_r)
+    h, w = env.map.height, env.map.width
+    i, j = int(np.floor(u[0] * w)) % w, min(max(int(np.floor(v[0] * h)), 0), h - 1)
+    value = bilinear(env.map.texels, u, v, WRAP_REPEAT, WRAP_CLAMP)[0]
+    return EnvLookup((float(u[0]), float(v[0])), (i, j), _v(value))
 
 
 def object_name(world: World, prim: int) -> str:
@@ -39,6 +67,38 @@ def _unused_transmittance(world: World, h: Surface, light: np.ndarray) -> Vec3:
     inward = (h.normal[:1] * omega).sum(axis=1) < 0.0
     origin = spawn_origin(h.take(np.array([True])), omega)  # as light_sample: meshes' offset point
     return _v(shadow_transmittance(world, origin, omega, np.array([dist]), h.prim[:1], inward)[0])
+
+
+def material_hit(world: World, h: Surface, prim: int) -> MeshMaterialHit | None:
+    """A mesh hit's file material: name, index in its mesh, uv, texel and rho (reference/material.py)."""
+    table = None if prim < world.mesh_base else world.mesh.mesh.materials  # type: ignore[union-attr]
+    if table is None:
+        return None
+    from ..reference.material import mesh_texel, mesh_uv
+
+    face = np.array([prim - world.mesh_base])
+    k = table.face_material[face]
+    mw = world.mesh.mesh  # type: ignore[union-attr]
+    corners = mw.faces[face]
+    v = mw.vertices[corners[0]]
+    bary = _barycentrics(v, h.point[0])
+    uv = mesh_uv(table, corners, bary[None])
+    texel = mesh_texel(table, k, uv)[0] if table.layer[k[0]] >= 0 else None
+    first = int(np.flatnonzero(table.mesh == table.mesh[k[0]])[0])
+    return MeshMaterialHit(
+        table.names[int(k[0])],
+        int(k[0]) - first,
+        (float(uv[0, 0]), float(uv[0, 1])),
+        None if texel is None else _v(texel),
+        _v(h.color[0]),
+    )
+
+
+def _barycentrics(v: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """(b0, b1, b2) of point p in triangle v (3, 3), least squares (p lies on it)."""
+    m = np.stack([v[1] - v[0], v[2] - v[0]], axis=1)
+    b12 = np.linalg.lstsq(m, p - v[0], rcond=None)[0]
+    return np.array([1.0 - b12.sum(), b12[0], b12[1]])
 
 
 def triangle_index(world: World, prim: int) -> int | None:
@@ -77,13 +137,26 @@ class _Tracer:
         n_f = facing_normal(h)
         irradiance = np.broadcast_to(world.ambient, h.point.shape).copy()
         lights = []
+        lifted = replace(h, point=h.shadow_point)  # as local_term: the terminator offset on smooth meshes
         for index in range(len(world.light_pos)):
-            s = light_sample(world, h, n_f, index, generator)
+            s = light_sample(world, lifted, n_f, index, generator)
             irradiance[s.lit] += s.term
             lit = bool(s.lit[0])
             term = h.color[0] * s.term[0] if lit else np.zeros(3)
-            transmittance = _v(s.transmittance[0]) if lit else _unused_transmittance(world, h, s.point[0])
+            transmittance = _v(s.transmittance[0]) if lit else _unused_transmittance(world, lifted, s.point[0])
             lights.append(LightTerm(index, float(s.cos[0]), transmittance, _v(term), _v(s.point[0])))
+        env_terms: tuple[EnvSampleTerm, ...] = ()
+        env = world.sky.environment
+        if env is not None and env.light:  # local_term's image-based lighting, before L_1 (its random numbers)
+            from ..reference.env_light import env_samples
+
+            samples = env_samples(world, h, n_f, generator, env.strategy)  # type: ignore[arg-type]
+            for name, s in zip(("map", "cosine"), samples, strict=True):
+                irradiance += s.term
+                env_terms += (
+                    EnvSampleTerm(name, _v(s.direction[0]), _v(s.radiance[0]), float(s.pdf[0]),
+                                  _v(s.transmittance[0]), float(s.weight[0]), _v(h.color[0] * s.term[0])),
+                )  # fmt: skip
         direct = h.color * irradiance  # local_term's last step, without L_1
         children: tuple[RayNode, ...] = ()
         total = direct
@@ -92,7 +165,7 @@ class _Tracer:
             node, l1 = self._indirect(b, lw * h.color, depth + 1, pruned, generator)
             total = h.color * (irradiance + l1)  # local_term: light += indirect_light(...); rho * light
             children = (node,)
-        return LocalTerm(_v(h.color[0] * world.ambient), _v(total[0]), tuple(lights)), direct, children
+        return LocalTerm(_v(h.color[0] * world.ambient), _v(total[0]), tuple(lights), env_terms), direct, children
 
     def _indirect(
         self, b: Batch, weight: np.ndarray, depth: int, pruned: bool, generator: np.random.Generator | None
@@ -105,7 +178,9 @@ class _Tracer:
         prim, t = closest_hit(self.world, b)
         if prim[0] == NO_PRIMITIVE:
             l1 = sky(b.direction, self.world.sky)
-            return RayNode(**common, sky=_v(l1[0]), hit=None, contribution=_v(weight[0] * l1[0])), l1
+            lookup = env_lookup(self.world, b.direction)
+            node = RayNode(**common, sky=_v(l1[0]), hit=None, contribution=_v(weight[0] * l1[0]), environment=lookup)
+            return node, l1
         h = surface_at(self.world, b, prim, t)
         attenuation = segment_attenuation(h)  # (12)
         local, direct, _ = self._local(h, generator, False, weight, depth, pruned)
@@ -122,7 +197,9 @@ class _Tracer:
         prim, t = closest_hit(world, b)
         if prim[0] == NO_PRIMITIVE:
             radiance = sky(b.direction, world.sky)
-            return RayNode(**common, sky=_v(radiance[0]), hit=None, contribution=_v(b.weight[0] * radiance[0]))
+            contribution = _v(b.weight[0] * radiance[0])
+            return RayNode(**common, sky=_v(radiance[0]), hit=None, contribution=contribution,
+                           environment=env_lookup(world, b.direction))  # fmt: skip
         h = surface_at(world, b, prim, t)
         attenuation = segment_attenuation(h)  # (12)
         weight = b.weight * attenuation
@@ -182,6 +259,7 @@ class _Tracer:
             w_refract=float(weights[2][0]),
             local=local,
             triangle=triangle_index(self.world, prim),
+            material=material_hit(self.world, h, prim),
         )
 
     def _prunes(self, b: Batch) -> bool:

@@ -48,19 +48,56 @@ class LightTerm:
 
 
 @dataclass(frozen=True)
+class EnvSampleTerm:
+    """One sample of image-based lighting (reference/env_light.py): its strategy ("map" or "cosine"), direction,
+    Le = intensity E, the pdf of its strategy, T, the MIS weight and the term ρ ⊙ T Le cos / (π pdf) w."""
+
+    strategy: str
+    direction: Vec3
+    radiance: Vec3
+    pdf: float
+    transmittance: Vec3
+    mis_weight: float
+    term: Vec3
+
+    def to_dict(self) -> dict:
+        return {
+            "strategy": self.strategy, "direction": list(self.direction), "E": list(self.radiance), "pdf": self.pdf,
+            "transmittance": list(self.transmittance), "mis_weight": self.mis_weight, "term": list(self.term),
+        }  # fmt: skip
+
+
+@dataclass(frozen=True)
 class LocalTerm:
-    """The local term taken apart: value = ambient + Σ term (+ ρ ⊙ L_1 with indirect light), all with ρ applied."""
+    """The local term taken apart: value = ambient + Σ term (+ Σ IBL terms) (+ ρ ⊙ L_1 with indirect light), all
+    with ρ applied."""
 
     ambient: Vec3  # ρ ⊙ ambient
     value: Vec3  # reference.local_term at this hit
     lights: tuple[LightTerm, ...]
+    environment: tuple[EnvSampleTerm, ...] = ()  # [sky] light = true: the map's and the cosine sample
 
     def to_dict(self) -> dict:
-        return {
+        out = {
             "ambient": list(self.ambient),
             "value": list(self.value),
             "lights": [light.to_dict() for light in self.lights],
         }
+        if self.environment:
+            out["environment"] = [s.to_dict() for s in self.environment]
+        return out
+
+
+@dataclass(frozen=True)
+class EnvLookup:
+    """Where a ray that leaves the scene reads the environment map: (u, v), the texel (i, j) it falls in, E."""
+
+    uv: tuple[float, float]
+    texel: tuple[int, int]  # (column, row), row 0 = the file's top row
+    value: Vec3  # E(d), the bilinear map value (the sky radiance is intensity x E)
+
+    def to_dict(self) -> dict:
+        return {"uv": list(self.uv), "texel": list(self.texel), "E": list(self.value)}
 
 
 @dataclass(frozen=True)
@@ -89,9 +126,12 @@ class Hit:
     w_refract: float
     local: LocalTerm
     triangle: int | None = None  # a mesh's triangle: its index in Mesh.world_faces() (None off meshes)
+    material: MeshMaterialHit | None = None  # a mesh hit's file material (issue #27; None without file materials)
 
     def to_dict(self) -> dict:
         where = {"triangle": self.triangle} if self.triangle is not None else {}  # meshes only
+        if self.material is not None:
+            where["material"] = self.material.to_dict()
         return {
             "object": self.object,
             **where,
@@ -118,6 +158,22 @@ class Hit:
 
 
 @dataclass(frozen=True)
+class MeshMaterialHit:
+    """What a mesh hit's file material gave: its name and index, the uv, the linear texel (None without a
+    texture) and the rho used (factor x texel x vertex colour)."""
+
+    name: str
+    index: int  # in the mesh's materials (core.mesh_materials.mesh_materials)
+    uv: tuple[float, float]  # interpolated, trimesh's convention (v up); looked up at (u, 1 - v)
+    texel: Vec3 | None
+    rho: Vec3
+
+    def to_dict(self) -> dict:
+        texel = None if self.texel is None else list(self.texel)
+        return {"name": self.name, "index": self.index, "uv": list(self.uv), "texel": texel, "rho": list(self.rho)}
+
+
+@dataclass(frozen=True)
 class RayNode:
     """One ray of the tree: where it starts and goes, its path weight, what it hits or the sky it sees."""
 
@@ -131,6 +187,7 @@ class RayNode:
     hit: Hit | None
     contribution: Vec3  # weight * beer_lambert * w_local * (local without L_1), or weight * sky
     children: tuple[RayNode, ...] = field(default=())
+    environment: EnvLookup | None = None  # a ray that leaves a scene with an environment map
 
     def to_dict(self) -> dict:
         return {
@@ -144,6 +201,7 @@ class RayNode:
             "hit": None if self.hit is None else self.hit.to_dict(),
             "contribution": list(self.contribution),
             "children": [c.to_dict() for c in self.children],
+            **({"environment": self.environment.to_dict()} if self.environment is not None else {}),
         }
 
     def walk(self) -> list[RayNode]:
@@ -239,10 +297,29 @@ def hit_lines(hit: Hit) -> list[str]:
         f"local {_fmt3(hit.local.value)} = ambient {_fmt3(hit.local.ambient)}"
         + "".join(f" + light {lt.light} {_fmt3(lt.term)}" for lt in hit.local.lights),
     ]
+    if hit.material is not None:
+        m = hit.material
+        texel = "none" if m.texel is None else _fmt3(m.texel)
+        lines.append(f"material {m.index} {m.name!r}  uv=({_fmt(m.uv[0])}, {_fmt(m.uv[1])})  texel={texel}"
+                     f"  rho={_fmt3(m.rho)}")
     for lt in hit.local.lights:
         shadow = f"T={_fmt3(lt.transmittance)}" + (" (behind: not traced)" if lt.n_dot_l <= 0.0 else "")
         lines.append(f"  light {lt.light}: n.l={_fmt(lt.n_dot_l)}  {shadow}  term={_fmt3(lt.term)}")
+    for es in hit.local.environment:
+        lines.append(
+            f"  IBL {es.strategy} sample: dir={_fmt3(es.direction)}  E={_fmt3(es.radiance)}  pdf={_fmt(es.pdf)}"
+            f"  T={_fmt3(es.transmittance)}  MIS w={_fmt(es.mis_weight)}  term={_fmt3(es.term)}"
+        )
     return lines
+
+
+def sky_line(node: RayNode) -> str:
+    """The sky a ray sees, with the environment map's (u, v), texel and E when the scene has one."""
+    text = f"sky {_fmt3(node.sky)}"
+    env = node.environment
+    if env is not None:
+        text += f"  map (u, v)=({env.uv[0]:.6g}, {env.uv[1]:.6g})  texel {env.texel}  E={_fmt3(env.value)}"
+    return text
 
 
 def node_title(node: RayNode) -> str:
@@ -260,7 +337,7 @@ def _node_text(node: RayNode, indent: str, lines: list[str]) -> None:
     inner = indent + "    "
     lines.append(f"{inner}origin {_fmt3(node.origin)}  direction {_fmt3(node.direction)} (1)")
     if node.hit is None:
-        lines.append(f"{inner}sky {_fmt3(node.sky)}")
+        lines.append(inner + sky_line(node))
     else:
         lines.extend(inner + line for line in hit_lines(node.hit))
     for c in node.children:

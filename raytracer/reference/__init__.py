@@ -7,6 +7,8 @@ one (docs/model.md, "Equations and their code"): `physics` is fresnel.glsl + int
 """
 
 from .camera import camera_basis, jittered_rays, primary_rays
+from .env_light import env_irradiance, power_heuristic
+from .environment import env_uv, environment
 from .integrator import CHUNK, branch_weights, primary_hits, render_reference, trace_rays
 from .lights import local_term
 from .physics import (
@@ -33,11 +35,15 @@ __all__ = [
     "beer_lambert",
     "branch_weights",
     "camera_basis",
+    "env_irradiance",
+    "env_uv",
+    "environment",
     "fr_dielectric",
     "fr_schlick",
     "jittered_rays",
     "local_term",
     "pla_intersect",
+    "power_heuristic",
     "primary_hits",
     "primary_rays",
     "reflect",

@@ -30,7 +30,8 @@ CHUNK = 65536  # primary rays traced together; bounds memory at any resolution
 def reflectances(s: Surface, dn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Schlick k at cos = |dn| (0 where k_r = 0) and Fresnel F (8)-(11) (0 where tau = 0) at surface s."""
     k = np.where(s.kr > 0.0, fr_schlick(s.kr, np.abs(dn)), 0.0)
-    fresnel = np.where(s.tau > 0.0, fr_dielectric(-dn, s.ior), 0.0)
+    # a thin wall is entered from whichever side the ray comes (glTF KHR_materials_transmission): F at |d.n|
+    fresnel = np.where(s.tau > 0.0, fr_dielectric(np.where(s.thin, np.abs(dn), -dn), s.ior), 0.0)
     return k, fresnel
 
 
@@ -60,6 +61,8 @@ def child_rays(
     into = h.is_sphere & (h.d_dot_n > 0.0)
     reflected = _spawn(h, b, weight * w_r[:, None], np.ones_like(into), reflect(b.direction, h.normal), into)
     ok, wt = refract_dir(-b.direction, h.normal, h.ior)
+    ok = np.where(h.thin, True, ok)  # thin-walled: the transmitted ray goes on in the same direction
+    wt = np.where(h.thin[:, None], b.direction, wt)
     entering = h.is_sphere & (h.d_dot_n < 0.0)
     refracted = _spawn(h, b, weight * w_t[:, None], ok & (w_t > 0.0), wt, entering)
     return reflected, refracted
@@ -133,24 +136,28 @@ def trace_rays(
     return _trace_chunks(world_at(scene, time), o, d, seed, 0)
 
 
-def render_reference(scene: Scene, time: float = 0.0, spp: int = 1, seed: int = 0) -> np.ndarray:
+def render_reference(scene: Scene, time: float = 0.0, spp: int = 1, seed: int = 0, first_sample: int = 0) -> np.ndarray:
     """The image (H, W, 3), float64 linear radiance, row 0 = top, per docs/model.md.
 
     spp == 1: one ray through each pixel centre (still sampling spherical lights and indirect
     light, if the scene has them).  spp > 1: the mean of spp passes, pass s through the jittered
-    points (i + xi_1, j + xi_2), xi uniform in [0, 1)^2 from (seed, s, JITTER, 0).
+    points (i + xi_1, j + xi_2), xi uniform in [0, 1)^2 from (seed, s, JITTER, 0).  `first_sample` S:
+    the mean of passes S..S+spp-1 of the image of S+spp samples (jittered unless S + spp == 1).
     """
     if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)) or spp < 1:
         raise ValueError(f"spp must be a positive integer, not {spp!r}")
+    if isinstance(first_sample, bool) or not isinstance(first_sample, (int, np.integer)) or first_sample < 0:
+        raise ValueError(f"first_sample must be a non-negative integer, not {first_sample!r}")
+    first = int(first_sample)
     seed = _check_seed(seed)
     width, height = scene.render.width, scene.render.height
     world = world_at(scene, time)
-    if spp == 1:
+    if first + spp == 1:
         d = normalize(primary_rays(scene.camera, width, height))  # normalised again, as trace_rays does
         o = np.broadcast_to(np.asarray(scene.camera.position, float), d.shape)
         return _trace_chunks(world, o, d, seed, 0).reshape(height, width, 3)
     total = np.zeros((height * width, 3))
-    for s in range(int(spp)):
+    for s in range(first, first + int(spp)):
         xi = rng(seed, s, STREAM_JITTER, 0).random((height * width, 2))
         d = normalize(jittered_rays(scene.camera, width, height, xi))
         o = np.broadcast_to(np.asarray(scene.camera.position, float), d.shape)

@@ -4,7 +4,7 @@ distance fall-off; the twin of shaders/lib/lights.glsl (docs/model.md, "Local te
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -75,9 +75,15 @@ def local_term(
     """
     n_f = facing_normal(h)
     light = np.broadcast_to(world.ambient, h.point.shape).copy()
+    lifted = replace(h, point=h.shadow_point)  # shadow rays: from the terminator offset on smooth meshes
     for index in range(len(world.light_pos)):
-        sample = light_sample(world, h, n_f, index, generator)
+        sample = light_sample(world, lifted, n_f, index, generator)
         light[sample.lit] += sample.term
+    env = world.sky.environment
+    if env is not None and env.light:  # image-based lighting (reference/env_light.py), before indirect light
+        from .env_light import env_irradiance
+
+        light += env_irradiance(world, h, n_f, generator, env.strategy)  # type: ignore[arg-type]
     if indirect:
         light += indirect_light(world, h, n_f, generator)  # type: ignore[arg-type]
     return h.color * light

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..core.mesh_world import MeshWorld
 from .mesh import mesh_transmittance
+from .terminator import terminator_point
 from .triangle import tri_hit_point, tri_intersect, tri_ray, tri_spawn_origin
 from .vectors import dot, normalize
 
@@ -109,7 +110,11 @@ def mesh_scene_transmittance(tris: MeshTriangles, ro: np.ndarray, rd: np.ndarray
     a transparent one tau^c exp(-sigma l) with (l, c) from its crossings (reference/mesh.py, mesh_inside_length:
     l = sum t_exit - sum t_entry (+ dist if it ends inside), c = entries + (1 if it starts inside))."""
     mw = tris.mesh
-    n, m = mw.n_meshes, len(ro)
+    table = mw.materials
+    n, m = (mw.n_meshes if table is None else len(table.tau)), len(ro)
+    group = mw.face_mesh if table is None else table.face_material  # closed volumes: per mesh, or per material
+    taus = mw.tau if table is None else table.tau
+    sigmas = mw.sigma if table is None else table.sigma
     trans = np.ones((m, 3))
     if m == 0:
         return trans
@@ -118,7 +123,7 @@ def mesh_scene_transmittance(tris: MeshTriangles, ro: np.ndarray, rd: np.ndarray
     next_s = np.zeros(m * n)  # s of the nearest crossing past dist (0: none)
     next_t = np.full(m * n, np.inf)
     for rows, faces, t, s in _pairs(tris, ro, rd, np.full(m, np.inf)):
-        key = rows * n + mw.face_mesh[faces]
+        key = rows * n + group[faces]
         within = t <= dist[rows]
         blocked[key[t < dist[rows]]] = True  # read only for opaque meshes
         for j, (pick, weight) in enumerate(((s > 0.0, t), (s < 0.0, t), (s > 0.0, 1.0), (s < 0.0, 1.0))):
@@ -131,15 +136,18 @@ def mesh_scene_transmittance(tris: MeshTriangles, ro: np.ndarray, rd: np.ndarray
         next_t[kk[nearer]], next_s[kk[nearer]] = tk[nearer], sk[nearer]
     acc, blocked, next_s = acc.reshape(4, m, n), blocked.reshape(m, n), next_s.reshape(m, n)
     for i in range(n):
-        if mw.tau[i] == 0.0:
+        if taus[i] == 0.0:
             trans[blocked[:, i]] = 0.0
+            continue
+        if table is not None and table.thin[i]:  # thin-walled: tau per crossing before dist, no volume
+            trans *= (taus[i] ** (acc[2, :, i] + acc[3, :, i]))[:, None]
             continue
         end_inside = np.where(next_s[:, i] < 0.0, 1.0, 0.0)  # the next crossing leaves the mesh
         start_inside = end_inside + acc[3, :, i] - acc[2, :, i]
         ell = acc[1, :, i] - acc[0, :, i] + end_inside * dist
         c = acc[2, :, i] + start_inside
         crossed = c > 0.0
-        trans[crossed] *= mesh_transmittance(np.stack([ell[crossed], c[crossed]], axis=-1), mw.tau[i], mw.sigma[i])
+        trans[crossed] *= mesh_transmittance(np.stack([ell[crossed], c[crossed]], axis=-1), taus[i], sigmas[i])
     return trans
 
 
@@ -151,6 +159,8 @@ class MeshSurface:
     error: np.ndarray  # (M, 3) pbrt-v4's bound on its rounding error
     face_normal: np.ndarray  # (M, 3) n = normalize((v1 - v0) x (v2 - v0)): decides inside and outside
     normal: np.ndarray  # (M, 3) the shading normal: n, or for smooth meshes the interpolated one (see below)
+    bary: np.ndarray | None = None  # (M, 3) the barycentrics (b0, b1, b2) of the hit
+    shadow_point: np.ndarray | None = None  # (M, 3) where shadow rays start: the terminator offset on smooth meshes
 
 
 def mesh_surface(tris: MeshTriangles, ro: np.ndarray, rd: np.ndarray, face: np.ndarray) -> MeshSurface:
@@ -167,13 +177,18 @@ def mesh_surface(tris: MeshTriangles, ro: np.ndarray, rd: np.ndarray, face: np.n
     n = mw.face_normals[face]
     smooth = mw.smooth[mw.face_mesh[face]]
     normal = n
+    shadow_point = point
     if smooth.any():
         corner = mw.normals[mw.faces[face]]  # (M, 3 corners, 3)
         with np.errstate(invalid="ignore", divide="ignore"):
             ns = normalize(bary[:, 0:1] * corner[:, 0] + bary[:, 1:2] * corner[:, 1] + bary[:, 2:3] * corner[:, 2])
         agree = smooth & (dot(rd, ns) * dot(rd, n) > 0.0)  # also rejects a NaN n_s
         normal = np.where(agree[:, None], ns, n)
-    return MeshSurface(point, error, n, normal)
+        side = np.where(dot(rd, n) < 0.0, 1.0, -1.0)[:, None]  # the vertex normals on the side the ray came from
+        lifted = terminator_point(point, bary[:, :3], v0, v1, v2, side * corner[:, 0], side * corner[:, 1],
+                                  side * corner[:, 2])
+        shadow_point = np.where(smooth[:, None], lifted, point)
+    return MeshSurface(point, error, n, normal, bary[:, :3], shadow_point)
 
 
 def mesh_spawn_origin(point: np.ndarray, error: np.ndarray, face_normal: np.ndarray, w: np.ndarray) -> np.ndarray:

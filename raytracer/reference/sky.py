@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.scene import Scene
+from .environment import EnvFrame, environment
 
 HALF_POWER = 2.0 ** (2.0 / 3.0) - 1.0  # g(x) = (1 + a x)^(-3/2) = 1/2  <=>  a x = 2^(2/3) - 1
 
@@ -47,13 +48,14 @@ class SkyFrame:
     directions: np.ndarray  # (L, 3) their unit directions s_l
     glow_a: float
     follow: bool
+    environment: EnvFrame | None = None  # [sky] image: the map replaces the gradient (reference/environment.py)
 
     @classmethod
     def of(cls, scene: Scene, time: float = 0.0) -> SkyFrame:
         sky = scene.sky
         zenith, horizon = np.array(sky.zenith, float), np.array(sky.horizon, float)
         if not sky.follow_lights:
-            return cls(zenith, horizon, 1.0, np.zeros((0, 3)), np.zeros((0, 3)), 0.0, False)
+            return cls(zenith, horizon, 1.0, np.zeros((0, 3)), np.zeros((0, 3)), 0.0, False, EnvFrame.of(sky))
         s, has = light_directions(scene, time)
         s = s[has]
         colors = np.array([light.color for light in scene.lights], float).reshape(-1, 3)[has]
@@ -77,7 +79,10 @@ def dusk_state(elevation: np.ndarray, weight: np.ndarray, dusk_elevation: float)
 
 def sky(d: np.ndarray, params: SkyFrame) -> np.ndarray:
     """sky(d) for unit rows d: D (h' + (zenith - h') max(d.y, 0)) + sum_l glow color_l g(|d - s_l|^2);
-    `params` are GLSL's uSky* uniforms (without follow_lights: D = 1, h' = horizon, no glow)."""
+    `params` are GLSL's uSky* uniforms (without follow_lights: D = 1, h' = horizon, no glow); with an
+    environment map, intensity * E(d) instead."""
+    if params.environment is not None:
+        return environment(d, params.environment)
     gradient = params.horizon + (params.zenith - params.horizon) * np.maximum(d[:, 1], 0.0)[:, None]
     if not params.follow:
         return gradient

@@ -7,6 +7,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from .material import mesh_rho
 from .mesh_scene import mesh_spawn_origin, mesh_surface
 from .query import Batch
 from .vectors import dot, normalize
@@ -31,6 +32,8 @@ class Surface:
     is_mesh: np.ndarray  # (M,) bool: a mesh triangle (prim >= S + P)
     face_normal: np.ndarray  # (M, 3) the geometric normal n (= normal off meshes): the side rays leave to
     error: np.ndarray  # (M, 3) bound on the rounding error of point (0 off meshes: no offset)
+    thin: np.ndarray  # (M,) bool: a thin-walled transmissive mesh material (straight through, no volume)
+    shadow_point: np.ndarray  # (M, 3) where shadow rays start: point, or on smooth meshes the terminator offset
 
     def take(self, mask: np.ndarray) -> Surface:
         return Surface(**{f.name: getattr(self, f.name)[mask] for f in fields(self)})
@@ -83,6 +86,8 @@ def surface_at(world: World, b: Batch, prim: np.ndarray, t: np.ndarray) -> Surfa
         is_mesh=is_mesh,
         face_normal=normal,
         error=np.zeros_like(normal),
+        thin=np.zeros(len(t), bool),
+        shadow_point=np.where(sph, center + gather(world.radius, s)[:, None] * sn, raw),
     )
     return _with_meshes(world, b, h) if is_mesh.any() else h
 
@@ -99,6 +104,19 @@ def _with_meshes(world: World, b: Batch, h: Surface) -> Surface:
     values["point"][m], values["error"][m] = ms.point, ms.error
     values["normal"][m], values["face_normal"][m] = ms.normal, ms.face_normal
     values["d_dot_n"][m] = dot(b.direction[m], ms.normal)  # its sign is d.n's (mesh_surface)
+    values["thin"] = h.thin.copy()
+    values["shadow_point"] = h.shadow_point.copy()
+    values["shadow_point"][m] = ms.shadow_point
+    table = mw.materials
+    if table is not None:  # per-triangle file materials (reference/material.py)
+        k = table.face_material[face]
+        values["color"][m] = mesh_rho(table, k, mw.faces[face], ms.bary)
+        for name, per in (("kr", table.kr), ("tau", table.tau), ("ior", table.ior)):
+            values[name][m] = per[k]
+        solid = (table.tau[k] > 0.0) & ~table.thin[k]  # thin-walled and opaque materials have no inside
+        values["sigma"][m] = np.where(solid[:, None], table.sigma[k], 0.0)
+        values["thin"][m] = table.thin[k]
+        return Surface(t=h.t, prim=h.prim, is_sphere=h.is_sphere, is_mesh=m, **values)
     for name, per_mesh in (("color", mw.color), ("kr", mw.kr), ("tau", mw.tau), ("ior", mw.ior)):
         values[name][m] = per_mesh[i]
     values["sigma"][m] = np.where((mw.tau[i] > 0.0)[:, None], mw.sigma[i], 0.0)  # open opaque meshes: no inside

@@ -62,7 +62,8 @@ class World:
     @property
     def stochastic(self) -> bool:
         """Whether tracing draws random numbers (spherical lights or indirect light)."""
-        return self.indirect or bool(np.any(self.light_radius > 0.0))
+        env = self.sky.environment
+        return self.indirect or bool(np.any(self.light_radius > 0.0)) or (env is not None and env.light)
 
 
 def _rows(values: list, width: int = 3) -> np.ndarray:

@@ -7,6 +7,7 @@
     python -m raytracer.bench --suite profile [--json PATH]     the default scene stage by stage
     python -m raytracer.bench --suite probes [--json PATH]      each stage against its probe shader
     python -m raytracer.bench --suite meshes [--json PATH]      teapots of 1k..1M triangles, beside Mitsuba 3
+    python -m raytracer.bench --suite environment [--json PATH] the HDR sky: background cost, IBL at equal time
 
 Each row: median, p10 and p90 of the frame time over >= 20 frames after warm-up. On Mesa's
 llvmpipe a GL_TIME_ELAPSED query does not cover the rasteriser threads, so the frame time is the
@@ -43,6 +44,9 @@ def default_cases() -> list[Case]:
     cases += [Case(bs.with_size(f, w, h), "full-featured") for w, h in ((600, 400), (1200, 800), (2400, 1600))]
     cases += [Case(bs.with_size(f, 600, 400, mb), f"full-featured mb{mb}") for mb in (1, 2, 5, 10)]
     cases += [Case(bs.with_size(bs.sphere_grid(n), 600, 400), f"{n} spheres") for n in (1, 8, 64, 512, 4096)]
+    from .bench_env import environment_scene
+
+    cases.append(Case(bs.with_size(environment_scene(), 1200, 800), "environment IBL (one sample pass)"))
     return cases
 
 
@@ -197,7 +201,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--height", type=int)
     p.add_argument("--frames", type=int, default=20, help="timed frames per row (>= 20 recommended)")
     p.add_argument(
-        "--suite", choices=("default", "specialisation", "crossover", "profile", "probes", "meshes"), default="default"
+        "--suite",
+        choices=("default", "specialisation", "crossover", "profile", "probes", "meshes", "environment"),
+        default="default",
     )
     p.add_argument("--json", metavar="PATH", help="write the rows as a JSON list")
     add_gl_flags(p)
@@ -223,6 +229,10 @@ def main(argv: list[str] | None = None) -> int:
                 rows = crossover_rows(args.frames)
             elif args.suite == "probes":
                 rows = probe_rows(args.frames)
+            elif args.suite == "environment":
+                from .bench_env import environment_rows
+
+                rows = environment_rows(args.frames)
             elif args.suite == "meshes":
                 from .bench_meshes import mesh_rows
 

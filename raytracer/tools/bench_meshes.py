@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.mesh import MeshGeometry
 from ..core.mesh_bvh import build_mesh_bvh
 from ..core.scene import Camera, Light, Mesh, Plane, Render, Scene, Sky
 from .models import teapot
@@ -100,7 +101,54 @@ def mesh_rows(
             }
         )
         print(f"  {bvh.triangle_count} triangles: ours {rows[-1]['rounds_ms']} ms, Mitsuba {theirs}", file=sys.stderr)
+    rows.append(textured_row(measure, frames, width, height, rounds))
     return rows
+
+
+TEXTURED_N = 40  # the textured row's teapot: ~102k triangles, as the third untextured row
+
+
+def textured_row(measure: Callable[[Scene, int], dict], frames: int, width: int, height: int, rounds: int) -> dict:
+    """The same teapot with a 1024^2 label texture and a second material (tools/textured_model.py) against
+    itself untextured, interleaved `rounds` times: the frame-time ratio (issue #27: target <= 1.15), the
+    texture's load time (decode + the scene's material table) and its GPU bytes."""
+    from dataclasses import replace
+
+    from ..core.mesh_world import mesh_world
+    from .textured_model import textured_teapot
+
+    plain = mesh_scene(TEXTURED_N, width, height)
+    t0 = time.perf_counter()
+    geometry = textured_teapot(TEXTURED_N, 1024)  # the texture's sRGB decode and the uv
+    decode_s = time.perf_counter() - t0
+    textured = replace(plain, meshes=(replace(plain.meshes[0], geometry=geometry),), source="textured teapot")
+    mesh_world(textured)  # builds (and caches) the BVH, which is no part of the texture's cost
+    t0 = time.perf_counter()
+    table = mesh_world(textured).materials  # the material table alone: the geometry comes from the cache
+    load_s = decode_s + time.perf_counter() - t0
+    plain = replace(plain, meshes=(replace(plain.meshes[0], geometry=MeshGeometry(geometry.vertices, geometry.faces)),))
+    a, b = [], []
+    for _ in range(rounds):
+        for scene, out in ((plain, a), (textured, b)):
+            row = measure(scene, frames)
+            row.pop("image")
+            out.append(row["median_ms"])
+    ratios = [y / x for x, y in zip(a, b, strict=True)]
+    return {
+        "textured": True,
+        "triangles": len(geometry.faces),
+        "width": width,
+        "height": height,
+        "median_ms": float(np.median(b)),
+        "untextured_ms": float(np.median(a)),
+        "rounds_ms": b,
+        "untextured_rounds_ms": a,
+        "ratio_textured": round(float(np.median(ratios)), 3),
+        "texture_load_s": round(load_s, 3),
+        "texture_gpu_bytes": int(table.texture_bytes) if table is not None else 0,
+        "gpu_bytes": _buffer_bytes(textured) + (int(table.texture_bytes) if table is not None else 0),
+        "load_average": [round(x, 2) for x in os.getloadavg()],
+    }
 
 
 def _buffer_bytes(scene: Scene) -> int:

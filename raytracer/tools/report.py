@@ -9,7 +9,7 @@ pixel and more bounces than the ladder reaches, unpruned (named in the report). 
 float64 shader and checked against the float64 CPU reference on a crop (`check_reference`: at the
 pixel centres to rounding where the scene draws no random numbers but the jitter, and as two
 converged estimates that must agree far inside the ladder's errors); `--cpu-reference` computes it
-with the CPU reference over the whole image instead. How to read the plot: README.md, "Error against
+with the CPU reference over the whole image instead. How to read the plot: docs/report.md, "Error against
 run time".
 """
 
@@ -32,6 +32,7 @@ from ..core.scene import Scene
 from ..errors import GLEnvironmentError, UserError, report
 from ..gl import add_gl_flags
 from .compare import image_metrics
+from .report_farm import add_farm_arguments, check_farm_arguments
 
 COLUMNS = ("knob", "renderer", "precision", "max_bounces", "spp", "gpu_ms", "wall_ms", "rmse", "p99_abs", "flip")
 
@@ -43,6 +44,10 @@ class Setting:
     precision: str  # "float32" or "float64"
     max_bounces: int
     spp: int
+    env_strategy: int = 0  # image-based lighting's samples (ShaderConfig.env_strategy): 0 MIS, 1 map, 2 cosine
+
+
+ENV_KNOBS = {"env map sampling": 1, "env cosine sampling": 2}  # with [sky] light = true, beside spp (MIS)
 
 
 def ladder(scene: Scene, max_bounces: int, max_spp: int, reference_spp: int) -> list[Setting]:
@@ -53,6 +58,8 @@ def ladder(scene: Scene, max_bounces: int, max_spp: int, reference_spp: int) -> 
     rows += [Setting("spp", "gpu", "float32", base_b, s) for s in spps]
     rows += [Setting("precision", "gpu", p, base_b, s) for p in ("float32", "float64") for s in (1, max_spp)]
     rows += [Setting("cpu reference", "reference", "float64", base_b, s) for s in spps if s <= reference_spp]
+    if scene.sky.environment is not None and scene.sky.light:  # the IBL strategies' ladders (spp: MIS)
+        rows += [Setting(k, "gpu", "float32", base_b, s, env_strategy=v) for k, v in ENV_KNOBS.items() for s in spps]
     return rows
 
 
@@ -156,6 +163,7 @@ def check_reference(scene: Scene, converged: np.ndarray, spp: int, max_bounces: 
     pixels = (np.arange(h)[rows, None] * w + np.arange(w)[None, cols]).ravel()
     crop_shape = (rows.stop - rows.start, cols.stop - cols.start, 3)
     stochastic = s.render.indirect or any(light.radius > 0.0 for light in s.lights)
+    stochastic = stochastic or (s.sky.environment is not None and s.sky.light)  # image-based lighting samples
     exact = None
     if not stochastic:
         renderer = GpuRenderer(s, double=True, prune=False)
@@ -216,6 +224,8 @@ def _gpu(scene: Scene, setting: Setting, frames: int, seed: int) -> tuple[np.nda
 
     s = _with(scene, setting.max_bounces)
     renderer = GpuRenderer(s, double=setting.precision == "float64")
+    if setting.env_strategy:  # the full tracer with one IBL strategy; its tile programs inherit it
+        renderer.active = renderer._compiled(s, replace(renderer.active.config, env_strategy=setting.env_strategy))
     target = RenderTarget(s.render.width, s.render.height)
     camera, lights = FlyCamera.from_scene(s.camera), s.lights_at(0.0)
 
@@ -358,7 +368,10 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="converged reference from the float64 CPU reference over the whole image (slow)",
     )
+    add_farm_arguments(p)
     args = p.parse_args(argv)
+    from ..farm import FarmError  # Ray is imported only when --farm runs
+
     try:
         from tqdm import tqdm
 
@@ -371,6 +384,7 @@ def main(argv: list[str] | None = None) -> int:
             raise UserError("--reference-spp and --frames must be >= 1")
         if not 0 <= args.seed <= MAX_SEED:
             raise UserError(f"--seed must be in [0, {MAX_SEED}], got {args.seed}")
+        check_farm_arguments(args)
         scene = load_scene(args.scene).with_overrides(args.width, args.height)
         top = scene.render.max_bounces if args.max_bounces is None else args.max_bounces
         if not 0 <= top <= MAX_BOUNCES - REFERENCE_EXTRA_BOUNCES:
@@ -382,7 +396,16 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         ref_bounces = top + REFERENCE_EXTRA_BOUNCES
+        farmed = None
+        if args.farm:
+            from .report_farm import farm_converged_reference
+
+            farmed = farm_converged_reference(
+                args.scene, args.width, args.height, args.reference_spp, top + REFERENCE_EXTRA_BOUNCES,
+                _chunk_seed(args.seed, 0), out, args.address, REFERENCE_CHUNK,
+            )  # fmt: skip
         engine = "CPU reference" if args.cpu_reference else "shader (GLSL doubles)"
+        engine += ", sample batches on Ray" if args.farm else ""
         converged = (
             f"float64 {engine}, unpruned, {args.reference_spp} jittered samples per pixel, "
             f"max_bounces {ref_bounces}, {args.width}x{args.height}"
@@ -399,7 +422,10 @@ def main(argv: list[str] | None = None) -> int:
                 total=args.reference_spp, desc="converged reference", unit="spp", leave=False, file=sys.stderr
             ) as inner:
                 build = cpu_converged_reference if args.cpu_reference else converged_reference
-                reference = build(scene, args.reference_spp, ref_bounces, args.seed, progress=inner)
+                if farmed is not None:
+                    reference = farmed
+                else:
+                    reference = build(scene, args.reference_spp, ref_bounces, args.seed, progress=inner)
             check = None
             if not args.cpu_reference:
                 with tqdm(
@@ -415,7 +441,7 @@ def main(argv: list[str] | None = None) -> int:
         write_markdown(out / "report.md", rows, title, converged, gl)
         plot(out / "error_vs_time.png", rows, title)
         print(f"wrote {out / 'report.csv'}, {out / 'report.md'}, {out / 'error_vs_time.png'}")
-    except (UserError, GLEnvironmentError, ReferenceCheckError) as e:
+    except (UserError, GLEnvironmentError, ReferenceCheckError, FarmError) as e:
         return report(e)
     return 0
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..app.inspection import COLOURS, Inspection
-from ..inspector.tree import RayNode, hit_lines, node_title
+from ..inspector.tree import RayNode, hit_lines, node_title, sky_line
 
 
 def draw_tab(imgui: Any, app: Any, inspection: Inspection, push: Any) -> None:
@@ -36,12 +36,12 @@ def _node(imgui: Any, node: RayNode, path: str) -> None:
     imgui.pop_style_color()
     if not opened:
         return
-    imgui.text(f"origin {_rgb(node.origin)}  direction {_rgb(node.direction)} (1)")
+    imgui.text_wrapped(f"origin {_rgb(node.origin)}  direction {_rgb(node.direction)} (1)")
     if node.hit is None:
-        imgui.text(f"sky {_rgb(node.sky)}")
+        imgui.text_wrapped(sky_line(node))
     else:
         for line in hit_lines(node.hit):
-            imgui.text(line)
+            imgui.text_wrapped(line)  # long lines wrap at the panel's width instead of being cut
     for i, child in enumerate(node.children):
         _node(imgui, child, f"{path}.{i}")
     imgui.tree_pop()

@@ -21,7 +21,7 @@ import numpy as np
 from ..app.fresnel_plot import fresnel_curves
 from ..app.panel_model import FIELDS, SETTINGS, Selection, key_of, to_json
 from ..app.picking import pick
-from ..core.rules import VIEWS
+from ..core.rules import MAX_EXPOSURE, TONE_MAPS, VIEWS
 from ..core.scene import Camera
 from .inspector_tab import draw_tab
 
@@ -76,6 +76,7 @@ class Panel:
         self.cpu = is_software(self.gl_renderer)  # the headless backends' own test
         self._pick_at: tuple[float, float] | None = None
         self._inspect_at: tuple[float, float] | None = None
+        self._show_inspector = False  # a right click selects the Inspector tab on the next frame
         self._save_path = ""
         self._save_message = ""
         self._ask_overwrite = False
@@ -119,6 +120,7 @@ class Panel:
             self._pick_at = self.window.cursor_in_pixels()
         if button == 1 and action == 1 and not over_panel:  # GLFW_MOUSE_BUTTON_RIGHT: the ray inspector
             self._inspect_at = self.window.cursor_in_pixels()
+            self._show_inspector = True  # the tree appears in the Inspector tab: switch to it
         return True
 
     def toggle(self) -> None:
@@ -151,10 +153,12 @@ class Panel:
         if imgui.begin_tab_bar("sections"):
             sections = (("Scene", self._scene), ("Render", self._render), ("Fresnel", self._plot))
             for title, section in (*sections, ("Inspector", self._inspector)):
-                if imgui.begin_tab_item(title)[0]:
+                select = title == "Inspector" and self._show_inspector
+                if imgui.begin_tab_item(title, None, imgui.TabItemFlags_.set_selected if select else 0)[0]:
                     section(app)
                     imgui.end_tab_item()
             imgui.end_tab_bar()
+            self._show_inspector = False
         imgui.end()
         imgui.render()
         self.backend.render(imgui.get_draw_data())
@@ -211,6 +215,16 @@ class Panel:
             obj = getattr(scene, f"{sel.kind}s" if sel.kind != "mesh" else "meshes")[sel.index]
             for name in FIELDS[sel.kind]:
                 self._field(app, key_of(sel.kind, sel.index, name), name, getattr(obj, name))
+            if sel.kind == "mesh":  # the file's materials, as the keys above leave or override them
+                from ..core.mesh_materials import MATERIAL_KEYS, material_lines, mesh_materials, uses_file
+
+                for line in material_lines(obj):
+                    imgui.text_wrapped(line)
+                if uses_file(obj):  # each file material's values, edited as [mesh.material.NAME] keys
+                    for k, m in enumerate(mesh_materials(obj)):
+                        imgui.separator_text(f"material {k} {m.name}")
+                        for name in MATERIAL_KEYS:
+                            self._field(app, f"mesh[{sel.index}].material[{k}].{name}", name, getattr(m, name))
         imgui.separator_text("sky and ambient")
         for f in dataclasses.fields(scene.sky):
             self._field(app, key_of("sky", None, f.name), f.name, getattr(scene.sky, f.name))
@@ -286,6 +300,7 @@ class Panel:
         changed, v = imgui.slider_int("max bounces", scene.render.max_bounces, 0, 32)
         if changed:
             self._push(app, "edit", "render.max_bounces", v)
+        self._display(app, scene)
         changed, v = imgui.input_int("sample cap", app.progressive.max_samples, 1, 64)
         if changed and SETTINGS["max_samples"][0](v):
             self._push(app, "set", "max_samples", v)
@@ -310,21 +325,43 @@ class Panel:
         if changed:
             self._push(app, "set", "general_shader", v)
 
+    def _display(self, app, scene) -> None:
+        """[render] exposure and tone_map (display only: the window, .png, F12; docs/model.md)."""
+        imgui = self.imgui
+        changed, v = imgui.slider_float("exposure (EV)", scene.render.exposure, -MAX_EXPOSURE, MAX_EXPOSURE, "%.2f")
+        if changed:
+            self._push(app, "edit", "render.exposure", float(v))
+        names = list(TONE_MAPS)
+        changed, v = imgui.combo("tone map", names.index(scene.render.tone_map), names)
+        if changed:
+            self._push(app, "edit", "render.tone_map", names[v])
+        if scene.sky.environment is not None:  # [sky] image: the map's intensity, rotation and light switch
+            changed, v = imgui.drag_float("sky intensity", scene.sky.intensity, 0.01, 0.0, 1e6, "%.3g")
+            if changed:
+                self._push(app, "edit", "sky.intensity", float(v))
+            changed, v = imgui.slider_float("sky rotation", scene.sky.rotation, -360.0, 360.0, "%.1f deg")
+            if changed:
+                self._push(app, "edit", "sky.rotation", float(v))
+            changed, v = imgui.checkbox("sky lights the scene (IBL)", scene.sky.light)
+            if changed:
+                self._push(app, "edit", "sky.light", bool(v))
+
     def _plot(self, app) -> None:
         imgui, implot = self.imgui, self.implot
         editor = app.panel.editor
         sel, scene = editor.selection, editor.scene
-        glass = [i for i, s in enumerate(scene.spheres) if s.transparency > 0.0]
-        index = sel.index if sel.kind == "sphere" and sel.index in glass else (glass[0] if glass else None)
-        if index is None:
-            imgui.text_wrapped("no glass sphere (transparency > 0) to plot")
+        glass = glass_list(scene)  # glass spheres and glass meshes (each transparent material of a mesh)
+        chosen = [g for g in glass if (g[0], g[1]) == (sel.kind, sel.index)]
+        if not glass:
+            imgui.text_wrapped("no glass sphere or mesh (transparency > 0) to plot")
             return
-        ior = scene.spheres[index].ior
+        kind, index, label, ior = (chosen or glass)[0]
         if self._curves is None or self._curves[0] != ior:
             self._curves = (ior, fresnel_curves(ior))
         c = self._curves[1]
+        imgui.text_wrapped(", ".join(g[2] for g in glass))
         imgui.text(
-            f"sphere {index}, ior {ior:.4g}"
+            f"{label}, ior {ior:.4g}"
             + (f": critical angle {c.critical_angle:.2f} deg (11)" if c.critical_angle is not None else "")
         )
         if implot.begin_plot("##fresnel", imgui.ImVec2(-1, 300)):
@@ -370,3 +407,16 @@ def _describe(kind: str, item) -> str:
     if kind == "light":
         return f" (orbits {item.orbit_speed:g} deg/s)" if item.orbit_speed else ""
     return " (checker)" if getattr(item, "checker_color", None) is not None else ""
+
+
+def glass_list(scene) -> list[tuple[str, int, str, float]]:
+    """(kind, index, label, ior) of every glass sphere and every transparent material of a mesh."""
+    from ..core.mesh_materials import mesh_materials
+
+    out = [("sphere", i, f"sphere {i}", s.ior) for i, s in enumerate(scene.spheres) if s.transparency > 0.0]
+    for i, m in enumerate(scene.meshes):
+        for k, mat in enumerate(mesh_materials(m)):
+            if mat.transparency > 0.0:
+                name = f"mesh {i}" + (f" material {k} {mat.name!r}" if mat.name != "scene" else "")
+                out.append(("mesh", i, name, mat.ior))
+    return out

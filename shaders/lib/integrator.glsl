@@ -30,7 +30,10 @@ void branchWeights(Surface s, real dn, out real wLocal, out real wR, out real wT
 #else
     real k = 0.0;
 #endif
-#if SHADES_GLASS
+#if SHADES_GLASS && HAS_MESH_MATERIALS
+    // a thin wall is entered from whichever side the ray comes (glTF KHR_materials_transmission): F at |d.n|
+    real F = s.tau > 0.0 ? frDielectric(s.thin ? abs(dn) : -dn, s.eta) : 0.0;
+#elif SHADES_GLASS
     real F = s.tau > 0.0 ? frDielectric(-dn, s.eta) : 0.0;
 #else
     real F = 0.0;
@@ -74,7 +77,11 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
 #endif
         real wLocal, wR, wT;
         branchWeights(s, dn, wLocal, wR, wT);
+#if HAS_TERMINATOR
+        if (wLocal > 0.0) L += w * wLocal * localTermFrom(s, nf, LEAVING(h.id, inside, s), SHADOW_LEAVING(h.id, inside, s));
+#else
         if (wLocal > 0.0) L += w * wLocal * localTerm(s, nf, LEAVING(h.id, inside, s));
+#endif
 #if MAX_BOUNCES_CAP == 0
         break;
 #else
@@ -87,6 +94,12 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
         rvec3 weightT = w * wT;
         rvec3 dt;
         bool bends = refractDir(-ray.rd, s.n, s.eta, dt);
+#if HAS_MESH_MATERIALS
+        if (s.thin) {  // thin-walled: the transmitted ray goes on in the same direction
+            dt = ray.rd;
+            bends = true;
+        }
+#endif
         bool refracts = deeper && worthTracing(weightT) && bends;
         Ray refracted = Ray(s.p, dt, weightT, ray.depth + 1, LEAVING(h.id, sphereHit && !inside, s));
         if (reflects && refracts) stack[sp++] = refracted;

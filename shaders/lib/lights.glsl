@@ -77,6 +77,10 @@ rvec3 irradiance(rvec3 p, rvec3 nf, Spawn spawn) {
         E += shadowTransmittance(p, wl, dist, spawn) * lightColor(l) * cosL;
     } while (++l < LIGHT_COUNT);
 #endif
+#if HAS_ENV_LIGHT
+    shadowFrom(p);  // (again: without lights it was not formed)
+    E += envIrradiance(p, nf, spawn);  // image-based lighting (lib/env_light.glsl)
+#endif
     return E;
 }
 
@@ -93,7 +97,11 @@ rvec3 indirectLight(rvec3 p, rvec3 nf, Spawn spawn) {
 #else
     bool hitInside = dn > 0.0 && isSphere(h.id);
 #endif
+#if HAS_TERMINATOR
+    rvec3 L = s.rho * irradiance(s.pShadow, dn > 0.0 ? -s.n : s.n, SHADOW_LEAVING(h.id, hitInside, s));
+#else
     rvec3 L = s.rho * irradiance(s.p, dn > 0.0 ? -s.n : s.n, LEAVING(h.id, hitInside, s));
+#endif
 #if HAS_ABSORPTION
     if (hitInside) L *= beerLambert(s.sigma_a, h.t);
 #endif
@@ -108,3 +116,14 @@ rvec3 localTerm(Surface s, rvec3 nf, Spawn spawn) {
 #endif
     return s.rho * E;
 }
+
+#if HAS_TERMINATOR
+// localTerm with the direct light's shadow rays from s.pShadow (the terminator offset of a smooth mesh hit).
+rvec3 localTermFrom(Surface s, rvec3 nf, Spawn spawn, Spawn shadowSpawn) {
+    rvec3 E = irradiance(s.pShadow, nf, shadowSpawn);
+#if HAS_INDIRECT
+    if (uIndirect) E += indirectLight(s.p, nf, spawn);
+#endif
+    return s.rho * E;
+}
+#endif

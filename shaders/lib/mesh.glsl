@@ -8,6 +8,15 @@ uniform samplerBuffer uMeshNodes;  // 2 texels per entry: (lo, ref), (hi, count)
 uniform samplerBuffer uMeshTris;   // 3 texels per slot: (v0, face), (v1, mesh), (v2, 0)
 uniform samplerBuffer uMeshMaterial;  // MESH_SHADOW: 3 texels per mesh, (rho, k_r), (sigma_a, eta), (tau, smooth, 0, 0)
 
+#ifndef HAS_MESH_MATERIALS
+#define HAS_MESH_MATERIALS 0  // the mesh kernels' programs: no file materials
+#endif
+#if HAS_MESH_MATERIALS
+#define MESH_MATERIAL_STRIDE 4  // texels per file material (gpu/material_upload.py)
+#else
+#define MESH_MATERIAL_STRIDE 3
+#endif
+
 #define MESH_STACK 40        // mesh_bvh.MESH_STACK: the build refuses deeper trees
 #define MESH_INF 3.0e38      // "no limit" (finite: no inf arithmetic)
 #define MESH_CLOSEST 0
@@ -70,13 +79,23 @@ bool meshTraverse(int mode, vec3 ro, vec3 rd, float tMax, inout MeshHit h, inout
                 } else if (mode == MESH_CROSSINGS && t <= tMax) {
                     acc += bary.w > 0.0 ? vec4(t, 0.0, 1.0, 0.0) : vec4(0.0, t, 0.0, 1.0);  // entering: rd . n < 0
                 } else if (mode == MESH_SHADOW) {
+#if HAS_MESH_MATERIALS
+                    int mesh = int(texelFetch(uMeshTris, 3 * k + 2).w);  // the slot's file material
+                    vec4 extra = texelFetch(uMeshMaterial, MESH_MATERIAL_STRIDE * mesh + 2);
+                    float tau = extra.x;
+#else
                     int mesh = int(texelFetch(uMeshTris, 3 * k + 1).w);
                     float tau = texelFetch(uMeshMaterial, 3 * mesh + 2).x;
+#endif
                     if (tau == 0.0) {
                         if (t < tMax) return true;
+#if HAS_MESH_MATERIALS
+                    } else if (extra.z != 0.0) {  // thin-walled: tau per crossing before tMax, no volume
+                        if (t < tMax) acc.w += log(tau);
+#endif
                     } else {
                         // +-sigma min(t, tMax) and +-log tau per crossing: see meshShadow
-                        vec3 depth = texelFetch(uMeshMaterial, 3 * mesh + 1).xyz * min(t, tMax);
+                        vec3 depth = texelFetch(uMeshMaterial, MESH_MATERIAL_STRIDE * mesh + 1).xyz * min(t, tMax);
                         float logTau = log(tau);
                         acc += bary.w < 0.0 ? vec4(depth, logTau) : vec4(-depth, t > tMax ? -logTau : 0.0);
                     }

@@ -40,6 +40,9 @@ real gSkyDim[1];
 rvec3 gSkyDusk[1];
 
 void skyBegin() {
+#if HAS_ENV_MAP
+    envBegin();
+#endif
     for (int l = 0; l < LIGHT_COUNT; ++l) {
         gSkyDir[l] = uSkyLightDir[l];
         gSkyGlow[l] = uSkyGlowColor[l];
@@ -65,12 +68,18 @@ rvec3 followingSky(rvec3 d) {
 }
 #else
 void skyBegin() {
+#if HAS_ENV_MAP
+    envBegin();
+#endif
     gSkyZenith[0] = uSkyZenith;
     gSkyHorizon[0] = uSkyHorizon;
 }
 #endif
 
 rvec3 sky(rvec3 d) {
+#if HAS_ENV_MAP
+    return environment(d);  // [sky] image replaces the gradient (lib/environment.glsl)
+#endif
 #if HAS_SKY_LIGHTS
     if (SKY_FOLLOW) return followingSky(d);
 #endif

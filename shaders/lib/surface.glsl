@@ -15,9 +15,19 @@ struct Surface {
     vec3 pError;
     vec3 ng;
 #endif
+#if HAS_MESH_MATERIALS
+    bool thin;    // a thin-walled file material: the transmitted ray goes straight on (docs/model.md)
+#endif
+#if HAS_TERMINATOR
+    rvec3 pShadow;  // where shadow rays start: p, or on a smooth mesh the terminator offset (terminator.glsl)
+    vec3 pShadowB;  // the same in the BVH's frame
+#endif
 };
 
 // The Spawn of rays leaving surface s of primitive id (lib/query.glsl).
+#if HAS_TERMINATOR
+#define SHADOW_LEAVING(id, into, s) Spawn(id, into, s.pShadowB, s.pError, s.ng)
+#endif
 #if HAS_MESHES
 #define LEAVING(id, into, s) Spawn(id, into, s.pB, s.pError, s.ng)
 #else
@@ -36,16 +46,31 @@ void meshSurface(Hit h, rvec3 rd, inout Surface s) {
     s.pB = triHitPoint(h.bary, v0, v1, v2, s.pError);
     s.ng = triNormal(v0, v1, v2);
     s.p = rvec3(s.pB - uMeshFrame);
+#if HAS_TERMINATOR
+    s.pShadowB = s.pB;
+    s.pShadow = s.p;
+#endif
+#if HAS_MESH_MATERIALS
+    int mesh = int(texelFetch(uMeshTris, 3 * h.slot + 2).w);  // the slot's file material
+#else
     int mesh = meshIndex(h.slot);
-    vec4 color = texelFetch(uMeshMaterial, 3 * mesh);
-    vec4 medium = texelFetch(uMeshMaterial, 3 * mesh + 1);
-    vec4 extra = texelFetch(uMeshMaterial, 3 * mesh + 2);  // tau, smooth
+#endif
+    vec4 color = texelFetch(uMeshMaterial, MESH_MATERIAL_STRIDE * mesh);
+    vec4 medium = texelFetch(uMeshMaterial, MESH_MATERIAL_STRIDE * mesh + 1);
+    vec4 extra = texelFetch(uMeshMaterial, MESH_MATERIAL_STRIDE * mesh + 2);  // tau, smooth (, thin, colours)
     vec3 n = s.ng;
     if (extra.y != 0.0) {
         vec3 ns = normalize(h.bary.x * texelFetch(uMeshNormals, 3 * h.slot).xyz +
                             h.bary.y * texelFetch(uMeshNormals, 3 * h.slot + 1).xyz +
                             h.bary.z * texelFetch(uMeshNormals, 3 * h.slot + 2).xyz);
         n = dot(vec3(rd), ns) * dot(vec3(rd), s.ng) > 0.0 ? ns : s.ng;
+#if HAS_TERMINATOR
+        float side = dot(vec3(rd), s.ng) < 0.0 ? 1.0 : -1.0;  // the vertex normals on the side the ray came from
+        s.pShadowB = terminatorPoint(s.pB, h.bary.xyz, v0, v1, v2, side * texelFetch(uMeshNormals, 3 * h.slot).xyz,
+                                     side * texelFetch(uMeshNormals, 3 * h.slot + 1).xyz,
+                                     side * texelFetch(uMeshNormals, 3 * h.slot + 2).xyz);
+        s.pShadow = rvec3(s.pShadowB - uMeshFrame);
+#endif
     }
     s.n = rvec3(n);
     s.rho = rvec3(color.rgb);
@@ -53,6 +78,11 @@ void meshSurface(Hit h, rvec3 rd, inout Surface s) {
     s.tau = real(extra.x);
     s.sigma_a = extra.x > 0.0 ? rvec3(medium.xyz) : rvec3(0.0);  // an open opaque mesh has no inside: no (12)
     s.eta = real(medium.w);
+#if HAS_MESH_MATERIALS
+    s.rho = rvec3(meshRho(mesh, h.slot, h.bary));
+    s.thin = extra.z != 0.0;
+    if (s.thin) s.sigma_a = rvec3(0.0);  // no volume: no Beer-Lambert
+#endif
 }
 #endif
 
@@ -76,6 +106,9 @@ Surface surfaceAt(Hit h, rvec3 ro, rvec3 rd) {
     s.pB = vec3(0.0);
     s.pError = vec3(0.0);
     s.ng = vec3(0.0);
+#endif
+#if HAS_MESH_MATERIALS
+    s.thin = false;
 #endif
 #if SHADES_MESHES
     if (isMesh(h.id)) {
@@ -108,5 +141,11 @@ Surface surfaceAt(Hit h, rvec3 ro, rvec3 rd) {
         s.eta = 1.0;
 #endif
     }
+#if HAS_TERMINATOR
+    if (!isMesh(h.id)) {
+        s.pShadow = s.p;
+        s.pShadowB = s.pB;
+    }
+#endif
     return s;
 }

@@ -9,6 +9,7 @@
 #define VIEW_DISTANCE 3
 #define VIEW_BOUNCES 4
 #define VIEW_FRESNEL 5
+#define VIEW_ALBEDO 6
 
 rvec3 idColor(int id) {
     uint h = uint(id + 1) * 2654435761u;  // Knuth's multiplicative hash
@@ -38,6 +39,8 @@ rvec4 debugView(rvec3 ro, rvec3 rd) {
     return rvec4(idColor(sceneId), real(sceneId));
 #elif VIEW == VIEW_DISTANCE
     return rvec4(rvec3(1.0 / (1.0 + 0.1 * h.t)), h.t);
+#elif VIEW == VIEW_ALBEDO
+    return rvec4(s.rho, 1.0);  // the linear rho at the primary hit, unlit (Mitsuba's aov albedo)
 #else
     real dn = dot(rd, s.n);
     real f = s.tau > 0.0 ? frDielectric(-dn, s.eta) : (s.kr > 0.0 ? frSchlick(s.kr, abs(dn)) : 0.0);
