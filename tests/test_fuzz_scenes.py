@@ -158,6 +158,8 @@ def _bad_value(kind: str) -> st.SearchStrategy:
     if kind == "file":
         return _BAD_FILE
     types = _BAD_TYPE
+    if kind == "material":  # an empty table of material tables is valid: it overrides nothing
+        types = types.filter(lambda v: v != {})
     if kind in _VEC_KINDS:  # a bare number is the wrong type for a vector
         types = st.one_of(types, st.floats(-1, 1), st.integers(0, 3))
     return st.one_of(types, _NOT_A_NUMBER, _BAD_BY_KIND[kind])
