@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +11,7 @@ import pytest
 from PIL import Image
 
 from raytracer.core.image_io import read_pfm, to_srgb8
+from tests.inprocess import run_cli
 from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -19,10 +19,8 @@ SMALL = ["--width", "48", "--height", "32"]
 
 
 def run(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
-    return subprocess.run(
-        [sys.executable, str(ROOT / "main.py"), *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120
-    )
+    """`python main.py ARGS` without a display, run in this process (tests/inprocess.py says why)."""
+    return run_cli(*args, cwd=cwd)
 
 
 @pytest.mark.gl

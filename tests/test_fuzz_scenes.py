@@ -23,6 +23,7 @@ from raytracer.core.loader import load_scene, parse_scene
 from raytracer.core.rules import MAX_LIGHTS, MAX_PLANES, MAX_SPHERES
 from raytracer.errors import UserError, one_line
 from tests.fuzz_support import ARRAYS, KINDS, MESH_FILES, REQUIRED, examples, scene_dicts, to_toml
+from tests.inprocess import run_cli
 from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -128,8 +129,15 @@ _BAD_BY_KIND = {
     "tone_map": st.sampled_from(["", "Reinhard", "filmic", "aces ", "linear", "ACES"]),
     "intensity": st.one_of(st.floats(-1e9, -1e-12), st.floats(1.0000001e6, 1e300)),
     "rotation": st.one_of(st.floats(-1e9, -360.00001), st.floats(360.00001, 1e9)),
-    "material": st.sampled_from([{"paint": {"colour": 1}}, {"paint": {"color": [-1, 0, 0]}}, {"paint": 3},
-                                 {"paint": {"ior": 0.0}}, {"paint": {"reflectivity": 2.0}}]),
+    "material": st.sampled_from(
+        [
+            {"paint": {"colour": 1}},
+            {"paint": {"color": [-1, 0, 0]}},
+            {"paint": 3},
+            {"paint": {"ior": 0.0}},
+            {"paint": {"reflectivity": 2.0}},
+        ]
+    ),
     "scale": st.one_of(
         st.sampled_from([0, 0.0, -0.0, 1e-10, -5e-10]),
         st.permutations([0.0, 1.0, 2.0]),
@@ -480,7 +488,11 @@ def test_ten_thousand_spheres_load_quickly(tmp_path):
 # --- end to end: main.py -----------------------------------------------------------------------------
 
 
-def run_main(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
+def run_main(*args: str, timeout: float = 60, process: bool = False) -> subprocess.CompletedProcess:
+    """`python main.py ARGS` without a display: in this process (tests/inprocess.py), or with process=True
+    a real one, killed after `timeout` s (for inputs that could hang a read)."""
+    if not process:
+        return run_cli(*args)
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     return subprocess.run(
         [sys.executable, str(ROOT / "main.py"), *args],
@@ -511,7 +523,8 @@ def test_main_exits_2_with_one_line_for_files_that_are_not_scenes(tmp_path):
         ("key.toml", 'camera."a\\nb": unknown key'),
     ]
     for name, problem in cases:
-        r = run_main("--scene", str(tmp_path / name), "--output", str(out), timeout=30)
+        hangs = name == "fifo.toml"  # a FIFO could hang a read: a process of its own, with a timeout
+        r = run_main("--scene", str(tmp_path / name), "--output", str(out), timeout=30, process=hangs)
         assert_one_line_error(r, 2, str(tmp_path / name), problem)
     assert not out.exists()
 

@@ -6,9 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +31,7 @@ from raytracer.reference import (
 )
 from raytracer.reference.query import Batch, shadow_transmittance
 from raytracer.reference.world import world_at
+from tests.inprocess import run_cli
 from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -401,10 +400,8 @@ def test_a_pixel_outside_the_image_is_a_user_error():
 
 
 def _run(*args: str) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
-    return subprocess.run(
-        [sys.executable, str(ROOT / "main.py"), *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120
-    )
+    """`python main.py ARGS` without a display, in this process (tests/inprocess.py)."""
+    return run_cli(*args)
 
 
 def test_cli_prints_the_text_and_writes_the_json_of_the_api(tmp_path):
