@@ -20,7 +20,10 @@ from raytracer.resources import DEFAULT_SCENE
 from tests.test_window_e2e import Session, headless
 from tests.window_grabs import compare, fly
 
-pytestmark = [pytest.mark.window, pytest.mark.slow]
+# soak: the longest module of the suite (about 50 s: a 1200x800 window and a full-size render per candidate
+# state), and timing-sensitive (the governor must trace reduced frames, the lights must move between grabs);
+# CI runs it in its soak step, alone (-m soak), not beside the parallel suite
+pytestmark = [pytest.mark.window, pytest.mark.slow, pytest.mark.soak]
 GRABS = 6
 
 
