@@ -11,7 +11,7 @@ import pytest
 from PIL import Image
 
 from raytracer.core.image_io import read_pfm, to_srgb8
-from tests.inprocess import run_cli
+from tests.cli_runs import run_cli
 from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -19,7 +19,7 @@ SMALL = ["--width", "48", "--height", "32"]
 
 
 def run(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
-    """`python main.py ARGS` without a display, run in this process (tests/inprocess.py says why)."""
+    """`python main.py ARGS` without a display, run in this process (tests/cli_runs.py says why)."""
     return run_cli(*args, cwd=cwd)
 
 

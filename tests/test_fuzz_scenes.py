@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import os
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -22,8 +21,8 @@ from raytracer.core import loader as scene_loader
 from raytracer.core.loader import load_scene, parse_scene
 from raytracer.core.rules import MAX_LIGHTS, MAX_PLANES, MAX_SPHERES
 from raytracer.errors import UserError, one_line
+from tests.cli_runs import run_cli, run_process
 from tests.fuzz_support import ARRAYS, KINDS, MESH_FILES, REQUIRED, examples, scene_dicts, to_toml
-from tests.inprocess import run_cli
 from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -489,19 +488,9 @@ def test_ten_thousand_spheres_load_quickly(tmp_path):
 
 
 def run_main(*args: str, timeout: float = 60, process: bool = False) -> subprocess.CompletedProcess:
-    """`python main.py ARGS` without a display: in this process (tests/inprocess.py), or with process=True
+    """`python main.py ARGS` without a display: in this process (tests/cli_runs.py), or with process=True
     a real one, killed after `timeout` s (for inputs that could hang a read)."""
-    if not process:
-        return run_cli(*args)
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    return subprocess.run(
-        [sys.executable, str(ROOT / "main.py"), *args],
-        cwd=ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
+    return run_process(*args, timeout=timeout) if process else run_cli(*args)
 
 
 def test_main_exits_2_with_one_line_for_files_that_are_not_scenes(tmp_path):

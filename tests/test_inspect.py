@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +30,7 @@ from raytracer.reference import (
 )
 from raytracer.reference.query import Batch, shadow_transmittance
 from raytracer.reference.world import world_at
-from tests.inprocess import run_cli
+from tests.cli_runs import run_cli
 from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -399,11 +398,6 @@ def test_a_pixel_outside_the_image_is_a_user_error():
         raytracer.inspect(scene, 1, 2, renderer="cpu")
 
 
-def _run(*args: str) -> subprocess.CompletedProcess:
-    """`python main.py ARGS` without a display, in this process (tests/inprocess.py)."""
-    return run_cli(*args)
-
-
 def test_cli_prints_the_text_and_writes_the_json_of_the_api(tmp_path):
     scene_file = str(SCENES / "orbit_light.toml")
     flags = ["--scene", scene_file, "--width", "64", "--height", "48", "--time", "1.5", "--max-bounces", "3"]
@@ -412,25 +406,25 @@ def test_cli_prints_the_text_and_writes_the_json_of_the_api(tmp_path):
     tree = _inspect(
         raytracer.load_scene(scene_file), 20, 30, width=64, height=48, time=1.5, max_bounces=3, camera=camera
     )
-    text = _run(*flags, "--inspect", "20,30")
+    text = run_cli(*flags, "--inspect", "20,30")
     assert text.returncode == 0, text.stderr
     assert text.stdout == str(tree) + "\n"
     out = tmp_path / "tree.json"
-    r = _run(*flags, "--inspect", "20,30", "--json", str(out))
+    r = run_cli(*flags, "--inspect", "20,30", "--json", str(out))
     assert r.returncode == 0, r.stderr
     assert json.loads(out.read_text()) == tree.to_dict()
 
 
 def test_cli_rejects_bad_pixels_and_flags_in_one_line():
     scene = str(SCENES / "glass_mixed.toml")
-    assert_one_line_error(_run("--scene", scene, "--inspect", "200,10", "--renderer", "reference"), 2, "outside")
-    assert_one_line_error(_run("--scene", scene, "--inspect", "10"), 2, "--inspect")
-    assert_one_line_error(_run("--scene", scene, "--json", "x.json"), 2, "--json", "--inspect")
-    assert_one_line_error(_run("--scene", scene, "--inspect", "1,1", "--output", "x.png"), 2, "--output")
-    assert_one_line_error(_run("--scene", scene, "--inspect", "1,1", "--spp", "4"), 2, "--spp")
-    assert_one_line_error(_run("--scene", scene, "--inspect", "1,1", "--json", "x.txt"), 2, "--json")
+    assert_one_line_error(run_cli("--scene", scene, "--inspect", "200,10", "--renderer", "reference"), 2, "outside")
+    assert_one_line_error(run_cli("--scene", scene, "--inspect", "10"), 2, "--inspect")
+    assert_one_line_error(run_cli("--scene", scene, "--json", "x.json"), 2, "--json", "--inspect")
+    assert_one_line_error(run_cli("--scene", scene, "--inspect", "1,1", "--output", "x.png"), 2, "--output")
+    assert_one_line_error(run_cli("--scene", scene, "--inspect", "1,1", "--spp", "4"), 2, "--spp")
+    assert_one_line_error(run_cli("--scene", scene, "--inspect", "1,1", "--json", "x.txt"), 2, "--json")
     for flag in (["--light-motion", "bands"], ["--no-reload"], ["--headless"]):  # no window, no frame: refused
-        assert_one_line_error(_run("--scene", scene, "--inspect", "1,1", *flag), 2, flag[0])
+        assert_one_line_error(run_cli("--scene", scene, "--inspect", "1,1", *flag), 2, flag[0])
 
 
 def _stable(scene: Scene, x: int, y: int, value: np.ndarray) -> bool:

@@ -282,16 +282,12 @@ FLIGHT += [{"dt": 0.0, "events": [["resize", 0, 0]]}, {"dt": 0.1, "events": [["r
 
 @pytest.mark.gl
 def test_the_frames_of_a_flight_are_the_cameras_of_its_replay(scene, tmp_path):
-    import subprocess
-    import sys
+    from tests.cli_runs import run_process
 
     (tmp_path / "r.jsonl").write_text(record_lines(FLIGHT, time=0.5))
     plan = jobs.plan_frames(tmp_path / "r.jsonl", tmp_path / "f", scene=scene, spp=4, every=2)
-    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
     argv = ["--scene", str(scene), "--replay", str(tmp_path / "r.jsonl"), "--output-dir", str(tmp_path / "o")]
-    r = subprocess.run(
-        [sys.executable, str(ROOT / "main.py"), *argv, "--log-state"], env=env, capture_output=True, text=True
-    )
+    r = run_process(*argv, "--log-state")
     assert r.returncode == 0, r.stderr
     drawn = [s for s in map(json.loads, r.stdout.splitlines()) if s["render_size"] != [0, 0]]  # 6: minimised
     assert [s["frame"] for s in drawn] == [0, 1, 2, 3, 4, 5, 7]

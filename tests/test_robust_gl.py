@@ -9,15 +9,13 @@ to file:line instead (test_shader_source.py covers the mapping itself).
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from raytracer import cli
 from raytracer.gl.hints import LINUX_EGL as INSTALL_HINT
+from tests.cli_runs import run_process
 from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -25,9 +23,7 @@ SMALL = ["--width", "16", "--height", "12"]
 
 
 def run(*args: str, env: dict | None = None, code: str | None = None, timeout: float = 60):
-    base = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    cmd = [sys.executable, "-c", code, *args] if code else [sys.executable, str(ROOT / "main.py"), *args]
-    return subprocess.run(cmd, cwd=ROOT, env={**base, **(env or {})}, capture_output=True, text=True, timeout=timeout)
+    return run_process(*args, env=env, code=code, timeout=timeout)  # a GL platform is chosen at import
 
 
 NO_VENDOR = {"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/egl_vendor.json"}  # libglvnd finds no driver

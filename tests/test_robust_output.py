@@ -11,7 +11,6 @@ import errno
 import os
 import shutil
 import subprocess
-import sys
 import warnings
 from pathlib import Path
 
@@ -20,7 +19,7 @@ import pytest
 
 from raytracer.core import image_io
 from raytracer.errors import UserError
-from tests.inprocess import run_cli
+from tests.cli_runs import run_cli, run_process
 from tests.util import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -155,13 +154,9 @@ SMALL = ["--width", "24", "--height", "16"]
 
 
 def run_main(*args: str, env: dict | None = None, code: str | None = None) -> subprocess.CompletedProcess:
-    """`python main.py ARGS` without a display: in this process (tests/inprocess.py) unless a variable of
+    """`python main.py ARGS` without a display: in this process (tests/cli_runs.py) unless a variable of
     `env` or a patch (`code`) has to be in place before the package is imported."""
-    if env is None and code is None:
-        return run_cli(*args)
-    base = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    cmd = [sys.executable, "-c", code, *args] if code else [sys.executable, str(ROOT / "main.py"), *args]
-    return subprocess.run(cmd, cwd=ROOT, env={**base, **(env or {})}, capture_output=True, text=True, timeout=120)
+    return run_cli(*args) if env is None and code is None else run_process(*args, env=env, code=code)
 
 
 _FULL_DISK = """

@@ -1,5 +1,6 @@
-"""`python main.py ARGS` run inside the test process: raytracer.cli.main's exit code and what it printed,
-returned as subprocess.run returns them.
+"""`python main.py ARGS` as the tests run it, without a display: `run_cli` inside the test process
+(raytracer.cli.main's exit code and what it printed, returned as subprocess.run returns them), and
+`run_process` in a process of its own.
 
 The tests that use it check flags, exit codes, the one-line messages and the files left behind, none of
 which needs a process of its own; an interpreter start and the package's import cost about 0.4 s each,
@@ -62,13 +63,24 @@ def run_cli(*args: str, cwd: Path = ROOT, env: dict[str, str] | None = None) -> 
         sys.argv = argv
         try:
             code = main(list(args))
-        except SystemExit as e:  # argparse, and sys.exit inside main
-            code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
-            if e.code is not None and not isinstance(e.code, int):
-                print(e.code, file=sys.stderr)
+        except SystemExit as e:  # argparse, and sys.exit inside main (a message is printed, exit 1)
+            code = e.code
+            if code is not None and not isinstance(code, int):
+                print(code, file=sys.stderr)
+                code = 1
         except BaseException:  # noqa: BLE001  (what the interpreter would print, then exit 1)
             traceback.print_exc()
             code = 1
         finally:
             sys.argv = saved_argv
     return subprocess.CompletedProcess(argv, 0 if code is None else code, out.text(), err.text())
+
+
+def run_process(
+    *args: str, env: dict[str, str] | None = None, code: str | None = None, timeout: float = 120
+) -> subprocess.CompletedProcess:
+    """`python main.py ARGS` (or `python -c CODE ARGS`) in a process of its own, from the checkout, with the
+    environment less the display plus `env`; killed after `timeout` s."""
+    base = {k: v for k, v in os.environ.items() if k not in NO_DISPLAY}
+    cmd = [sys.executable, "-c", code, *args] if code else [sys.executable, str(ROOT / "main.py"), *args]
+    return subprocess.run(cmd, cwd=ROOT, env={**base, **(env or {})}, capture_output=True, text=True, timeout=timeout)
