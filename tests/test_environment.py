@@ -156,7 +156,6 @@ def test_without_an_image_the_shader_is_compiled_without_the_map():
 
 
 def _bad_cases(tmp_path):
-    big = np.zeros((2, 2, 3), np.float32)
     (tmp_path / "ok.hdr").write_bytes(write_hdr_bytes(np.full((4, 8, 3), 1.0, np.float32)))
     (tmp_path / "black.exr").write_bytes(exr_bytes(np.zeros((4, 8, 3), np.float32)))
     nan = np.ones((4, 8, 3), np.float32)
@@ -167,7 +166,6 @@ def _bad_cases(tmp_path):
     (tmp_path / "cut.hdr").write_bytes(full[: len(full) - 40])
     (tmp_path / "photo.png").write_bytes(b"\x89PNG\r\n\x1a\n" + b"\0" * 32)
     (tmp_path / "huge.hdr").write_bytes(b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 8 +X 40000\n")
-    del big
     return [
         ('image = "none.hdr"', "sky.image", "no such file"),
         ('image = "cut.hdr"', "sky.image", "truncated"),

@@ -109,21 +109,9 @@ def test_png_gets_the_curve_and_the_linear_formats_do_not(tmp_path):
 
 
 def _present(presenter, texture_target, out_target, exposure, tone_map):
-    """What Presenter.draw does, into an RGBA32F target instead of the window (the same program)."""
-    from OpenGL import GL
-
-    GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, out_target.fbo)
-    GL.glViewport(0, 0, out_target.width, out_target.height)
-    GL.glUseProgram(presenter.program)
-    GL.glActiveTexture(GL.GL_TEXTURE0)
-    GL.glBindTexture(GL.GL_TEXTURE_2D, texture_target.texture)
-    GL.glUniform1i(presenter.uniforms["uImage"], 0)
-    GL.glUniform2f(presenter.uniforms["uWindowSize"], out_target.width, out_target.height)
-    GL.glUniform1f(presenter.uniforms["uExposureScale"], tonemap.exposure_scale(exposure))
-    GL.glUniform1i(presenter.uniforms["uToneMap"], TONE_MAPS.index(tone_map))
-    presenter.quad.draw()
-    GL.glUseProgram(0)
-    GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+    """Presenter.draw itself, into an RGBA32F target's framebuffer instead of the window's."""
+    w, h = out_target.width, out_target.height
+    presenter.draw(texture_target, w, h, exposure=exposure, tone_map=tone_map, framebuffer=out_target.fbo)
     return out_target.read()
 
 

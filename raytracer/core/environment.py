@@ -28,7 +28,7 @@ LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 / sRGB primaries
 class EnvironmentMap:
     """The texels (H, W, 3) float32 of one map, row 0 = top, and where they came from (`source`, not compared)."""
 
-    __slots__ = ("texels", "source", "_digest", "_tables")
+    __slots__ = ("texels", "source", "_digest", "_tables", "_max")
 
     def __init__(self, texels: np.ndarray, source: str | None = None) -> None:
         t = np.ascontiguousarray(texels, dtype=np.float32)
@@ -38,6 +38,7 @@ class EnvironmentMap:
         self.texels, self.source = t, source
         self._digest: bytes | None = None
         self._tables: SamplingTables | None = None
+        self._max: float | None = None
 
     @property
     def width(self) -> int:
@@ -62,7 +63,9 @@ class EnvironmentMap:
         return f"EnvironmentMap({self.width}x{self.height}, source={self.source!r})"
 
     def max_value(self) -> float:
-        return float(self.texels.max())
+        if self._max is None:
+            self._max = float(self.texels.max())
+        return self._max
 
     def tables(self) -> SamplingTables:
         """The importance-sampling tables (built once)."""
@@ -106,8 +109,3 @@ class SamplingTables:
         lum = 0.75 * lum + 0.125 * (up + down)
         sin_theta = np.sin(math.pi * (np.arange(h) + 0.5) / h)
         return cls(lum * sin_theta[:, None])
-
-    def pdf_uv(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-        """p(u, v) on texel (column i, row j): f_ij W H / sum f (the density over [0, 1]^2)."""
-        h, w = self.func.shape
-        return self.func[j, i] * (w * h) / self.total

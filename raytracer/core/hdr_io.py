@@ -196,8 +196,9 @@ def _library_output(into: list[str]):
         into.extend(line for line in said.getvalue().splitlines() if line.strip())
 
 
-def read_exr(path: str | os.PathLike[str]) -> np.ndarray:
-    """The texels (H, W, 3) float32 of an OpenEXR file (half or float; RGB, RGBA or Y)."""
+def read_exr(path: str | os.PathLike[str], head: bytes | None = None) -> np.ndarray:
+    """The texels (H, W, 3) float32 of an OpenEXR file (half or float; RGB, RGBA or Y); `head`: its first 8
+    bytes if the caller has read them already."""
     from ..errors import UserError
 
     try:
@@ -205,8 +206,9 @@ def read_exr(path: str | os.PathLike[str]) -> np.ndarray:
     except UserError as e:  # a map: the scene layer names the file and the key
         raise HdrError(str(e)) from None
 
-    with open(path, "rb") as f:
-        head = f.read(8)
+    if head is None:
+        with open(path, "rb") as f:
+            head = f.read(8)
     if not head.startswith(b"\x76\x2f\x31\x01"):
         what = _not_hdr(head)
         raise HdrError(_convert_hint(what) if what else "not an OpenEXR file (no EXR magic number)")
@@ -292,7 +294,11 @@ def read_environment(path: str | os.PathLike[str]) -> np.ndarray:
     except SceneError as e:
         text = str(e)
         raise HdrError(text[len(name) + 2 :] if text.startswith(name + ": ") else text) from None
-    texels = parse_hdr(data) if suffix == ".hdr" else read_exr(path)
+    if suffix == ".hdr":
+        texels = parse_hdr(data)
+    else:  # OpenEXR decodes from the file: the bytes read for the checks go before it does
+        head, data = data[:8], None
+        texels = read_exr(path, head)
     bad = ~(np.isfinite(texels) & (texels >= 0.0))
     if bad.any():
         texel_bad = int(np.count_nonzero(bad.any(axis=2)))

@@ -12,9 +12,10 @@ from ..core.pruning import prune_weight
 from ..core.rules import VIEWS
 from ..core.scene import Scene, Vec3
 from ..core.schedule import Sampling
+from ..reference.env_light import STRATEGY_COSINE
 from .env_upload import ENV_UNIFORMS, EnvTextureCache, EnvTextures, env_uniforms
 from .env_upload import UNITS as ENV_UNITS
-from .mesh_upload import MeshBufferCache, MeshBuffers
+from .mesh_upload import MATERIAL_TEXTURE_UNIT, MeshBufferCache, MeshBuffers
 from .objects import FullscreenQuad, RenderTarget
 from .program import Uniforms, link_program
 from .scene_upload import SceneArrays, SphereBuffers
@@ -22,6 +23,7 @@ from .shader_source import ShaderConfig, assemble, ray_tracer_source
 from .sky_upload import sky_glow_a, sky_uniforms
 from .tiles import FULL, Rect, TileClass
 
+MATERIAL_UNITS = {"uMaterialTextures": MATERIAL_TEXTURE_UNIT}
 SKY_UNIFORMS = [
     "uSkyFollow",
     "uSkyDim",
@@ -98,7 +100,8 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
     if config.env_map:  # the map replaces the gradient's uniforms (HAS_ENV_MAP)
         gradient = ["uSkyZenith", "uSkyHorizon", *SKY_UNIFORMS]
         names = [n for n in names if n not in gradient] + ["uEnvMap", "uEnvIntensity", "uEnvRotation"]
-        if config.env_light and config.env_strategy != 2 and (config.spheres or config.planes):  # its CDFs
+        cosine_only = config.env_strategy == STRATEGY_COSINE
+        if config.env_light and not cosine_only and (config.spheres or config.planes):  # its CDFs
             names += ["uEnvMarginal", "uEnvConditional"]
     return names
 
@@ -129,7 +132,7 @@ class TracerProgram:
         self._own_meshes = meshes is None
         self._mesh_cache = MeshBufferCache() if meshes is None else meshes
         GL.glUseProgram(self.program)
-        for name, unit in (SphereBuffers.UNITS | MeshBuffers.UNITS | ENV_UNITS | {"uMaterialTextures": 8}).items():
+        for name, unit in (SphereBuffers.UNITS | MeshBuffers.UNITS | ENV_UNITS | MATERIAL_UNITS).items():
             self._set(name, GL.glUniform1i, unit)
         self._own_env = env is None
         self._env_cache = EnvTextureCache() if env is None else env

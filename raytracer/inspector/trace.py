@@ -41,13 +41,12 @@ def env_lookup(world: World, direction: np.ndarray) -> EnvLookup | None:
     env = world.sky.environment
     if env is None:
         return None
-    from ..reference.environment import env_uv
-    from ..reference.texture import WRAP_CLAMP, WRAP_REPEAT, bilinear
+    from ..reference.environment import env_uv, env_value
 
     u, v = env_uv(direction, env.cos_r, env.sin_r)
     h, w = env.map.height, env.map.width
     i, j = int(np.floor(u[0] * w)) % w, min(max(int(np.floor(v[0] * h)), 0), h - 1)
-    value = bilinear(env.map.texels, u, v, WRAP_REPEAT, WRAP_CLAMP)[0]
+    value = env_value(u, v, env)[0]
     return EnvLookup((float(u[0]), float(v[0])), (i, j), _v(value))
 
 

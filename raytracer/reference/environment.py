@@ -57,7 +57,12 @@ def uv_to_dir(u: np.ndarray, v: np.ndarray, cos_r: float, sin_r: float) -> np.nd
     return np.stack([cos_r * x + sin_r * z, y, -sin_r * x + cos_r * z], axis=1)
 
 
+def env_value(u: np.ndarray, v: np.ndarray, env: EnvFrame) -> np.ndarray:
+    """E at (u, v) (N, 3): bilinear with REPEAT in u and CLAMP in v, unscaled."""
+    return bilinear(env.map.texels, u, v, WRAP_REPEAT, WRAP_CLAMP)
+
+
 def environment(d: np.ndarray, env: EnvFrame) -> np.ndarray:
     """intensity * E(d) (N, 3) for unit rows d."""
     u, v = env_uv(d, env.cos_r, env.sin_r)
-    return env.intensity * bilinear(env.map.texels, u, v, WRAP_REPEAT, WRAP_CLAMP)
+    return env.intensity * env_value(u, v, env)

@@ -50,7 +50,7 @@ def bilinear_layer(layers: np.ndarray, layer: np.ndarray, u: np.ndarray, v: np.n
     """The bilinear value (N, C) of layer `layer` (N,) of an (L, H, W, C) texture array at (u, v).
 
     wrap_u and wrap_v are one mode, or one per ray (N,) (each material its sampler's)."""
-    layers = np.asarray(layers, np.float64)
+    layers = np.asarray(layers)  # gathered as stored: float32 -> float64 in the weights' products is exact
     _, h, w, _ = layers.shape
     layer = np.asarray(layer, np.int64)
     u = np.asarray(u, np.float64)

@@ -20,10 +20,11 @@ import numpy as np
 
 from ..core.loader import load_scene
 from ..core.scene import Scene
+from ..reference.env_light import STRATEGY_COSINE, STRATEGY_MAP, STRATEGY_MIS
 from ..resources import DEFAULT_SCENE, SCENE_DIR
 from . import bench_scenes as bs
 
-STRATEGIES = {"mis": 0, "importance": 1, "cosine": 2}  # ShaderConfig.env_strategy
+STRATEGIES = {"mis": STRATEGY_MIS, "importance": STRATEGY_MAP, "cosine": STRATEGY_COSINE}  # ShaderConfig.env_strategy
 CONVERGED_SPP = 512
 SUN_PIXEL = 8.0  # converged radiance above this: a pixel that sees the sun disc
 LADDER = (1, 2, 4, 8, 16, 32, 64)

@@ -9,8 +9,7 @@ pixel and more bounces than the ladder reaches, unpruned (named in the report). 
 float64 shader and checked against the float64 CPU reference on a crop (`check_reference`: at the
 pixel centres to rounding where the scene draws no random numbers but the jitter, and as two
 converged estimates that must agree far inside the ladder's errors); `--cpu-reference` computes it
-with the CPU reference over the whole image instead. How to read the plot: docs/report.md, "Error against
-run time".
+with the CPU reference over the whole image instead. How to read the plot: docs/report.md.
 """
 
 from __future__ import annotations
@@ -31,6 +30,7 @@ from ..core.rules import MAX_BOUNCES, MAX_SEED
 from ..core.scene import Scene
 from ..errors import GLEnvironmentError, UserError, report
 from ..gl import add_gl_flags
+from ..reference.env_light import STRATEGY_COSINE, STRATEGY_MAP, STRATEGY_MIS
 from .compare import image_metrics
 from .report_farm import add_farm_arguments, check_farm_arguments
 
@@ -44,10 +44,10 @@ class Setting:
     precision: str  # "float32" or "float64"
     max_bounces: int
     spp: int
-    env_strategy: int = 0  # image-based lighting's samples (ShaderConfig.env_strategy): 0 MIS, 1 map, 2 cosine
+    env_strategy: int = STRATEGY_MIS  # image-based lighting's samples (ShaderConfig.env_strategy)
 
 
-ENV_KNOBS = {"env map sampling": 1, "env cosine sampling": 2}  # with [sky] light = true, beside spp (MIS)
+ENV_KNOBS = {"env map sampling": STRATEGY_MAP, "env cosine sampling": STRATEGY_COSINE}  # with light = true
 
 
 def ladder(scene: Scene, max_bounces: int, max_spp: int, reference_spp: int) -> list[Setting]:

@@ -49,9 +49,8 @@ float envPdfUv(int i, int j, ivec2 size) {
 float envPdf(vec3 d) {
     ivec2 size = gEnvSize[0];
     vec2 uv = envUv(d);
-    int i = int(floor(uv.x * float(size.x)));
-    i = i - size.x * int(floor(float(i) / float(size.x)));  // REPEAT (u = 1 is column 0)
-    int j = clamp(int(floor(uv.y * float(size.y))), 0, size.y - 1);
+    int i = wrapTexel(int(floor(uv.x * float(size.x))), size.x, WRAP_REPEAT);  // u = 1 is column 0
+    int j = wrapTexel(int(floor(uv.y * float(size.y))), size.y, WRAP_CLAMP);
     float sinTheta = sqrt(max(0.0, 1.0 - d.y * d.y));  // the rotation is about y: theta is d's
     return sinTheta > 0.0 ? envPdfUv(i, j, size) / (2.0 * ENV_PI * ENV_PI * sinTheta) : 0.0;
 }
@@ -61,7 +60,8 @@ vec3 envDirection(vec2 uv) {
     float theta = ENV_PI * uv.y, phi = 2.0 * ENV_PI * (uv.x - 0.5);
     float s = sin(theta);
     vec3 dp = vec3(s * cos(phi), cos(theta), s * sin(phi));
-    return vec3(uEnvRotation.x * dp.x + uEnvRotation.y * dp.z, dp.y, -uEnvRotation.y * dp.x + uEnvRotation.x * dp.z);
+    vec3 r = gEnvRot[0];  // envBegin's private (cos r, sin r): a uniform is read again at every use on llvmpipe
+    return vec3(r.x * dp.x + r.y * dp.z, dp.y, -r.y * dp.x + r.x * dp.z);
 }
 
 float powerHeuristic(float a, float b) {

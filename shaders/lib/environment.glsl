@@ -39,7 +39,7 @@ vec2 envUv(vec3 d) {
     return vec2(0.5 + phi * ENV_INV_2PI, acos(clamp(dp.y, -1.0, 1.0)) * ENV_INV_PI);
 }
 
-// bilinear(uEnvMap, uv, ivec2(WRAP_REPEAT, WRAP_CLAMP)) for u, v in [0, 1], the same arithmetic with the
+// bilinearLayer's arithmetic (texture.glsl) on uEnvMap with REPEAT in u, CLAMP in v, for u, v in [0, 1]: the
 // wraps written for that range: u's texels are -1..W (-1 -> W - 1, W -> 0), v's are clamped.
 vec3 envBilinear(vec2 uv) {
     ivec2 size = gEnvSize[0];

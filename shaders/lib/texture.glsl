@@ -26,17 +26,6 @@ ivec2 bilinearWeights(float x, int size, int mode, out float f) {
     return ivec2(wrapTexel(i, size, mode), wrapTexel(i + 1, size, mode));
 }
 
-// The bilinear value of a 2D texture at uv; wrap = (mode along u, mode along v).
-vec4 bilinear(sampler2D tex, vec2 uv, ivec2 wrap) {
-    ivec2 size = textureSize(tex, 0);
-    float fx, fy;
-    ivec2 x = bilinearWeights(uv.x, size.x, wrap.x, fx);
-    ivec2 y = bilinearWeights(uv.y, size.y, wrap.y, fy);
-    vec4 top = mix(texelFetch(tex, ivec2(x.x, y.x), 0), texelFetch(tex, ivec2(x.y, y.x), 0), fx);
-    vec4 bottom = mix(texelFetch(tex, ivec2(x.x, y.y), 0), texelFetch(tex, ivec2(x.y, y.y), 0), fx);
-    return mix(top, bottom, fy);
-}
-
 // The bilinear value of layer `layer` of a texture array at uv.
 vec4 bilinearLayer(sampler2DArray tex, int layer, vec2 uv, ivec2 wrap) {
     ivec2 size = textureSize(tex, 0).xy;
