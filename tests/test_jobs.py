@@ -415,7 +415,9 @@ def test_a_sweep_of_colours_given_as_lists_runs_like_tuples(scene, tmp_path):
     grid = {"sphere[0].color": [[1.0, 0.0, 0.0], (0.0, 1.0, 0.0)]}  # lists: how JSON or a user writes a colour
     plan = jobs.plan_sweep(scene, grid, out=tmp_path / "s", suffix=".npy")
     plan = [Job(**{**j.__dict__, "renderer": "reference"}) for j in plan]
-    assert {hash(j) for j in plan} and plan[0].edits == (("sphere[0].color", (1.0, 0.0, 0.0)),)
+    for j in plan:
+        hash(j)  # raises TypeError if a list had stayed in the job's edits
+    assert plan[0].edits == (("sphere[0].color", (1.0, 0.0, 0.0)),)
     with JobRunner() as runner:
         assert [r.rendered for r in jobs.run_jobs(plan, runner)] == [True, True]
         (batch,) = jobs.plan_batches(

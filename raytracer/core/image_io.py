@@ -69,7 +69,7 @@ def _exr_bytes(image: np.ndarray) -> bytes:
     return exr_bytes(image)
 
 
-_ENCODERS = {".png": _png_bytes, ".npy": _npy_bytes, ".pfm": _pfm_bytes, ".exr": _exr_bytes}
+_LINEAR_ENCODERS = {".npy": _npy_bytes, ".pfm": _pfm_bytes, ".exr": _exr_bytes}  # .png: _png_bytes (display)
 
 
 def check_output_path(
@@ -128,14 +128,16 @@ def write_image(
     flag: str = "--output",
     exposure: float = 0.0,
     tone_map: str = "clamp",
-) -> None:
+) -> bytes:
     """Encode `image` (H, W, 3 linear radiance, row 0 = top) by suffix and write it atomically;
     `flag` names what asked for the file in a one-line error (raytracer.save_image: 'save_image').
-    `exposure` and `tone_map` (display only) shape a .png; the linear formats ignore them."""
+    `exposure` and `tone_map` (display only) shape a .png; the linear formats ignore them.
+    Returns the bytes written (the file is exactly these: the rename is atomic)."""
     p = check_output_path(path, flag)
     suffix = p.suffix.lower()
-    data = _png_bytes(image, exposure, tone_map) if suffix == ".png" else _ENCODERS[suffix](image)
+    data = _png_bytes(image, exposure, tone_map) if suffix == ".png" else _LINEAR_ENCODERS[suffix](image)
     write_atomic(p, data, flag)
+    return data
 
 
 def write_atomic(path: str | os.PathLike[str], data: bytes, what: str) -> None:

@@ -19,6 +19,7 @@ from typing import Any, NoReturn, TypeVar
 from ..errors import SceneError, one_line, path_argument
 from . import rules
 from .files import read_capped
+from .mesh_materials import MATERIAL_KEYS
 from .rules import MAX_LIGHTS, MAX_MESHES, MAX_PLANES, MAX_SPHERES
 from .scene import Camera, Light, Mesh, Plane, Render, Scene, Sky, Sphere
 
@@ -137,7 +138,7 @@ def parse_scene(data: dict[str, Any], file: str = "<scene>", base_dir: str | Non
                 rules.choice("file", "scene")(t.key("materials"), t.data["materials"])
             except rules.Invalid as e:
                 t.fail(e.key, f"{e.problem} (model file {rules.show(name)})")
-        keys = tuple(k for k in ("color", "reflectivity", "transparency", "ior", "absorption") if k in t.data)
+        keys = tuple(k for k in MATERIAL_KEYS if k in t.data)
         return t.build(Mesh, overrides=keys)  # the keys set here win over the file's values
 
     sky_data = top.get("sky", {})

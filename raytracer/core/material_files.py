@@ -10,6 +10,7 @@ import os
 import shlex
 import struct
 import sys
+from dataclasses import replace
 
 import numpy as np
 
@@ -394,9 +395,7 @@ def read_look(parts: list, file_type: str, data: bytes, folder: str, name: str,
         if not lib and not has_colors:
             return None
         if has_colors:  # vertex colours: rho = factor x colour, the factor 1 where the file has none
-            materials = [m if m.color is not None else FileMaterial(m.name, (1.0, 1.0, 1.0), m.reflectivity,
-                         m.transparency, m.ior, m.absorption, m.thin, m.texture, m.wrap, m.uv_transform)
-                         for m in materials]
+            materials = [m if m.color is not None else replace(m, color=(1.0, 1.0, 1.0)) for m in materials]
     if any(m.texture >= 0 for m in materials) and not has_uv:
         raise SceneError(f"{name}: a material has a texture but the mesh has no texture coordinates")
     return ModelLook(materials, np.concatenate(face_material), uv if has_uv else None,

@@ -316,8 +316,9 @@ class Scene:
 def material_edits(key: str, value: Any) -> tuple:
     """[mesh.material.NAME] tables: {name: {key: value}} (or the normalised tuples) with the mesh keys' rules,
     as sorted tuples ((name, ((key, value), ...)), ...)."""
-    own = {"color": rules.colour, "reflectivity": rules.unit, "transparency": rules.unit, "ior": rules.positive,
-           "absorption": rules.scalar_or_colour}
+    from .mesh_materials import MATERIAL_KEYS
+
+    own = {k: _MESH_RULES[k] for k in MATERIAL_KEYS}  # a material's keys obey the mesh's own rules
     if not isinstance(value, (dict, tuple, list)):  # a string would iterate as no tables at all
         raise rules.Invalid(key, f"must be a table of material tables, got {rules.kind(value)}")
     items = value.items() if isinstance(value, dict) else value

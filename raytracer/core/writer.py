@@ -45,13 +45,7 @@ def _mesh_file(mesh: Mesh, i: int, folder: str | None) -> str:
             f"cannot write mesh[{i}]: it was made from arrays and has no file to refer to; "
             "write its geometry first with mesh.with_file('name.ply')"
         )
-    target = os.path.abspath(mesh.file)
-    if folder is not None:
-        try:
-            target = os.path.relpath(target, os.path.abspath(folder))
-        except ValueError:  # another drive (Windows): no relative path
-            pass
-    return target.replace(os.sep, "/")
+    return _relative_file(mesh.file, folder)
 
 
 def scene_to_dict(scene: Scene, folder: str | os.PathLike[str] | None = None) -> dict[str, Any]:
@@ -96,7 +90,7 @@ def _relative_file(name: str, folder: str | None) -> str:
     if folder is not None:
         try:
             target = os.path.relpath(target, os.path.abspath(folder))
-        except ValueError:
+        except ValueError:  # another drive (Windows): no relative path
             pass
     return target.replace(os.sep, "/")
 

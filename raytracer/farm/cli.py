@@ -128,16 +128,12 @@ def check_output_folder(path: str | os.PathLike[str], flag: str) -> None:
 
 def run_serial(plan_jobs: list[J.Job], progress: bool):
     """A shard, here, in order: the same Summary as the farm's, with no engine."""
-    from . import Summary
+    from . import Summary, _bar
 
     summary = Summary(jobs=len(plan_jobs), workers=1)
     t0 = clock.perf_counter()
     summary.stale_removed = J.clean_stale(plan_jobs)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(plan_jobs), unit="img", file=sys.stderr)
+    bar = _bar(len(plan_jobs)) if progress else None  # None without tqdm (not in the base install)
     with J.JobRunner() as runner:
         for i, job in enumerate(plan_jobs):
             result = runner.run(job)
@@ -150,7 +146,6 @@ def run_serial(plan_jobs: list[J.Job], progress: bool):
     if bar is not None:
         bar.close()
     summary.seconds = clock.perf_counter() - t0
-    summary.jobs = len(plan_jobs)
     return summary
 
 

@@ -224,10 +224,10 @@ class ShaderConfig:
         d["HAS_MESHES"] = int(self.meshes)
         d["HAS_MESH_GLASS"] = int(self.meshes and self.mesh_glass and self.transparent)
         d["HAS_MESH_MATERIALS"] = int(self.meshes and self.mesh_materials)  # 0: the code compiles out
-        full = all(getattr(self, k) == -1 for k in _MASKS) and self.shades_glass  # as SHADES_MESHES
+        full = all(getattr(self, k) == -1 for k in _MASKS) and self.shades_glass  # the full tracer, no tile's
         d["HAS_TERMINATOR"] = int(self.meshes and self.mesh_smooth and full)
         # only the full tracer's closest-hit rays test meshes: tiles.py makes every tile that may see one FULL
-        d["SHADES_MESHES"] = int(self.meshes and all(getattr(self, k) == -1 for k in _MASKS) and self.shades_glass)
+        d["SHADES_MESHES"] = int(self.meshes and full)
         d["HAS_ENV_MAP"] = int(self.env_map)
         d["HAS_ENV_LIGHT"] = int(self.env_map and self.env_light)
         d["ENV_STRATEGY"] = self.env_strategy

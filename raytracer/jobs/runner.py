@@ -108,22 +108,33 @@ class JobRunner:
         self.gl_backend, self.gpu = gl_backend, gpu
         self._renderers: dict[tuple, Any] = {}
         self._scenes: dict[tuple, Scene] = {}
+        self._bases: dict[tuple[str, str], Scene] = {}
         self.rendered = 0
 
+    def _base_scene(self, job: Job) -> Scene:
+        """The scene file as loaded, checked against the plan's hash once per (file, hash)."""
+        base = self._bases.get((job.scene, job.scene_hash))
+        if base is None:
+            from ..core.loader import load_scene
+
+            base = load_scene(job.scene)
+            if scene_hash(job.scene, base) != job.scene_hash:
+                raise SceneError(
+                    f"{one_line(job.scene)}: the scene (or a file it reads) changed since the plan was made; plan again"
+                )
+            self._bases[(job.scene, job.scene_hash)] = base
+        return base
+
     def scene_of(self, job: Job) -> Scene:
-        """The job's scene with its edits and size, loaded once per content hash; a file changed since
-        the plan was made is a SceneError (the plan's images would mix two scenes)."""
+        """The job's scene with its edits and size; the file is loaded and hashed once per content hash (a
+        sweep's points share it), and a file changed since the plan was made is a SceneError (the plan's
+        images would mix two scenes)."""
         key = (job.scene, job.scene_hash, job.edits, job.width, job.height)
         scene = self._scenes.get(key)
         if scene is None:
             from ..app.panel_model import apply_edit
-            from ..core.loader import load_scene
 
-            scene = load_scene(job.scene)
-            if scene_hash(job.scene, scene) != job.scene_hash:
-                raise SceneError(
-                    f"{one_line(job.scene)}: the scene (or a file it reads) changed since the plan was made; plan again"
-                )
+            scene = self._base_scene(job)
             for k, v in job.edits:
                 scene = apply_edit(scene, k, v)
             scene = scene.with_overrides(job.width, job.height, None)
@@ -166,7 +177,7 @@ class JobRunner:
                 f"{one_line(str(folder))}: job {job.key}: cannot make the folder: {e.strerror or e}"
             ) from None
         image = self.render(job)
-        write_image(job.output, image, flag=f"job {job.key}")
+        data = write_image(job.output, image, flag=f"job {job.key}")
         sidecar = {
             "key": job.key,
             "hash": job.content_hash,
@@ -176,8 +187,8 @@ class JobRunner:
             "seed": job.seed,
             "edits": [[k, v if not isinstance(v, tuple) else list(v)] for k, v in job.edits],
             "output": os.path.basename(job.output),
-            "output_bytes": os.stat(job.output).st_size,  # is_done checks the file is still this one
-            "output_sha256": file_sha256(job.output),
+            "output_bytes": len(data),  # is_done checks the file is still this one
+            "output_sha256": hashlib.sha256(data).hexdigest(),
         }
         write_atomic(job.sidecar(), (json.dumps(sidecar, indent=1) + "\n").encode("utf-8"), f"job {job.key}")
         self.rendered += 1

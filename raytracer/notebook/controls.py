@@ -35,7 +35,7 @@ def key_action(key: str) -> str | None:
     """The key table's action for a browser key name ('w', 'W', ' ', 'Shift', '1', ...), or None."""
     if not isinstance(key, str):
         return None
-    name = _BROWSER_KEYS.get(key, key.upper() if len(key) == 1 else key.upper())
+    name = _BROWSER_KEYS.get(key, key.upper())
     return action_for_key(name)
 
 

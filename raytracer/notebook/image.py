@@ -5,14 +5,13 @@ ndarray would take over all arrays.  No GL, no jupyter here (IPython only inside
 
 from __future__ import annotations
 
-import io
 import os
 from typing import Any
 
 import numpy as np
 
 from ..api import _image as _linear  # the API's check of an image argument
-from ..core.image_io import to_srgb8, write_image
+from ..core.image_io import _png_bytes, to_srgb8, write_image
 from ..errors import UserError, path_argument
 
 
@@ -28,11 +27,7 @@ class Image:
         return to_srgb8(self.array)
 
     def _repr_png_(self) -> bytes:
-        from PIL import Image as PILImage
-
-        buf = io.BytesIO()
-        PILImage.fromarray(self.srgb8, "RGB").save(buf, format="PNG")
-        return buf.getvalue()
+        return _png_bytes(self.array)  # the bytes of the PNG the CLI writes
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write by suffix as raytracer.save_image does (.png, .npy, .pfm), atomically."""

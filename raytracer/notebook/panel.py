@@ -4,6 +4,7 @@ app/panel_model.apply_edit (the scene's own rules; a refused value leaves the sc
 
 from __future__ import annotations
 
+import html
 from typing import Any
 
 import ipywidgets as w
@@ -122,7 +123,7 @@ class ViewerPanel:
             what = hit.object if hit is not None else "the sky"
             lines.append(f"inspected ({tree.pixel[0]}, {tree.pixel[1]}): {what}, {tree.rays} rays")
         if self.viewer.error:
-            lines.append(f"<span style='color:#b00'>{_escape(self.viewer.error)}</span>")
+            lines.append(f"<span style='color:#b00'>{html.escape(self.viewer.error, quote=False)}</span>")
         self.status.value = "<br>".join(lines)
 
     def refresh(self) -> None:
@@ -192,6 +193,3 @@ def close_widget(widget: Any) -> None:
             part.close()
     widget.close()
 
-
-def _escape(text: str) -> str:
-    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
