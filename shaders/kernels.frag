@@ -3,10 +3,12 @@
 // (tests/test_stability.py): the same float32 inputs go to the float64 reference.
 #define VIEW 0
 #define DOUBLE_PRECISION 0
+#define HAS_ENV_MAP 0
 
 #include "lib/precision.glsl"
 #include "lib/intersect.glsl"
 #include "lib/fresnel.glsl"
+#include "lib/environment.glsl"
 
 uniform sampler2D uIn0;
 uniform sampler2D uIn1;
@@ -21,6 +23,7 @@ out vec4 result;
 #define KERNEL_PLANE 5
 #define KERNEL_SPHERE_OCCLUDES 6
 #define KERNEL_SIN2_THETA_T 7
+#define KERNEL_ENV_ATAN2 8
 
 void main() {
     ivec2 texel = ivec2(gl_FragCoord.xy);
@@ -47,5 +50,7 @@ void main() {
     result = vec4(sphOccludes(a.xyz, b.xyz, a.w, c) ? 1.0 : 0.0, 0.0, 0.0, 0.0);  // ro, rd, tMax, sphere
 #elif KERNEL == KERNEL_SIN2_THETA_T
     result = vec4(sin2ThetaT(a.x, a.y), 0.0, 0.0, 0.0);
+#elif KERNEL == KERNEL_ENV_ATAN2
+    result = vec4(envAtan2(a.x, a.y), 0.0, 0.0, 0.0);  // y, x
 #endif
 }

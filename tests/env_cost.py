@@ -7,6 +7,7 @@ shipped map with light = false), the map's also in variants that change one thin
 their frames interleaved (gpu/timer.time_interleaved: draw + glFinish, after warm-up), printing each
 median against the plain gradient's:
 
+- `default sky (follow_lights)`: the default scene as it is, its gradient with a glow around each light;
 - `map`: the shader as shipped (rotation, atan/acos to uv, four texelFetch, bilinear);
 - `map, gradient's prune weight`: uPruneWeight as the gradient's (the sun's 5e4 bounds every branch);
 - `map clipped to 1`: the map's texels clipped to [0, 1], so its prune weight is the gradient's too;
@@ -37,8 +38,8 @@ LOOKUP = "return rvec3(gEnvRot[0].z * envBilinear(envUv(vec3(d))));"
 VARIANTS = {
     "constant": "return rvec3(gEnvRot[0].z * vec3(0.5, 0.6, 0.7));",
     "no trigonometry": "return rvec3(gEnvRot[0].z * envBilinear(vec2(d.x, d.y) * 0.5 + 0.5));",
-    "one texelFetch": "return rvec3(gEnvRot[0].z * texelFetch(uEnvMap, ivec2(envUv(vec3(d)) * vec2(gEnvSize[0])), 0)"
-    ".rgb);",
+    "one texelFetch": "return rvec3(gEnvRot[0].z * texelFetch(uEnvMap, int(envUv(vec3(d)).y * float(gEnvSize[0].y))"
+    " * gEnvSize[0].x + int(envUv(vec3(d)).x * float(gEnvSize[0].x))).rgb);",
 }
 
 
@@ -85,6 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     gradient_weight = prune_weight(plain, True)
     rows = [  # (label, scene, variant, forced prune weight)
         ("plain gradient", plain, "", None),
+        ("default sky (follow_lights)", cases["default sky (follow_lights)"], "", None),
         ("map", mapped, "", None),
         ("map, gradient's prune weight", mapped, "", gradient_weight),
         ("map clipped to 1", clipped, "", None),

@@ -19,6 +19,7 @@ KERNELS = {
     "plaIntersect": 5,
     "sphOccludes": 6,
     "sin2ThetaT": 7,
+    "envAtan2": 8,
 }
 ROW = 1024  # texels per row of the input textures
 

@@ -1,6 +1,7 @@
-"""[sky] image against the GL texture limit of the driver that renders it (GL_MAX_TEXTURE_SIZE, queried at run
-time), not a constant: a small limit is simulated by answering that one query with 16 (every other query is the
-driver's), so a 32 x 16 map is over it and, with light = true, so is a 16 x 8 map (its conditional CDF is 17 wide)."""
+"""[sky] image against the buffer texture limit of the driver that renders it (GL_MAX_TEXTURE_BUFFER_SIZE, queried
+at run time), not a constant: a small limit is simulated by answering that one query with 128 texels (every other
+query is the driver's), so a 32 x 16 map is over it and, with light = true, so is a 16 x 8 map (its conditional CDFs
+hold 17 x 8 = 136 entries), while a 16 x 8 map alone (128 texels) is not."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from OpenGL import GL
 from raytracer import cli
 _real = GL.glGetIntegerv
 def limited(name, *rest):
-    return 16 if name == GL.GL_MAX_TEXTURE_SIZE else _real(name, *rest)
+    return 128 if name == GL.GL_MAX_TEXTURE_BUFFER_SIZE else _real(name, *rest)
 GL.glGetIntegerv = limited
 sys.exit(cli.main(sys.argv[1:]))
 """
@@ -36,7 +37,7 @@ def _scene(tmp_path, w: int, h: int, light: bool):
 def test_a_map_over_the_drivers_limit_is_one_line_exit_2_and_no_output(tmp_path, w, h, light):
     scene, out = _scene(tmp_path, w, h, light), tmp_path / "x.png"
     r = run("--scene", str(scene), "--output", str(out), *SMALL, code=_SMALL_LIMIT)
-    assert_one_line_error(r, 2, "s.toml", "sky.image", f"{w} x {h}", "GL_MAX_TEXTURE_SIZE 16")
+    assert_one_line_error(r, 2, "s.toml", "sky.image", f"{w} x {h}", "GL_MAX_TEXTURE_BUFFER_SIZE 128")
     assert not out.exists()
 
 

@@ -1,10 +1,12 @@
-"""The environment map as the shader reads it (shaders/lib/environment.glsl, env_light.glsl): float textures
-read with texelFetch only (no filtering, no mipmaps), and its uniforms formed in float64.
+"""The environment map as the shader reads it (shaders/lib/environment.glsl, env_light.glsl): float buffer
+textures (samplerBuffer) read with texelFetch only, and its uniforms formed in float64. A buffer texture's
+texelFetch takes one index and forms no mip level or second coordinate: on llvmpipe the map's four fetches per
+lookup cost about half those of a 2D texture's (docs/performance.md, "The environment map").
 
-- unit 9, uEnvMap: the texels, GL_RGBA32F (alpha 1, unused: 16-byte texels fetch faster), W x H, row 0 = the
-  file's top row (uploaded as is: texelFetch's y = row index);
-- unit 10, uEnvMarginal: the marginal CDF over rows, GL_R32F, (H + 1) x 1;
-- unit 11, uEnvConditional: each row's conditional CDF, GL_R32F, (W + 1) x H.
+- unit 9, uEnvMap: the texels, RGBA32F (alpha 1, unused: 16-byte texels fetch faster), W x H row by row,
+  row 0 = the file's top row: texel (x, y) at index y W + x; uEnvSize = (W, H);
+- unit 10, uEnvMarginal: the marginal CDF over rows, R32F, H + 1 entries;
+- unit 11, uEnvConditional: each row's conditional CDF, R32F, (W + 1) H entries, row j's at j (W + 1).
 The CDFs are built in float64 (core/environment.SamplingTables) and rounded once to float32; the pdf the
 shader uses is read from the same float32 values (differences of the CDF), so sampling and pdf agree.
 """
@@ -18,9 +20,10 @@ from OpenGL import GL
 
 from ..core.environment import EnvironmentMap
 from ..errors import SceneError
+from .objects import BufferTexture
 
 UNITS = {"uEnvMap": 9, "uEnvMarginal": 10, "uEnvConditional": 11}
-ENV_UNIFORMS = ["uEnvMap", "uEnvIntensity", "uEnvRotation", "uEnvMarginal", "uEnvConditional"]
+ENV_UNIFORMS = ["uEnvMap", "uEnvSize", "uEnvIntensity", "uEnvRotation", "uEnvMarginal", "uEnvConditional"]
 
 
 def env_uniforms(sky) -> dict[str, np.ndarray]:
@@ -38,54 +41,41 @@ def table_texels(env: EnvironmentMap) -> dict[str, np.ndarray]:
     }
 
 
-def _texture(texels: np.ndarray, internal: int, fmt: int) -> int:
-    tex = GL.glGenTextures(1)
-    GL.glBindTexture(GL.GL_TEXTURE_2D, tex)
-    for param in (GL.GL_TEXTURE_MIN_FILTER, GL.GL_TEXTURE_MAG_FILTER):
-        GL.glTexParameteri(GL.GL_TEXTURE_2D, param, GL.GL_NEAREST)  # complete without mipmaps; read by texelFetch
-    GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAX_LEVEL, 0)
-    GL.glPixelStorei(GL.GL_UNPACK_ALIGNMENT, 1)
-    h, w = texels.shape[:2]
-    GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, internal, w, h, 0, fmt, GL.GL_FLOAT, np.ascontiguousarray(texels, np.float32))
-    GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
-    return tex
-
-
 def check_texture_limit(env: EnvironmentMap, light: bool, source: str = "<scene>") -> None:
-    """The map (and with light, its (W + 1) x H conditional and (H + 1) x 1 marginal CDFs) within this
-    OpenGL's GL_MAX_TEXTURE_SIZE, queried at run time (core/hdr_io's 16384 is only llvmpipe's value)."""
-    limit = int(GL.glGetIntegerv(GL.GL_MAX_TEXTURE_SIZE))
-    extra = 1 if light else 0  # the CDFs hold one more entry than texels along each axis
-    if env.width + extra > limit or env.height + extra > limit:
-        side = f"{limit - extra} per side with light = true" if light else f"{limit} per side"
+    """The map (and with light, its (W + 1) x H conditional CDF) within this OpenGL's
+    GL_MAX_TEXTURE_BUFFER_SIZE, queried at run time (134217728 texels on llvmpipe: 16384 x 8192)."""
+    limit = int(GL.glGetIntegerv(GL.GL_MAX_TEXTURE_BUFFER_SIZE))
+    extra = 1 if light else 0  # the conditional CDFs hold one more entry than texels per row
+    texels = (env.width + extra) * env.height
+    if texels > limit:
+        what = f"{env.width} x {env.height} texels" + (" (its CDFs (W + 1) x H with light = true)" if light else "")
         raise SceneError(
-            f"{source}: sky.image: {env.width} x {env.height} texels is larger than this OpenGL's texture limit "
-            f"(GL_MAX_TEXTURE_SIZE {limit}: {side}; scale the map down)",
+            f"{source}: sky.image: {what} is larger than this OpenGL's buffer texture limit "
+            f"(GL_MAX_TEXTURE_BUFFER_SIZE {limit} texels; scale the map down)",
             key="image",
-            problem="larger than GL_MAX_TEXTURE_SIZE",
+            problem="larger than GL_MAX_TEXTURE_BUFFER_SIZE",
         )
 
 
 class EnvTextures:
-    """The GL textures of one environment map (and its CDFs when it lights the scene)."""
+    """The GL buffer textures of one environment map (and its CDFs when it lights the scene)."""
 
     def __init__(self, env: EnvironmentMap, light: bool, source: str = "<scene>") -> None:
         check_texture_limit(env, light, source)
         self.env, self.light = env, light
         rgba = np.concatenate([env.texels, np.ones(env.texels.shape[:2] + (1,), np.float32)], axis=2)
-        self.textures = {"uEnvMap": _texture(rgba, GL.GL_RGBA32F, GL.GL_RGBA)}
+        self.textures = {"uEnvMap": BufferTexture(rgba)}
         if light:
             for name, texels in table_texels(env).items():
-                self.textures[name] = _texture(texels, GL.GL_R32F, GL.GL_RED)
+                self.textures[name] = BufferTexture(texels, channels=1)
 
     def bind(self) -> None:
         for name, tex in self.textures.items():
-            GL.glActiveTexture(GL.GL_TEXTURE0 + UNITS[name])
-            GL.glBindTexture(GL.GL_TEXTURE_2D, tex)
-        GL.glActiveTexture(GL.GL_TEXTURE0)
+            tex.bind(UNITS[name])
 
     def delete(self) -> None:
-        GL.glDeleteTextures(len(self.textures), list(self.textures.values()))
+        for tex in self.textures.values():
+            tex.delete()
         self.textures.clear()
 
 

@@ -96,22 +96,26 @@ class RenderTarget:
 
 
 class BufferTexture:
-    """A buffer texture (GL 3.1) of RGBA32F texels, read in GLSL with texelFetch(samplerBuffer, i)."""
+    """A buffer texture (GL 3.1) of float texels, RGBA32F unless `channels` is 1 (R32F), read in GLSL with
+    texelFetch(samplerBuffer, i): one index, no filtering, no mip level or second coordinate to form."""
 
-    def __init__(self, texels: np.ndarray, dynamic: bool = False) -> None:
-        data = np.ascontiguousarray(texels, dtype=np.float32).reshape(-1, 4)
+    FORMATS = {4: GL.GL_RGBA32F, 1: GL.GL_R32F}
+
+    def __init__(self, texels: np.ndarray, dynamic: bool = False, channels: int = 4) -> None:
+        self.channels = channels
+        data = np.ascontiguousarray(texels, dtype=np.float32).reshape(-1, channels)
         self.size = len(data)
         self.buffer = GL.glGenBuffers(1)
         GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, self.buffer)
         GL.glBufferData(GL.GL_TEXTURE_BUFFER, data.nbytes, data, GL.GL_DYNAMIC_DRAW if dynamic else GL.GL_STATIC_DRAW)
         self.texture = GL.glGenTextures(1)
         GL.glBindTexture(GL.GL_TEXTURE_BUFFER, self.texture)
-        GL.glTexBuffer(GL.GL_TEXTURE_BUFFER, GL.GL_RGBA32F, self.buffer)
+        GL.glTexBuffer(GL.GL_TEXTURE_BUFFER, self.FORMATS[channels], self.buffer)
         GL.glBindTexture(GL.GL_TEXTURE_BUFFER, 0)
         GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, 0)
 
     def update(self, texels: np.ndarray) -> None:
-        data = np.ascontiguousarray(texels, dtype=np.float32).reshape(-1, 4)
+        data = np.ascontiguousarray(texels, dtype=np.float32).reshape(-1, self.channels)
         GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, self.buffer)
         GL.glBufferSubData(GL.GL_TEXTURE_BUFFER, 0, data.nbytes, data)
         GL.glBindBuffer(GL.GL_TEXTURE_BUFFER, 0)

@@ -99,7 +99,7 @@ def _required_uniforms(config: ShaderConfig) -> list[str]:
         names.append("uPruneWeight")
     if config.env_map:  # the map replaces the gradient's uniforms (HAS_ENV_MAP)
         gradient = ["uSkyZenith", "uSkyHorizon", *SKY_UNIFORMS]
-        names = [n for n in names if n not in gradient] + ["uEnvMap", "uEnvIntensity", "uEnvRotation"]
+        names = [n for n in names if n not in gradient] + ["uEnvMap", "uEnvSize", "uEnvIntensity", "uEnvRotation"]
         cosine_only = config.env_strategy == STRATEGY_COSINE
         if config.env_light and not cosine_only and (config.spheres or config.planes):  # its CDFs
             names += ["uEnvMarginal", "uEnvConditional"]
@@ -216,6 +216,7 @@ class TracerProgram:
             u = env_uniforms(scene.sky)  # float uniforms even in the float64 shader (the texture is float)
             self._set("uEnvIntensity", GL.glUniform1f, float(u["uEnvIntensity"][0]))
             self._set("uEnvRotation", GL.glUniform2f, *(float(c) for c in u["uEnvRotation"]))
+            self._set("uEnvSize", GL.glUniform2i, scene.sky.environment.width, scene.sky.environment.height)
 
     def _upload_frame(self, camera: FlyCamera, lights: tuple[Vec3, ...], width: int, height: int) -> None:
         """Camera and lights, with every position made camera-relative in float64 first.

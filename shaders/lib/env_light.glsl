@@ -1,14 +1,14 @@
 // ============================================================================
 // Image-based lighting (docs/model.md, "Image-based lighting"): the estimate of
 // (1/pi) integral T(w) Le(w) max(n_f . w, 0) dw from a sample of the map's piecewise-constant distribution
-// and a cosine sample, combined by the power heuristic (Veach 1997). The CDFs are R32F textures searched
-// exactly with texelFetch: unit 10 the marginal over rows ((H + 1) x 1), unit 11 each row's conditional
-// ((W + 1) x H); the pdf is read from the same texels. Twin: raytracer/reference/env_light.py.
+// and a cosine sample, combined by the power heuristic (Veach 1997). The CDFs are R32F buffer textures
+// searched exactly with texelFetch: unit 10 the marginal over rows (H + 1 entries), unit 11 each row's
+// conditional (W + 1 entries per row, row by row); the pdf is read from the same texels. Twin: raytracer/reference/env_light.py.
 // ============================================================================
 
 #if HAS_ENV_LIGHT
-uniform sampler2D uEnvMarginal;     // unit 10
-uniform sampler2D uEnvConditional;  // unit 11
+uniform samplerBuffer uEnvMarginal;     // unit 10
+uniform samplerBuffer uEnvConditional;  // unit 11
 
 #define ENV_MIS 0
 #define ENV_MAP 1
@@ -16,8 +16,8 @@ uniform sampler2D uEnvConditional;  // unit 11
 const float ENV_PI = 3.14159265358979;
 const float ENV_SHADOW_DISTANCE = 1e30;  // to the sky: as far as closestHit's NO_HIT
 
-float envMarginal(int k) { return texelFetch(uEnvMarginal, ivec2(k, 0), 0).r; }
-float envConditional(int k, int row) { return texelFetch(uEnvConditional, ivec2(k, row), 0).r; }
+float envMarginal(int k) { return texelFetch(uEnvMarginal, k).r; }
+float envConditional(int k, int row) { return texelFetch(uEnvConditional, row * (gEnvSize[0].x + 1) + k).r; }
 
 // The row j with cdf(j) <= xi < cdf(j + 1): cdf(0) = 0 <= xi < 1 = cdf(H), so the search keeps
 // cdf(lo) <= xi < cdf(hi) and never ends on a row of probability 0.

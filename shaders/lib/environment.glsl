@@ -1,14 +1,29 @@
 // ============================================================================
 // The environment map as the sky (docs/model.md, "The environment map"): intensity * E(d), E bilinear
 // (lib/texture.glsl's arithmetic) with REPEAT in u and CLAMP in v; three.js's direction-to-uv convention. The
-// map is an RGBA32F texture on unit 9 (alpha unused: 16-byte texels fetch faster on llvmpipe), row 0 = the
-// file's top row (v = 0 straight up). Twin: reference/environment.py.
+// map is an RGBA32F buffer texture on unit 9 (alpha unused: 16-byte texels fetch faster on llvmpipe), row by
+// row from the file's top row (v = 0 straight up): texel (x, y) at y W + x (gpu/env_upload.py). Twin:
+// reference/environment.py.
 // ============================================================================
 
 #include "texture.glsl"
 
+// atan2(y, x) in (-pi, pi] from a polynomial: atan(t) ~ t P(t^2) on t = min(|x|, |y|) / max(|x|, |y|) in [0, 1]
+// (P of degree 6, fitted here to the least maximum error: |error| <= 7e-7 rad in float32, tests/test_env_atan.py),
+// then the octant's pi/2 - a, pi - a and sign. Mesa's atan2 is about twice the work for 2e-6 rad; atan2(+-0, 0) = 0.
+float envAtan2(float y, float x) {
+    float ax = abs(x), ay = abs(y);
+    float t = min(ax, ay) / max(max(ax, ay), 1e-37), t2 = t * t;
+    float a = t * (0.9999994039535522 + t2 * (-0.3332701623439789 + t2 * (0.198873370885849 + t2 * (-0.13512229919433594
+              + t2 * (0.08435501158237457 + t2 * (-0.037443727254867554 + t2 * 0.008007131516933441))))));
+    a = ay > ax ? 1.5707963267948966 - a : a;
+    a = x < 0.0 ? 3.141592653589793 - a : a;
+    return y < 0.0 ? -a : a;
+}
+
 #if HAS_ENV_MAP
-uniform sampler2D uEnvMap;   // unit 9
+uniform samplerBuffer uEnvMap;  // unit 9
+uniform ivec2 uEnvSize;          // (W, H)
 uniform float uEnvIntensity;
 uniform vec2 uEnvRotation;   // (cos r, sin r) of [sky] rotation, formed in float64 on the host
 
@@ -19,7 +34,7 @@ ivec2 gEnvSize[1];
 
 void envBegin() {
     gEnvRot[0] = vec3(uEnvRotation, uEnvIntensity);
-    gEnvSize[0] = textureSize(uEnvMap, 0);
+    gEnvSize[0] = uEnvSize;
 }
 
 const float ENV_INV_2PI = 0.159154943091895;  // 1 / 2pi
@@ -35,7 +50,7 @@ vec3 rotateToMap(vec3 d) {
 // (GLSL leaves it undefined).
 vec2 envUv(vec3 d) {
     vec3 dp = rotateToMap(d);
-    float phi = (dp.x == 0.0 && dp.z == 0.0) ? 0.0 : atan(dp.z, dp.x);
+    float phi = envAtan2(dp.z, dp.x);
     return vec2(0.5 + phi * ENV_INV_2PI, acos(clamp(dp.y, -1.0, 1.0)) * ENV_INV_PI);
 }
 
@@ -51,8 +66,9 @@ vec3 envBilinear(vec2 uv) {
     x0 = x0 < 0 ? size.x - 1 : x0;
     int y1 = clamp(y0 + 1, 0, size.y - 1);
     y0 = clamp(y0, 0, size.y - 1);
-    vec3 top = mix(texelFetch(uEnvMap, ivec2(x0, y0), 0).rgb, texelFetch(uEnvMap, ivec2(x1, y0), 0).rgb, f.x);
-    vec3 bottom = mix(texelFetch(uEnvMap, ivec2(x0, y1), 0).rgb, texelFetch(uEnvMap, ivec2(x1, y1), 0).rgb, f.x);
+    int r0 = y0 * size.x, r1 = y1 * size.x;
+    vec3 top = mix(texelFetch(uEnvMap, r0 + x0).rgb, texelFetch(uEnvMap, r0 + x1).rgb, f.x);
+    vec3 bottom = mix(texelFetch(uEnvMap, r1 + x0).rgb, texelFetch(uEnvMap, r1 + x1).rgb, f.x);
     return mix(top, bottom, f.y);
 }
 

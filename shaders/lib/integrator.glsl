@@ -49,6 +49,9 @@ void branchWeights(Surface s, real dn, out real wLocal, out real wR, out real wT
 // shades one surface: a ray that leaves the scene adds its sky in the search for the next ray
 // and takes no iteration (llvmpipe runs the whole loop body for all 8 lanes of a SIMD group
 // while any lane needs it, and `if` does not skip code there: docs/performance.md).
+// One site for the map's lookup (below), where primary rays can hit something (a sky tile's cannot).
+#define SKY_IN_SEARCH (HAS_ENV_MAP && MAX_BOUNCES_CAP > 0 && (PRIMARY_SPHERES != 0 || PRIMARY_PLANES != 0 || SHADES_MESHES))
+
 rvec3 radiance(rvec3 ro, rvec3 rd) {
     rvec3 L = rvec3(0.0);
 #if SHADES_GLASS && MAX_BOUNCES_CAP > 0
@@ -58,9 +61,21 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
     Ray ray = Ray(ro, rd, rvec3(1.0), 0, FROM_CAMERA);
     Hit h = closestHit(ro, rd, FROM_CAMERA, true);  // primary ray outside the loop: `primary` is a literal
     gRayCount += 1.0;
+#if SKY_IN_SEARCH
+    // The map's lookup is dear and `if` skips no code on llvmpipe, so it keeps one site, the search's below: a
+    // primary ray that leaves the scene shades nothing in the first iteration (on a valid id: its values are
+    // unused) and is the search's first ray, whose hit is known to be none. L = 0 + 1 E(d) = E(d) exactly.
+    bool primarySky = h.id == NO_PRIM;
+    if (primarySky) h.id = SPHERE_CAP;
+#else
     if (h.id == NO_PRIM) return sky(rd);
+#endif
     for (;;) {
+#if SKY_IN_SEARCH
+        if (!primarySky) gMaxDepth = max(gMaxDepth, ray.depth);
+#else
         gMaxDepth = max(gMaxDepth, ray.depth);
+#endif
         Surface s = surfaceAt(h, ray.ro, ray.rd);
         real dn = dot(ray.rd, s.n);
         bool sphereHit = isSphere(h.id);
@@ -77,6 +92,9 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
 #endif
         real wLocal, wR, wT;
         branchWeights(s, dn, wLocal, wR, wT);
+#if SKY_IN_SEARCH
+        if (primarySky) wLocal = wR = wT = 0.0;
+#endif
 #if HAS_TERMINATOR
         if (wLocal > 0.0) L += w * wLocal * localTermFrom(s, nf, LEAVING(h.id, inside, s), SHADOW_LEAVING(h.id, inside, s));
 #else
@@ -106,6 +124,12 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
         next = reflects ? next : refracted;
         haveNext = reflects || refracts;
 #endif
+#if SKY_IN_SEARCH
+        if (primarySky) {
+            next = Ray(ro, rd, rvec3(1.0), 0, FROM_CAMERA);
+            haveNext = true;
+        }
+#endif
         // The next ray that hits a surface: the child, else the rays waiting on the stack in turn.
         for (;;) {
 #if SHADES_GLASS
@@ -117,7 +141,13 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
             if (!haveNext) break;
 #endif
             h = closestHit(next.ro, next.rd, next.spawn, false);
+#if SKY_IN_SEARCH
+            if (primarySky) h.id = NO_PRIM;  // the primary ray's own hit (traced only with its SIMD group)
+            gRayCount += primarySky ? 0.0 : 1.0;
+            primarySky = false;
+#else
             gRayCount += 1.0;
+#endif
             haveNext = h.id != NO_PRIM;
             if (!haveNext) L += next.weight * sky(next.rd);
 #if SHADES_GLASS
