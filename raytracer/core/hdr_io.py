@@ -148,7 +148,8 @@ def parse_hdr(data: bytes) -> np.ndarray:
 
 
 def check_size(width: int, height: int) -> None:
-    """A map the GL textures can hold: each side at most rules.MAX_PIXELS (GL_MAX_TEXTURE_SIZE on llvmpipe)."""
+    """A map of a size GL can hold: each side at most rules.MAX_PIXELS; the driver's buffer texture limit is
+    checked again at upload (gpu/env_upload.py)."""
     from .rules import MAX_PIXELS
 
     if width > MAX_PIXELS or height > MAX_PIXELS:
