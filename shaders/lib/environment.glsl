@@ -9,13 +9,15 @@
 #include "texture.glsl"
 
 // atan2(y, x) in (-pi, pi] from a polynomial: atan(t) ~ t P(t^2) on t = min(|x|, |y|) / max(|x|, |y|) in [0, 1]
-// (P of degree 6, fitted here to the least maximum error: |error| <= 7e-7 rad in float32, tests/test_env_atan.py),
-// then the octant's pi/2 - a, pi - a and sign. Mesa's atan2 is about twice the work for 2e-6 rad; atan2(+-0, 0) = 0.
+// (P of degree 6, fitted here by reweighted least squares towards the least maximum error: 3e-7 rad on [0, 1] in
+// float32, 5.2e-7 on the whole circle on llvmpipe, tests/test_env_atan.py), then the octant's pi/2 - a, pi - a and
+// sign. Mesa's atan(y, x) costs 1.2 times as much (54.6 against 45.5 ms for 32 calls a pixel at 1200 x 800) and
+// leaves atan2(0, 0) undefined; here atan2(+-0, 0) = 0, the pole's rule, with no test of its own.
 float envAtan2(float y, float x) {
     float ax = abs(x), ay = abs(y);
     float t = min(ax, ay) / max(max(ax, ay), 1e-37), t2 = t * t;
-    float a = t * (0.9999994039535522 + t2 * (-0.3332701623439789 + t2 * (0.198873370885849 + t2 * (-0.13512229919433594
-              + t2 * (0.08435501158237457 + t2 * (-0.037443727254867554 + t2 * 0.008007131516933441))))));
+    float a = t * (0.9999961256980896 + t2 * (-0.3331736922264099 + t2 * (0.19807815551757812 + t2 * (-0.1323334276676178
+              + t2 * (0.07962368428707123 + t2 * (-0.033604227006435394 + t2 * 0.00681179529055953))))));
     a = ay > ax ? 1.5707963267948966 - a : a;
     a = x < 0.0 ? 3.141592653589793 - a : a;
     return y < 0.0 ? -a : a;
