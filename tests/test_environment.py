@@ -171,7 +171,7 @@ def _bad_cases(tmp_path):
         ('image = "cut.hdr"', "sky.image", "truncated"),
         ('image = "photo.png"', "sky.image", "is a PNG, not an HDR image"),
         ('image = "nan.exr"', "sky.image", "2 texels are NaN, infinite or negative"),
-        ('image = "huge.hdr"', "sky.image", "GL texture limit"),
+        ('image = "huge.hdr"', "sky.image", "map limit of 16384 texels a side"),
         ('image = "black.exr"\nlight = true', "sky.light", "black everywhere"),
         ('image = "ok.hdr"\nintensity = -1', "sky.intensity", "got -1.0"),
         ('image = "ok.hdr"\nintensity = 1e7', "sky.intensity", "[0, 1e+06]"),

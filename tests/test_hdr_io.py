@@ -114,7 +114,7 @@ def test_written_hdr_reads_back_within_rgbe_precision(tmp_path):
         ("c.hdr", b"#?RADIANCE\nFORMAT=32-bit_rle_xyze\n\n-Y 1 +X 1\n\0\0\0\0", "xyze"),
         ("d.hdr", b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 3\n" + b"\x80" * 20, "truncated"),
         ("e.hdr", b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n", "truncated"),
-        ("f.hdr", b"#?RADIANCE\n\n-Y 1 +X 20000\n", "GL texture limit"),
+        ("f.hdr", b"#?RADIANCE\n\n-Y 1 +X 20000\n", "map limit of 16384 texels a side"),
         ("g.exr", b"v/1\x01" + b"\0" * 30, "cannot read the OpenEXR file"),
         ("h.jpg", b"\xff\xd8\xff\xe0", "is a JPEG"),
         ("i.tga", b"xx", "unknown map type"),

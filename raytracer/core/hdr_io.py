@@ -148,14 +148,14 @@ def parse_hdr(data: bytes) -> np.ndarray:
 
 
 def check_size(width: int, height: int) -> None:
-    """A map of a size GL can hold: each side at most rules.MAX_PIXELS; the driver's buffer texture limit is
-    checked again at upload (gpu/env_upload.py)."""
+    """A map worth decoding: each side at most rules.MAX_PIXELS, read from the header before the texels; the
+    driver's buffer texture limit on W x H is checked at upload (gpu/env_upload.py)."""
     from .rules import MAX_PIXELS
 
     if width > MAX_PIXELS or height > MAX_PIXELS:
         raise HdrError(
-            f"{width} x {height} texels is larger than the GL texture limit of {MAX_PIXELS} per side "
-            "(scale the map down)"
+            f"{width} x {height} texels is over the map limit of {MAX_PIXELS} texels a side, checked before "
+            "decoding (scale the map down)"
         )
 
 
