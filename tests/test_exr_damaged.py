@@ -56,7 +56,7 @@ def _claims(tmp_path, width: int, height: int):
 
 
 def test_an_exr_claiming_a_huge_size_is_refused_from_its_header(tmp_path, capfd):
-    with pytest.raises(SceneError, match=r"sky.image: .*big.exr: 100000 x 50000 texels is larger than"):
+    with pytest.raises(SceneError, match=r"sky.image: .*big.exr: 100000 x 50000 texels is over the map limit"):
         load_scene(_claims(tmp_path, 100000, 50000))
     printed = capfd.readouterr()
     assert (printed.out, printed.err) == ("", "")
