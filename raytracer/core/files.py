@@ -9,9 +9,10 @@ import stat
 from ..errors import SceneError
 
 
-def read_capped(path: str | os.PathLike[str], name: str, what: str, limit: int) -> bytes:
+def read_capped(path: str | os.PathLike[str], name: str, what: str, limit: int, head: int | None = None) -> bytes:
     """The bytes of the regular file `path` (shown as `name`), at most `limit` of them; `what` ("scene",
-    "mesh") names the kind of file in the messages.
+    "mesh") names the kind of file in the messages. With `head`, the same checks but only the first `head`
+    bytes (a file a library decodes itself: its magic number).
 
     O_NONBLOCK makes opening a FIFO return at once (a plain open() would wait for a writer); the fstat
     check then refuses FIFOs, devices (/dev/zero would never end) and sockets, and the read stops past
@@ -37,6 +38,8 @@ def read_capped(path: str | os.PathLike[str], name: str, what: str, limit: int) 
             raise SceneError(f"{name}: not a regular file (a pipe, device or socket cannot be a {what})")
         if st.st_size > limit:
             raise SceneError(f"{name}: too large for a {what} file ({st.st_size} bytes, at most {limit})")
+        if head is not None:
+            return os.read(fd, head)
         chunks, total = [], 0
         while chunk := os.read(fd, min(16 << 20, limit + 1 - total)):
             chunks.append(chunk)

@@ -215,22 +215,23 @@ def read_exr(path: str | os.PathLike[str], head: bytes | None = None) -> np.ndar
         raise HdrError(_convert_hint(what) if what else "not an OpenEXR file (no EXR magic number)")
     said: list[str] = []
     try:
-        with _library_output(said):  # the size from the header first: a small file can claim a huge image
+        with _library_output(said):
+            # the size from the header first: a small file can claim a huge image
             (x0, y0), (x1, y1) = (np.asarray(c, np.int64) for c in OpenEXR.File(os.fspath(path), header_only=True)
                                   .header()["dataWindow"])  # fmt: skip
-        check_size(int(x1 - x0 + 1), int(y1 - y0 + 1))
-        with _library_output(said), OpenEXR.File(os.fspath(path)) as f:
-            channels = f.channels()
-            if "RGB" in channels:
-                px = channels["RGB"].pixels
-            elif "RGBA" in channels:
-                px = channels["RGBA"].pixels[..., :3]
-            elif "Y" in channels:
-                y = channels["Y"].pixels
-                px = np.stack([y, y, y], axis=-1)
-            else:
-                names = ", ".join(sorted(channels))[:80]
-                raise HdrError(f"no RGB, RGBA or Y channels (it has {names})")
+            check_size(int(x1 - x0 + 1), int(y1 - y0 + 1))
+            with OpenEXR.File(os.fspath(path)) as f:
+                channels = f.channels()
+                if "RGB" in channels:
+                    px = channels["RGB"].pixels
+                elif "RGBA" in channels:
+                    px = channels["RGBA"].pixels[..., :3]
+                elif "Y" in channels:
+                    y = channels["Y"].pixels
+                    px = np.stack([y, y, y], axis=-1)
+                else:
+                    names = ", ".join(sorted(channels))[:80]
+                    raise HdrError(f"no RGB, RGBA or Y channels (it has {names})")
     except HdrError:
         raise
     except Exception as e:  # OpenEXR raises RuntimeError/ValueError/... on truncated or damaged files
@@ -241,7 +242,6 @@ def read_exr(path: str | os.PathLike[str], head: bytes | None = None) -> np.ndar
     px = np.asarray(px)
     if px.ndim != 3 or px.shape[2] != 3:
         raise HdrError(f"unexpected channel layout {px.shape}")
-    check_size(px.shape[1], px.shape[0])
     return np.ascontiguousarray(px, dtype=np.float32)
 
 
@@ -290,16 +290,13 @@ def read_environment(path: str | os.PathLike[str]) -> np.ndarray:
         raise HdrError(f"unknown map type '{suffix[:20]}' (use .hdr or .exr)")
     from ..errors import SceneError
 
-    try:
-        data = read_capped(path, name, "map", MAX_HDR_BYTES)  # regular file, bounded; missing -> SceneError
+    exr = suffix == ".exr"  # OpenEXR decodes from the file itself: only its magic number is read here
+    try:  # regular file, bounded; missing -> SceneError
+        data = read_capped(path, name, "map", MAX_HDR_BYTES, head=8 if exr else None)
     except SceneError as e:
         text = str(e)
         raise HdrError(text[len(name) + 2 :] if text.startswith(name + ": ") else text) from None
-    if suffix == ".hdr":
-        texels = parse_hdr(data)
-    else:  # OpenEXR decodes from the file: the bytes read for the checks go before it does
-        head, data = data[:8], None
-        texels = read_exr(path, head)
+    texels = read_exr(path, data) if exr else parse_hdr(data)
     bad = ~(np.isfinite(texels) & (texels >= 0.0))
     if bad.any():
         texel_bad = int(np.count_nonzero(bad.any(axis=2)))
