@@ -190,7 +190,7 @@ def test_sampled_directions_follow_the_pdf_chi_squared():
 
 def test_tables_invert_exactly_and_the_pdf_integrates_to_one():
     tables = EnvironmentMap(smooth_map()).tables()
-    h, w = tables.func.shape
+    h, w = tables.shape
     rng = np.random.default_rng(2)
     xi = rng.random((5000, 4))
     u, v, i, j = sample_map(tables, xi)

@@ -75,26 +75,32 @@ class EnvironmentMap:
 
 
 class SamplingTables:
-    """The piecewise-constant 2D distribution of a map: weights f (H, W) = lum x sin(theta_row), the marginal
-    CDF over rows (H + 1,) and each row's conditional CDF (H, W + 1), all float64; `total` = sum of f."""
+    """The piecewise-constant 2D distribution of a map from weights f (H, W) = lum x sin(theta_row): the
+    marginal CDF over rows (H + 1,) and each row's conditional CDF (H, W + 1), all float64; `total` = sum of
+    f. The weights themselves are not kept (an H x W float64 array: 1 GiB at the size limit)."""
 
-    __slots__ = ("func", "marginal_cdf", "conditional_cdf", "row_sum", "total")
+    __slots__ = ("marginal_cdf", "conditional_cdf", "total")
 
     def __init__(self, func: np.ndarray) -> None:
         h, w = func.shape
-        self.func = func
-        self.row_sum = func.sum(axis=1)
-        self.total = float(self.row_sum.sum())
+        row_sum = func.sum(axis=1)
+        self.total = float(row_sum.sum())
         cond = np.zeros((h, w + 1))
         cond[:, 1:] = np.cumsum(func, axis=1)
         with np.errstate(invalid="ignore", divide="ignore"):
-            cond = np.where(self.row_sum[:, None] > 0, cond / self.row_sum[:, None], np.linspace(0, 1, w + 1))
+            cond = np.where(row_sum[:, None] > 0, cond / row_sum[:, None], np.linspace(0, 1, w + 1))
         cond[:, -1] = 1.0
         self.conditional_cdf = cond
         marg = np.zeros(h + 1)
-        marg[1:] = np.cumsum(self.row_sum)
+        marg[1:] = np.cumsum(row_sum)
         self.marginal_cdf = marg / self.total if self.total > 0 else np.linspace(0, 1, h + 1)
         self.marginal_cdf[-1] = 1.0
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(H, W) of the map the tables sample."""
+        h, w1 = self.conditional_cdf.shape
+        return h, w1 - 1
 
     @classmethod
     def of(cls, texels: np.ndarray) -> SamplingTables:

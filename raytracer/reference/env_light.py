@@ -23,9 +23,9 @@ import numpy as np
 from ..core.environment import SamplingTables
 from .environment import EnvFrame, env_uv, environment, uv_to_dir
 from .query import shadow_transmittance
-from .sampling import basis
+from .sampling import cosine_direction
 from .surface import Surface, spawn_origin
-from .vectors import dot, normalize
+from .vectors import dot
 
 STRATEGY_MIS = 0  # both samples, power heuristic (the default; ShaderConfig.env_strategy)
 STRATEGY_MAP = 1  # the map's sample alone
@@ -36,7 +36,7 @@ SHADOW_DISTANCE = 1e30  # a segment to the sky: as far as the shader's NO_HIT
 def sample_map(tables: SamplingTables, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(u, v, i, j) of xi (N, 4): row j with cdf_m[j] <= xi_0 < cdf_m[j+1], column i of that row likewise from xi_1,
     then u = (i + xi_2) / W, v = (j + xi_3) / H (uniform inside the texel)."""
-    h, w = tables.func.shape
+    h, w = tables.shape
     j = np.clip(np.searchsorted(tables.marginal_cdf, xi[:, 0], side="right") - 1, 0, h - 1)
     # every row's CDF in [0, 1], shifted by 2 per row: one increasing array, one search for all rows
     flat = (tables.conditional_cdf + 2.0 * np.arange(h)[:, None]).ravel()
@@ -47,7 +47,7 @@ def sample_map(tables: SamplingTables, xi: np.ndarray) -> tuple[np.ndarray, np.n
 
 def pdf_uv(tables: SamplingTables, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     """p(u, v) on texel (i, j) from the stored CDFs: (cdf_m[j+1] - cdf_m[j]) H (cdf_c[j, i+1] - cdf_c[j, i]) W."""
-    h, w = tables.func.shape
+    h, w = tables.shape
     m, c = tables.marginal_cdf, tables.conditional_cdf
     return (m[j + 1] - m[j]) * h * (c[j, i + 1] - c[j, i]) * w
 
@@ -55,7 +55,7 @@ def pdf_uv(tables: SamplingTables, i: np.ndarray, j: np.ndarray) -> np.ndarray:
 def pdf_direction(env: EnvFrame, d: np.ndarray) -> np.ndarray:
     """p_m(d) = p(u, v) / (2 pi^2 sin theta) of unit rows d (0 at the poles, where sin theta = 0)."""
     tables = env.map.tables()
-    h, w = tables.func.shape
+    h, w = tables.shape
     u, v = env_uv(d, env.cos_r, env.sin_r)
     i = np.mod(np.floor(u * w).astype(np.int64), w)
     j = np.clip(np.floor(v * h).astype(np.int64), 0, h - 1)
@@ -99,11 +99,7 @@ def env_samples(
     sin1 = np.sin(math.pi * v)
     with np.errstate(divide="ignore", invalid="ignore"):
         pm1 = np.where(sin1 > 0.0, pdf_uv(tables, i, j) / (2.0 * math.pi**2 * sin1), 0.0)
-    # the cosine sample: Malley's method with the same two numbers as sampling.sample_cosine draws
-    b1, b2 = basis(n_f)
-    r, phi = np.sqrt(xi[:, 4]), 2.0 * math.pi * xi[:, 5]
-    z = np.sqrt(1.0 - xi[:, 4])
-    w2 = normalize((r * np.cos(phi))[:, None] * b1 + (r * np.sin(phi))[:, None] * b2 + z[:, None] * n_f)
+    w2 = cosine_direction(n_f, xi[:, 4:6])  # the cosine sample, as sampling.sample_cosine forms it
     samples = []
     for w_dir, is_map in ((w1, True), (w2, False)):
         cos = dot(n_f, w_dir)

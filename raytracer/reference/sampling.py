@@ -37,7 +37,12 @@ def basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def sample_cosine(n_f: np.ndarray, generator: np.random.Generator) -> np.ndarray:
     """Per row of unit n_f, a unit direction cosine-distributed about it (Malley's method)."""
-    xi = generator.random((len(n_f), 2))
+    return cosine_direction(n_f, generator.random((len(n_f), 2)))
+
+
+def cosine_direction(n_f: np.ndarray, xi: np.ndarray) -> np.ndarray:
+    """Malley's method on the numbers xi (N, 2) in [0, 1): a point uniform on the unit disc, lifted to the
+    hemisphere about n_f."""
     b1, b2 = basis(n_f)
     r = np.sqrt(xi[:, 0])
     phi = 2.0 * math.pi * xi[:, 1]
