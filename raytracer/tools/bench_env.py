@@ -126,7 +126,8 @@ def lit_rows(frames: int, width: int = 300, height: int = 200, budget_s: float |
                 GL.glFinish()
                 done, spent = 0, 0.0
                 ladder = []
-                for spp in LADDER:
+                t_eq = rows[0]["ladder"][-1]["seconds"] if rows else None  # MIS's (first) time: past it, no interpolation
+                for spp in _rungs(lambda: t_eq is not None and spent < t_eq):
                     t = time.perf_counter()
                     _accumulate(program, camera, lights, target, done, spp - done)
                     GL.glFinish()
@@ -147,6 +148,16 @@ def lit_rows(frames: int, width: int = 300, height: int = 200, budget_s: float |
         quad.delete()
     _equal_time(rows)
     return rows
+
+
+def _rungs(short_of_time):
+    """LADDER's sample counts, then doubling while `short_of_time()` (at most 16 times LADDER's last): a faster
+    strategy's ladder reaches MIS's time, so its RMSE there is interpolated, not its last rung's."""
+    yield from LADDER
+    spp = LADDER[-1]
+    while short_of_time() and spp < 16 * LADDER[-1]:
+        spp *= 2
+        yield spp
 
 
 def _equal_time(rows: list[dict]) -> None:
