@@ -57,7 +57,7 @@ def test_hdr_reader_matches_another_writer(tmp_path, width):
     got = parse_hdr(data)
     # the other tool's own decoder is the truth for the texels the file holds
     assert np.array_equal(got, np.asarray(ic.rgbe_decode(data), np.float32))
-    # and the file holds the input to RGBE's 8-bit mantissa: relative 2^-8 of the largest channel
+    # and the file holds the input to RGBE's 8-bit mantissa (floor, in [2^7, 2^8)): within 2^-7 of the largest channel
     err = np.abs(got - img) / img.max(axis=2, keepdims=True)
     assert err.max() <= 2.0**-7
     if width >= 8:

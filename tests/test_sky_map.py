@@ -36,18 +36,15 @@ def test_sun_disc_carries_its_radiance_times_its_solid_angle_and_the_ground_is_l
     d = sm.direction(u, v)
     s = sm.sun_direction(elev, az)
     near = np.degrees(np.arccos(np.clip(d @ s, -1, 1))) < 3.0
-    sky_only = sm.make_map(w, h, 2.5, elev, az)  # the same sky; the sun's share is the excess near it
-    sky_only = sky_only.astype(np.float64)
-    energy = 0.0
     theta_s = math.pi / 2 - math.radians(elev)
     theta = np.arccos(np.clip(d[..., 1], 1e-6, 1))
     gamma = np.arccos(np.clip(d @ s, -1, 1))
     sky = sm.xyY_to_srgb(sm.sky_xyY(theta, gamma, 2.5, theta_s)) / sm.RADIANCE_UNIT
+    # the sun's share is the excess over the sky model near it
     excess = (with_sun - np.where((d[..., 1] > 0)[..., None], sky, 0.0))[near]
     energy = float((excess[:, 1] * d_omega[np.nonzero(near)[0]]).sum())
     want = sm.sun_radiance(elev, 2.5) * sm.SUN_SOLID_ANGLE
     assert abs(energy / want - 1) < 0.02, (energy, want)
-    del sky_only
     # the ground below the horizon is albedo x horizontal irradiance / pi of the upper half
     up = d[..., 1] > 0
     e_h = np.einsum("hwc,hw,h->c", np.where(up[..., None], with_sun, 0), np.maximum(d[..., 1], 0), d_omega)
