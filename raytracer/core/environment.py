@@ -25,6 +25,13 @@ import numpy as np
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 / sRGB primaries
 
 
+def rotation_cos_sin(rotation: float) -> tuple[float, float]:
+    """(cos r, sin r) of [sky] rotation r in degrees, in float64: what Ry(-r) is formed from, on the host for the
+    shader's uEnvRotation and in the reference alike."""
+    r = math.radians(rotation)
+    return math.cos(r), math.sin(r)
+
+
 class EnvironmentMap:
     """The texels (H, W, 3) float32 of one map, row 0 = top, and where they came from (`source`, not compared)."""
 

@@ -13,7 +13,6 @@ shader uses is read from the same float32 values (differences of the CDF), so sa
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from OpenGL import GL
@@ -24,12 +23,6 @@ from .objects import BufferTexture
 
 UNITS = {"uEnvMap": 9, "uEnvMarginal": 10, "uEnvConditional": 11}
 ENV_UNIFORMS = ["uEnvMap", "uEnvSize", "uEnvIntensity", "uEnvRotation", "uEnvMarginal", "uEnvConditional"]
-
-
-def env_uniforms(sky) -> dict[str, np.ndarray]:
-    """uEnvIntensity and uEnvRotation = (cos r, sin r) of [sky] rotation."""
-    r = math.radians(sky.rotation)
-    return {"uEnvIntensity": np.array([sky.intensity]), "uEnvRotation": np.array([math.cos(r), math.sin(r)])}
 
 
 def table_texels(env: EnvironmentMap) -> dict[str, np.ndarray]:

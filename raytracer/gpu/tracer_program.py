@@ -7,13 +7,14 @@ from dataclasses import asdict, replace
 import numpy as np
 from OpenGL import GL
 
+from ..core.environment import rotation_cos_sin
 from ..core.fly_camera import FlyCamera
 from ..core.pruning import prune_weight
 from ..core.rules import VIEWS
 from ..core.scene import Scene, Vec3
 from ..core.schedule import Sampling
 from ..reference.env_light import STRATEGY_COSINE
-from .env_upload import ENV_UNIFORMS, EnvTextureCache, EnvTextures, env_uniforms
+from .env_upload import ENV_UNIFORMS, EnvTextureCache, EnvTextures
 from .env_upload import UNITS as ENV_UNITS
 from .mesh_upload import MATERIAL_TEXTURE_UNIT, MeshBufferCache, MeshBuffers
 from .objects import FullscreenQuad, RenderTarget
@@ -213,9 +214,9 @@ class TracerProgram:
         """[sky] image: the map's textures (shared by the renderer's programs, uploaded again only for another
         map; here so that a map over the GL limit fails at set_scene) and uniforms."""
         if self.env is not None:
-            u = env_uniforms(scene.sky)  # float uniforms even in the float64 shader (the texture is float)
-            self._set("uEnvIntensity", GL.glUniform1f, float(u["uEnvIntensity"][0]))
-            self._set("uEnvRotation", GL.glUniform2f, *(float(c) for c in u["uEnvRotation"]))
+            # float uniforms even in the float64 shader (the texture is float)
+            self._set("uEnvIntensity", GL.glUniform1f, float(scene.sky.intensity))
+            self._set("uEnvRotation", GL.glUniform2f, *rotation_cos_sin(scene.sky.rotation))
             self._set("uEnvSize", GL.glUniform2i, scene.sky.environment.width, scene.sky.environment.height)
 
     def _upload_frame(self, camera: FlyCamera, lights: tuple[Vec3, ...], width: int, height: int) -> None:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.environment import EnvironmentMap
+from ..core.environment import EnvironmentMap, rotation_cos_sin
 from .texture import WRAP_CLAMP, WRAP_REPEAT, bilinear
 
 
@@ -30,8 +30,7 @@ class EnvFrame:
     def of(cls, sky) -> EnvFrame | None:
         if sky.environment is None:
             return None
-        r = math.radians(sky.rotation)
-        return cls(sky.environment, sky.intensity, math.cos(r), math.sin(r), sky.light)
+        return cls(sky.environment, sky.intensity, *rotation_cos_sin(sky.rotation), sky.light)
 
 
 def rotate_to_map(d: np.ndarray, cos_r: float, sin_r: float) -> np.ndarray:
