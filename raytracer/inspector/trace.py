@@ -41,13 +41,12 @@ def env_lookup(world: World, direction: np.ndarray) -> EnvLookup | None:
     env = world.sky.environment
     if env is None:
         return None
-    from ..reference.environment import env_uv, env_value
+    from ..reference.environment import env_uv, env_value, texel_of
 
     u, v = env_uv(direction, env.cos_r, env.sin_r)
-    h, w = env.map.height, env.map.width
-    i, j = int(np.floor(u[0] * w)) % w, min(max(int(np.floor(v[0] * h)), 0), h - 1)
+    i, j = texel_of(u, v, env.map.width, env.map.height)
     value = env_value(u, v, env)[0]
-    return EnvLookup((float(u[0]), float(v[0])), (i, j), _v(value))
+    return EnvLookup((float(u[0]), float(v[0])), (int(i[0]), int(j[0])), _v(value))
 
 
 def object_name(world: World, prim: int) -> str:

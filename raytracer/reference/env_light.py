@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.environment import SamplingTables
-from .environment import EnvFrame, env_uv, environment, uv_to_dir
+from .environment import EnvFrame, env_uv, environment, texel_of, uv_to_dir
 from .query import shadow_transmittance
 from .sampling import cosine_direction
 from .surface import Surface, spawn_origin
@@ -57,8 +57,7 @@ def pdf_direction(env: EnvFrame, d: np.ndarray) -> np.ndarray:
     tables = env.map.tables()
     h, w = tables.shape
     u, v = env_uv(d, env.cos_r, env.sin_r)
-    i = np.mod(np.floor(u * w).astype(np.int64), w)
-    j = np.clip(np.floor(v * h).astype(np.int64), 0, h - 1)
+    i, j = texel_of(u, v, w, h)
     sin_theta = np.sqrt(np.maximum(0.0, 1.0 - d[:, 1] * d[:, 1]))  # the rotation is about y: theta is d's
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(sin_theta > 0.0, pdf_uv(tables, i, j) / (2.0 * math.pi**2 * sin_theta), 0.0)

@@ -56,6 +56,13 @@ def uv_to_dir(u: np.ndarray, v: np.ndarray, cos_r: float, sin_r: float) -> np.nd
     return np.stack([cos_r * x + sin_r * z, y, -sin_r * x + cos_r * z], axis=1)
 
 
+def texel_of(u: np.ndarray, v: np.ndarray, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
+    """The texel (i, j) holding (u, v) of a W x H map: REPEAT in u (u = 1 is column 0), CLAMP in v."""
+    i = np.mod(np.floor(np.asarray(u) * w).astype(np.int64), w)
+    j = np.clip(np.floor(np.asarray(v) * h).astype(np.int64), 0, h - 1)
+    return i, j
+
+
 def env_value(u: np.ndarray, v: np.ndarray, env: EnvFrame) -> np.ndarray:
     """E at (u, v) (N, 3): bilinear with REPEAT in u and CLAMP in v, unscaled."""
     return bilinear(env.map.texels, u, v, WRAP_REPEAT, WRAP_CLAMP)
