@@ -367,3 +367,31 @@ def test_one_renderer_uploads_its_meshes_once_and_a_material_edit_reuses_them(gl
         assert np.array_equal(image, fresh.render(camera, edited.lights_at(0.0), 64, 48)), "as a fresh upload draws"
     finally:
         fresh.delete()
+
+
+def test_a_material_edit_keeps_the_texture_array_while_its_layers_stay(gl):
+    from raytracer.core.loader import load_scene
+    from raytracer.gpu.renderer import GpuRenderer
+    from raytracer.resources import SCENE_DIR
+
+    scene = load_scene(SCENE_DIR / "textured.toml")
+    mesh = scene.meshes[0]
+    glossier = replace(scene, meshes=(replace(mesh, reflectivity=0.3, overrides=(*mesh.overrides, "reflectivity")),))
+    untextured = replace(scene, meshes=(replace(mesh, materials="scene"),))
+    camera = FlyCamera.from_scene(scene.camera)
+    r = GpuRenderer(scene)
+    try:
+        r.render(camera, scene.lights_at(0.0), 48, 32)
+        images = r._meshes.buffers.images
+        assert images is not None and images.source.shape[0] >= 1, "the model's texture is uploaded"
+        for edited, kept in ((glossier, True), (untextured, False)):
+            r.set_scene(edited)
+            image = r.render(camera, edited.lights_at(0.0), 48, 32)
+            assert (r._meshes.buffers.images is images) == kept
+            fresh = GpuRenderer(edited)
+            try:
+                assert np.array_equal(image, fresh.render(camera, edited.lights_at(0.0), 48, 32)), "as a fresh upload"
+            finally:
+                fresh.delete()
+    finally:
+        r.delete()

@@ -133,8 +133,7 @@ def texture_budget_problem(meshes) -> str | None:
     names = ", ".join(sorted({f for f, _ in files}))  # every problem names the model files
     if len(files) > model_look.MAX_TEXTURE_LAYERS:
         return f"{len(files)} textures in {names}, at most {model_look.MAX_TEXTURE_LAYERS} are supported"
-    w, h = max(t.shape[1] for _, t in files), max(t.shape[0] for _, t in files)
-    nbytes = len(files) * w * h * 12  # RGB32F layers of the common size
+    w, h, nbytes = model_look.array_bytes(tuple(t for _, t in files))
     if nbytes > model_look.MAX_TEXTURE_BYTES:
         return (f"the textures of {names} take {nbytes / 2**20:.0f} MiB at {w}x{h}, over the budget of "
                 f"{model_look.MAX_TEXTURE_BYTES / 2**20:.0f} MiB")

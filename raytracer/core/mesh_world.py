@@ -19,7 +19,8 @@ from ..errors import SceneError
 from .mesh import Progress
 from .mesh_bvh import MeshBVH, build_mesh_bvh
 from .mesh_materials import mesh_materials, uses_file
-from .model_look import MAX_TEXTURE_BYTES, MAX_TEXTURE_LAYERS, common_layer_size, resize_linear
+from . import model_look
+from .model_look import ModelLook, resize_linear
 from .scene import Mesh, Scene
 
 CACHE_SIZE = 8  # geometry sets kept: a live edit of one transform makes a new one each frame
@@ -146,6 +147,15 @@ def mesh_world(scene: Scene) -> MeshWorld | None:
     )
 
 
+@functools.lru_cache(maxsize=1)  # the last array only: one can take 1 GiB
+def _texture_array(layers: tuple[tuple[ModelLook, int], ...]) -> np.ndarray:
+    """The texture array of the layers (a look, its texture index): cached, so that a material edit which keeps
+    the layers gets the very same array, and the GPU keeps its copy (gpu/mesh_upload.set_materials)."""
+    sources = tuple(look.textures[t] for look, t in layers)
+    w, h = model_look.common_layer_size(sources)
+    return _frozen(np.stack([resize_linear(t, w, h) for t in sources]))
+
+
 def material_table(meshes: tuple[Mesh, ...], geo: MeshGeometryWorld) -> MaterialTable:
     """The per-triangle materials of meshes of which some use their file's (the rest: one material each).
     Textures of differing sizes are resampled to the largest width and height present (model_look)."""
@@ -161,7 +171,7 @@ def material_table(meshes: tuple[Mesh, ...], geo: MeshGeometryWorld) -> Material
             if m.texture >= 0:
                 if m.texture not in layer_of:
                     layer_of[m.texture] = len(sources)
-                    sources.append(look.textures[m.texture])
+                    sources.append((look, m.texture))
                 layer = layer_of[m.texture]
             rows.append((m, layer, i))
             names.append(m.name)
@@ -173,15 +183,17 @@ def material_table(meshes: tuple[Mesh, ...], geo: MeshGeometryWorld) -> Material
             uv[v0:v1] = look.uv
         if look is not None and look.colors is not None:
             vcolor[v0:v1] = look.colors
-    if len(sources) > MAX_TEXTURE_LAYERS:
-        raise SceneError(f"the scene's meshes have {len(sources)} textures; at most {MAX_TEXTURE_LAYERS} are supported")
+    # the loader checked every texture of the meshes' files (mesh_materials.texture_budget_problem); these are
+    # the ones the materials use, read through the module so that a changed budget applies here too
+    if len(sources) > model_look.MAX_TEXTURE_LAYERS:
+        raise SceneError(f"the scene's meshes have {len(sources)} textures; "
+                         f"at most {model_look.MAX_TEXTURE_LAYERS} are supported")
     if sources:
-        w, h = common_layer_size(tuple(sources))
-        nbytes = len(sources) * w * h * 3 * 4
-        if nbytes > MAX_TEXTURE_BYTES:
+        w, h, nbytes = model_look.array_bytes(tuple(look.textures[t] for look, t in sources))
+        if nbytes > model_look.MAX_TEXTURE_BYTES:
             raise SceneError(f"the scene's {len(sources)} textures at {w}x{h} take {nbytes / 2**20:.0f} MiB, "
-                             f"over the budget of {MAX_TEXTURE_BYTES / 2**20:.0f} MiB")
-        textures = np.stack([resize_linear(t, w, h) for t in sources])
+                             f"over the budget of {model_look.MAX_TEXTURE_BYTES / 2**20:.0f} MiB")
+        textures = _texture_array(tuple(sources))
     else:
         nbytes, textures = 0, np.zeros((0, 1, 1, 3), np.float32)
     f = np.array

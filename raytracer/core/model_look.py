@@ -171,6 +171,12 @@ def common_layer_size(textures: tuple[np.ndarray, ...]) -> tuple[int, int]:
     return max(t.shape[1] for t in textures), max(t.shape[0] for t in textures)
 
 
+def array_bytes(textures: tuple[np.ndarray, ...]) -> tuple[int, int, int]:
+    """(width, height, bytes) of the texture array holding `textures`: RGB32F layers of the common size."""
+    w, h = common_layer_size(textures)
+    return w, h, len(textures) * w * h * 3 * 4
+
+
 def resize_linear(texels: np.ndarray, width: int, height: int) -> np.ndarray:
     """A texture resampled to width x height by bilinear filtering of its linear texels at the new texel
     centres (clamped at the edges); unchanged when it already has that size."""

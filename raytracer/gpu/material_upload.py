@@ -47,6 +47,7 @@ class MaterialTextures:
     """The scene's textures as one GL_TEXTURE_2D_ARRAY of RGB32F layers (a 1x1 layer when there are none)."""
 
     def __init__(self, table: MaterialTable) -> None:
+        self.source = table.textures  # what was uploaded (MeshBuffers.set_materials keeps it while unchanged)
         layers = table.textures if len(table.textures) else np.ones((1, 1, 1, 3), np.float32)
         n, h, w, _ = layers.shape
         max_size = int(GL.glGetIntegerv(GL.GL_MAX_TEXTURE_SIZE))

@@ -1,7 +1,8 @@
 """The scene's meshes as the shader reads them (shaders/lib/mesh.glsl, mesh_shading.glsl): buffer textures
 (samplerBuffer, GL 3.1; no SSBOs, so macOS's 4.1 core context works) filled from core.mesh_world.MeshWorld
 once per geometry and shared by every program of a renderer (MeshBufferCache: a material edit rewrites the
-material texels alone), and per frame only the offset from the shader's frame to the BVH's.
+material texels, with file materials the per-slot tables too, and keeps the texture array while its layers stay),
+and per frame only the offset from the shader's frame to the BVH's.
 
 Textures (RGBA32F texels; integers stored as floats are exact below 2^24):
 
@@ -77,19 +78,22 @@ class MeshBuffers:
             self.nbytes += self.images.nbytes
 
     def set_materials(self, world: MeshWorld) -> None:
-        """The same geometry with other materials (a panel edit): only uMeshMaterial is written again."""
+        """The same geometry with other materials (a panel edit): uMeshMaterial is written again; with file
+        materials the per-slot tables too (the table may have changed shape), and the texture array only when
+        its layers changed (mesh_world hands back the same array for the same layers)."""
         self.world = world
-        if world.materials is not None or self.images is not None:  # the table may have changed shape
+        if world.materials is not None or self.images is not None:
             texels = mesh_texels(world)
             for name in ("uMeshTris", "uMeshMaterial", "uMeshAttribs"):
                 if name in texels:
                     if name in self.textures:
                         self.textures[name].delete()
                     self.textures[name] = BufferTexture(texels[name])
-            if self.images is not None:
+            layers = None if world.materials is None else world.materials.textures
+            if self.images is not None and self.images.source is not layers:
                 self.images.delete()
-            self.images = None
-            if world.materials is not None:
+                self.images = None
+            if layers is not None and self.images is None:
                 from .material_upload import MaterialTextures
 
                 self.images = MaterialTextures(world.materials)
