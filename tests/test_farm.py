@@ -126,6 +126,31 @@ def test_shards_on_the_command_line_make_the_serial_set_and_the_video(scene, tmp
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp") or p.name.startswith(".")]
 
 
+def test_a_video_reads_back_exr_frames_as_the_linear_floats_written(tmp_path):
+    from raytracer.core.image_io import write_image
+    from raytracer.farm.cli import _frame
+
+    image = np.random.default_rng(3).uniform(0.0, 4.0, (5, 7, 3)).astype(np.float32)  # above 1: no clamp
+    write_image(tmp_path / "frame-000000.exr", image, flag="test")
+    assert np.array_equal(_frame(str(tmp_path / "frame-000000.exr")), image)
+    (tmp_path / "frame-000001.exr").write_bytes(b"not an exr")
+    with pytest.raises(UserError, match="frame-000001.exr: cannot read the frame"):
+        _frame(str(tmp_path / "frame-000001.exr"))
+
+
+@pytest.mark.gl
+def test_exr_frames_make_the_video_and_hold_the_npy_frames_pixels(scene, tmp_path, capsys):
+    base = ["turntable", str(scene), "--frames", "2", "--spp", "2", "--no-progress", "--shard", "0/1"]
+    assert main([*base, "--out", str(tmp_path / "npy"), "--suffix", ".npy"]) == 0
+    assert main([*base, "--out", str(tmp_path / "exr"), "--suffix", ".exr", "--video", str(tmp_path / "v.mp4")]) == 0
+    assert "video " in capsys.readouterr().out.splitlines()[-1] and (tmp_path / "v.mp4").stat().st_size > 0
+    from raytracer.farm.cli import _frame
+
+    for i in range(2):
+        exr = _frame(str(tmp_path / "exr" / f"frame-{i:06d}.exr"))
+        assert np.array_equal(exr, np.load(tmp_path / "npy" / f"frame-{i:06d}.npy"))
+
+
 @pytest.mark.gl
 def test_batches_on_the_command_line_merge_when_the_last_shard_ends(scene, tmp_path, capsys):
     out = tmp_path / "big.pfm"

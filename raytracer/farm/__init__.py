@@ -22,7 +22,7 @@ import sys
 import time as clock
 from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from .. import errors
@@ -52,8 +52,6 @@ class Summary:
     retries: int = 0
     startup_seconds: float = 0.0
     workers: int = 0
-    pids: set[int] = field(default_factory=set)  # every process that finished a job
-    stale_removed: int = 0
 
     @property
     def images_per_second(self) -> float:
@@ -206,7 +204,7 @@ def run(
         raise UserError("raytracer.farm.run: two jobs of the plan write the same output")
     summary = Summary(jobs=len(jobs))
     t0 = clock.perf_counter()
-    summary.stale_removed = clean_stale(jobs)
+    clean_stale(jobs)
     ray = _ray()
     started = _connect(ray, address, dict(ray_init or {}))
     actors: list[Any] = []
@@ -216,12 +214,8 @@ def run(
             num_cpus=1, num_gpus=each, max_restarts=max_restarts, max_task_retries=0
         )
         actors += [actor_class.remote(gl_backend, gpu) for _ in range(min(n, len(jobs)))]
-        pids = {
-            a: info["pid"]
-            for a, info in zip(
-                actors, _get(ray, [a.ready.remote(jobs[0] if jobs else None) for a in actors]), strict=True
-            )
-        }
+        infos = _get(ray, [a.ready.remote(jobs[0]) for a in actors])  # jobs[0]: each compiles its program
+        pids = {a: info["pid"] for a, info in zip(actors, infos, strict=True)}
         summary.workers = len(actors)
         summary.startup_seconds = clock.perf_counter() - t0
         t1 = clock.perf_counter()
@@ -236,7 +230,7 @@ def run(
         if started:
             ray.shutdown()
         # a worker killed mid-write (SIGKILL, or killed above after a job's error or Ctrl-C) left its temp file
-        summary.stale_removed += clean_stale(jobs)
+        clean_stale(jobs)
     return summary
 
 
@@ -325,7 +319,6 @@ def _loop(ray, actors, pids, jobs, summary, max_retries, progress, on_progress, 
             done += 1
             last = clock.perf_counter()
             summary.rendered += bool(result["rendered"])
-            summary.pids.add(result["pid"])
             if bar is not None:
                 bar.update(1)
             if on_progress is not None:

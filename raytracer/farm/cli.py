@@ -24,11 +24,8 @@ import numpy as np
 from .. import jobs as J
 from ..core.flags import OneLineParser, int_in
 from ..core.image_io import srgb_decode
-from ..core.rules import MAX_SEED, MAX_SPP
+from ..core.rules import MAX_PIXELS, MAX_SEED, MAX_SPP
 from ..errors import RaytracerError, ShaderCompileError, UserError, one_line, report
-
-_Parser = OneLineParser
-_int_in = int_in
 
 
 def _fps(text: str) -> float:
@@ -38,19 +35,21 @@ def _fps(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m raytracer.farm", description="Render plans of jobs on a Ray cluster, or one shard.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    common = _Parser(add_help=False)
+    p = OneLineParser(
+        prog="python -m raytracer.farm", description="Render plans of jobs on a Ray cluster, or one shard."
+    )
+    sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    common = OneLineParser(add_help=False)
     common.add_argument("--address", help="Ray cluster: auto (ray start --head ran), ray://HOST:PORT; absent: local")
     common.add_argument("--shard", metavar="I/N", help="run every N-th job from I here, serially, without Ray")
     common.add_argument("--gpus-per-worker", type=float, default=1.0, help="GPUs per Ray actor (default 1)")
-    common.add_argument("--workers", type=_int_in(1, 4096), help="Ray actors (default: one per GPU, else per CPU)")
-    common.add_argument("--seed", type=_int_in(0, MAX_SEED), default=0, help="Monte Carlo seed (default 0)")
-    common.add_argument("--spp", type=_int_in(1, MAX_SPP), default=1, help="samples per pixel (default 1)")
-    common.add_argument("--width", type=_int_in(1, 16384), help="image width (default: the scene's)")
-    common.add_argument("--height", type=_int_in(1, 16384), help="image height (default: the scene's)")
+    common.add_argument("--workers", type=int_in(1, 4096), help="Ray actors (default: one per GPU, else per CPU)")
+    common.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="Monte Carlo seed (default 0)")
+    common.add_argument("--spp", type=int_in(1, MAX_SPP), default=1, help="samples per pixel (default 1)")
+    common.add_argument("--width", type=int_in(1, MAX_PIXELS), help="image width (default: the scene's)")
+    common.add_argument("--height", type=int_in(1, MAX_PIXELS), help="image height (default: the scene's)")
     common.add_argument("--no-progress", action="store_true", help="no progress bar")
-    frames = _Parser(add_help=False)
+    frames = OneLineParser(add_help=False)
     frames.add_argument("--out", required=True, metavar="DIR", help="folder of frame-NNNNNN images")
     frames.add_argument("--suffix", default=".png", help="frame format: .png (default), .npy, .pfm")
     frames.add_argument("--video", metavar="FILE.mp4", help="also encode the frames, in order, into an MP4")
@@ -59,14 +58,14 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("video", parents=[common, frames], help="the frames of a recorded flight (--record FILE)")
     v.add_argument("recording", help="a --record FILE (JSON lines)")
     v.add_argument("--scene", help="scene file (default: the one the recording names)")
-    v.add_argument("--every", type=_int_in(1, 10**9), default=1, help="every N-th drawn frame (default 1)")
+    v.add_argument("--every", type=int_in(1, 10**9), default=1, help="every N-th drawn frame (default 1)")
     t = sub.add_parser("turntable", parents=[common, frames], help="frames on a circle around the scene")
     t.add_argument("scene")
-    t.add_argument("--frames", type=_int_in(1, 10**6), default=96, help="frames (default 96)")
+    t.add_argument("--frames", type=int_in(1, 10**6), default=96, help="frames (default 96)")
     t.add_argument("--time", type=float, default=0.0, help="light time in seconds (default 0)")
     b = sub.add_parser("batches", parents=[common], help="one image in sample batches, merged")
     b.add_argument("scene")
-    b.add_argument("--batch", type=_int_in(1, MAX_SPP), required=True, help="samples per batch")
+    b.add_argument("--batch", type=int_in(1, MAX_SPP), required=True, help="samples per batch")
     b.add_argument("--out", required=True, metavar="FILE", help="the merged image (.npy, .pfm, .png, .exr)")
     s = sub.add_parser("sweep", parents=[common], help="one image per point of a grid of scene values")
     s.add_argument("scene")
@@ -132,7 +131,7 @@ def run_serial(plan_jobs: list[J.Job], progress: bool):
 
     summary = Summary(jobs=len(plan_jobs), workers=1)
     t0 = clock.perf_counter()
-    summary.stale_removed = J.clean_stale(plan_jobs)
+    J.clean_stale(plan_jobs)
     bar = _bar(len(plan_jobs)) if progress else None  # None without tqdm (not in the base install)
     with J.JobRunner() as runner:
         for i, job in enumerate(plan_jobs):
@@ -150,17 +149,28 @@ def run_serial(plan_jobs: list[J.Job], progress: bool):
 
 
 def _frame(path: str) -> np.ndarray:
+    """A finished frame as linear float32 (H, W, 3), in any format plan_frames writes (core.image_io's)."""
     from PIL import Image
 
     from ..jobs.merge import read_image
 
-    if Path(path).suffix.lower() == ".png":
+    suffix = Path(path).suffix.lower()
+    if suffix == ".png":
         return srgb_decode(np.asarray(Image.open(path).convert("RGB")))
+    if suffix == ".exr":  # read_image takes the merge's batches only (.npy, .pfm)
+        from ..core.hdr_io import HdrError, read_exr
+
+        try:
+            return read_exr(path)
+        except (HdrError, OSError) as e:
+            raise UserError(f"{one_line(path)}: cannot read the frame: {one_line(str(e), 200)}") from None
     return read_image(path)
 
 
 def finish(args: argparse.Namespace, plan_jobs: list[J.Job]) -> str | None:
     """The video or the merged image, once every job of the plan is done; a line saying what happened."""
+    if args.command != "batches" and not getattr(args, "video", None):
+        return None  # nothing to make: no output needs looking at
     missing = [j for j in plan_jobs if not J.is_done(j, check_bytes=False)]  # each shard looks: no full reads
     if args.command == "batches":
         if missing:
@@ -172,22 +182,19 @@ def finish(args: argparse.Namespace, plan_jobs: list[J.Job]) -> str | None:
             return f"{len(plan_jobs) - len(missing)} of {len(plan_jobs)} frames done: the video is made when all are"
         from ..app.video import VideoWriter
 
-        writer = VideoWriter(
-            Path(args.video), _size_of(plan_jobs[0]), args.fps, len(plan_jobs), progress=not args.no_progress
-        )
+        first = _frame(plan_jobs[0].output)  # decoded once: its size opens the writer, then it is written
+        size = (first.shape[1], first.shape[0])
+        writer = VideoWriter(Path(args.video), size, args.fps, len(plan_jobs), progress=not args.no_progress)
         try:
-            for job in plan_jobs:
+            writer.write(first)
+            del first  # one decoded frame held at a time
+            for job in plan_jobs[1:]:
                 writer.write(_frame(job.output))
             writer.finish()
         finally:
             writer.abort()
         return f"video {args.video}: {len(plan_jobs)} frames at {args.fps:g} fps"
     return None
-
-
-def _size_of(job: J.Job) -> tuple[int, int]:
-    image = _frame(job.output)
-    return image.shape[1], image.shape[0]
 
 
 def main(argv: list[str] | None = None) -> int:
