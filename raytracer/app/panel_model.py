@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -117,6 +118,13 @@ def apply_edit(scene: Scene, key: str, value: Any) -> Scene:
         raise SceneError(f"{key}: {problem}", key=key, problem=problem) from None
 
 
+def apply_edits(scene: Scene, edits: Iterable[tuple[str, Any]]) -> Scene:
+    """`scene` with each (key, value) of `edits` applied in order by apply_edit; the first refused one raises."""
+    for key, value in edits:
+        scene = apply_edit(scene, key, value)
+    return scene
+
+
 def check_event(ev: list) -> str | None:
     """What is wrong with a panel event read from a recording, or None (its value's scene rules are
     checked when it is applied: a rejected edit is rejected in the replay as it was live)."""
@@ -187,7 +195,7 @@ class SceneEditor:
     def edit(self, key: str, value: Any) -> bool:
         """Apply one edit; False (and `error` set) if the scene's rules reject it."""
         try:
-            self.scene = apply_edit(self.scene, key, _from_json(value))
+            self.scene = apply_edit(self.scene, key, from_json(value))
         except UserError as e:
             self.error = one_line(str(e), 200)
             return False
@@ -242,7 +250,7 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
-def _from_json(value: Any) -> Any:
+def from_json(value: Any) -> Any:
     """A value as a recording holds it (lists) as the dataclasses take it (tuples normalise anyway)."""
     return tuple(value) if isinstance(value, list) else value
 

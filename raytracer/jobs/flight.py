@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from ..app import Application, AppOptions
 from ..app.frame_sources import ReplayFrames
+from ..app.inspection import camera_of
 from ..app.panel_model import EVENT_KINDS
 from ..app.record_file import Record, start_settings
 from ..core.scene import Camera, Scene
@@ -83,8 +84,6 @@ def flight_frames(record: Record, scene: Scene, source: str, size: tuple[int, in
     while not window.should_close() and (frame := frames.next()) is not None:
         index = app.frame_index
         if app.step(frame):
-            c = app.camera
-            cam = Camera(position=tuple(float(v) for v in c.position), yaw=c.yaw, pitch=c.pitch, fov=c.fov)
-            out.append(FlightFrame(index, cam, float(app.light_time), tuple(frame.size), app.view))
+            out.append(FlightFrame(index, camera_of(app.camera), float(app.light_time), tuple(frame.size), app.view))
     app.close()
     return out

@@ -53,12 +53,12 @@ class Job:
     index: int = field(default=0)  # position in its plan (job order)
 
     def __post_init__(self) -> None:
-        _check_int("spp", self.spp, 1, MAX_SPP)
-        _check_int("first_sample", self.first_sample, 0, MAX_FIRST_SAMPLE)
-        _check_int("seed", self.seed, 0, MAX_SEED)
+        check_int("Job.spp", self.spp, 1, MAX_SPP)
+        check_int("Job.first_sample", self.first_sample, 0, MAX_FIRST_SAMPLE)
+        check_int("Job.seed", self.seed, 0, MAX_SEED)
         for name in ("width", "height"):
             if getattr(self, name) is not None:
-                _check_int(name, getattr(self, name), 1, MAX_PIXELS)
+                check_int(f"Job.{name}", getattr(self, name), 1, MAX_PIXELS)
         if self.kind not in KINDS:
             raise UserError(f"Job.kind: must be one of {', '.join(KINDS)}, got {self.kind!r}")
         if self.view not in VIEWS:
@@ -72,6 +72,8 @@ class Job:
 
     def pixels(self) -> dict[str, Any]:
         """Every field that decides the pixels, as JSON-ready data (what content_hash hashes)."""
+        from ..app.panel_model import to_json  # lazily: the app package is not needed to import jobs
+
         cam = None if self.camera is None else dataclasses.asdict(self.camera)
         return {
             "format": FORMAT,
@@ -84,7 +86,7 @@ class Job:
             "first_sample": self.first_sample,
             "seed": self.seed,
             "view": self.view,
-            "edits": [[k, _jsonable(v)] for k, v in self.edits],
+            "edits": [[k, to_json(v)] for k, v in self.edits],
             "renderer": self.renderer,
             "double": self.double,
             "prune": self.prune,
@@ -120,17 +122,13 @@ def sidecar_of(output: str | os.PathLike[str]) -> Path:
     return p.with_name(p.name + ".json")
 
 
-def _check_int(name: str, value: Any, lo: int, hi: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise UserError(f"Job.{name}: must be an integer in [{lo}, {hi}], got {value!r}")
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, tuple):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, float):
-        return float(v)
-    return v
+def check_int(where: str, value: Any, lo: int, hi: int | None = None) -> int:
+    """`value` if it is an int (a bool is not) in [lo, hi], or >= lo without `hi`; else a UserError
+    `<where>: must be an integer in [lo, hi]` (or `>= lo`) naming the value."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < lo or (hi is not None and value > hi):
+        bound = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise UserError(f"{where}: must be an integer {bound}, got {value!r}")
+    return value
 
 
 def _sha256_json(data: Any) -> str:

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..core.image_io import read_pfm, write_image
 from ..errors import UserError, one_line
-from .job import sidecar_of
+from .job import check_int, sidecar_of
 
 
 @dataclass(frozen=True)
@@ -79,8 +79,7 @@ def read_batch(path: str | os.PathLike[str]) -> Batch:
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise UserError(f"{one_line(str(side))}: not a batch's sidecar ({one_line(str(e), 120)})") from None
     for name, value, lo in (("spp", count, 1), ("first_sample", first, 0)):  # 0 samples would divide by 0
-        if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-            raise UserError(f"{one_line(str(side))}: {name}: must be an integer >= {lo}, got {value!r}")
+        check_int(f"{one_line(str(side))}: {name}", value, lo)
     return Batch(read_image(path), count, first, meta.get("image_hash"))
 
 

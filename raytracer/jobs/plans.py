@@ -20,7 +20,7 @@ import numpy as np
 from ..core.image_io import SUFFIXES
 from ..core.scene import Camera, Scene
 from ..errors import UserError, one_line
-from .job import Job, scene_hash
+from .job import Job, check_int, scene_hash
 
 FRAME_NAME = "frame-{:06d}"  # as --replay --output-dir names its frames
 BATCH_NAME = "batch-{:06d}"  # by the batch's first sample: the merge order is the name order
@@ -65,12 +65,6 @@ def _suffix(suffix: str, where: str) -> str:
     return suffix
 
 
-def _positive(where: str, name: str, value: Any, lo: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-        raise UserError(f"{where}: {name}: must be an integer >= {lo}, got {value!r}")
-    return value
-
-
 def _frozen(value: Any) -> Any:
     """A scene value as a Job holds it: lists and arrays (a colour as JSON writes it) become tuples, so
     the job stays hashable (the runner caches scenes by their edits), and NumPy scalars (np.arange's
@@ -104,14 +98,14 @@ def plan_frames(
     or a --record file (its scene unless `scene` is given; each frame at its recorded camera, light
     time, size and view, every `every`-th drawn frame; width/height: every frame at that size)."""
     where = "plan_frames"
-    _positive(where, "every", every)
+    check_int(f"{where}: every", every, 1)
     suffix = _suffix(suffix, where)
     folder = Path(out)
     jobs: list[Job] = []
     if isinstance(source, Turntable):
         if scene is None:
             raise UserError(f"{where}: scene: a turntable needs the scene file")
-        _positive(where, "frames", source.frames)
+        check_int(f"{where}: frames", source.frames, 1)
         path, loaded, digest = _load(scene)
         for i, cam in enumerate(source.cameras(loaded)):
             if i % every == 0:
@@ -171,18 +165,17 @@ def plan_batches(
     A batch of 1 sample is refused when spp > 1: sample 0 alone is the unjittered pixel-centre
     image of --spp 1, not sample 0 of the jittered sequence."""
     where = "plan_batches"
-    _positive(where, "spp", spp)
-    _positive(where, "batch", batch)
+    check_int(f"{where}: spp", spp, 1)
+    check_int(f"{where}: batch", batch, 1)
     if batch > spp:
         raise UserError(f"{where}: batch: {batch} is more than spp {spp}")
     if batch == 1 and spp > 1:
         raise UserError(f"{where}: batch: must be >= 2 when spp > 1 (sample 0 alone is not jittered)")
     path, loaded, digest = _load(scene)
-    from ..app.panel_model import apply_edit
+    from ..app.panel_model import apply_edits
 
     edits = _edits(edits)
-    for k, v in edits:
-        loaded = apply_edit(loaded, k, v)  # a bad key or value fails now, before any render
+    apply_edits(loaded, edits)  # a bad key or value fails now, before any render
     folder = batch_folder(out)
     jobs = []
     for first in range(0, spp, batch):
@@ -250,10 +243,10 @@ def plan_sweep(
     """One job per point of the grid's Cartesian product (the first key varies slowest), into
     `out`/sweep-NNNN`suffix`.  Keys are the scene's (`sphere[0].ior`, `render.max_bounces`); every
     point is applied to the scene now, so a bad key or value is a SceneError/UserError before any render."""
-    from ..app.panel_model import apply_edit
+    from ..app.panel_model import apply_edits
 
     where = "plan_sweep"
-    _positive(where, "spp", spp)
+    check_int(f"{where}: spp", spp, 1)
     suffix = _suffix(suffix, where)
     if not grid or any(len(v) == 0 for v in grid.values()):
         raise UserError(f"{where}: grid: needs at least one key with at least one value")
@@ -262,9 +255,7 @@ def plan_sweep(
     jobs = []
     for point in itertools.product(*(list(grid[k]) for k in keys)):
         edits = _edits(zip(keys, point, strict=False))
-        edited = loaded
-        for k, v in edits:
-            edited = apply_edit(edited, k, v)  # checked now, applied again when the job runs
+        apply_edits(loaded, edits)  # checked now, applied again when the job runs
         n = len(jobs)
         name = str(Path(out) / (SWEEP_NAME.format(n) + suffix))
         jobs.append(

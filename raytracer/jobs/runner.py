@@ -132,12 +132,9 @@ class JobRunner:
         key = (job.scene, job.scene_hash, job.edits, job.width, job.height)
         scene = self._scenes.get(key)
         if scene is None:
-            from ..app.panel_model import apply_edit
+            from ..app.panel_model import apply_edits
 
-            scene = self._base_scene(job)
-            for k, v in job.edits:
-                scene = apply_edit(scene, k, v)
-            scene = scene.with_overrides(job.width, job.height, None)
+            scene = apply_edits(self._base_scene(job), job.edits).with_overrides(job.width, job.height, None)
             self._scenes[key] = scene
         return scene
 
@@ -176,6 +173,8 @@ class JobRunner:
             raise UserError(
                 f"{one_line(str(folder))}: job {job.key}: cannot make the folder: {e.strerror or e}"
             ) from None
+        from ..app.panel_model import to_json  # the edits as the job's hash holds them
+
         image = self.render(job)
         data = write_image(job.output, image, flag=f"job {job.key}")
         sidecar = {
@@ -185,7 +184,7 @@ class JobRunner:
             "spp": job.spp,
             "first_sample": job.first_sample,
             "seed": job.seed,
-            "edits": [[k, v if not isinstance(v, tuple) else list(v)] for k, v in job.edits],
+            "edits": [[k, to_json(v)] for k, v in job.edits],
             "output": os.path.basename(job.output),
             "output_bytes": len(data),  # is_done checks the file is still this one
             "output_sha256": hashlib.sha256(data).hexdigest(),

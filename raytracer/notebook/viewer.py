@@ -24,7 +24,7 @@ from jupyter_rfb import RemoteFrameBuffer
 from ..api import Renderer
 from ..app.inspection import Inspection, camera_of
 from ..app.key_actions import ACTIONS, KeyActions
-from ..app.panel_model import Selection, apply_edit
+from ..app.panel_model import Selection, apply_edit, from_json
 from ..app.picking import pick
 from ..app.progressive import Progressive
 from ..core.fly_camera import FlyCamera
@@ -81,7 +81,7 @@ class Viewer(RemoteFrameBuffer):
         self._renderer: Renderer | None = None
         self._timer: asyncio.TimerHandle | None = None
         self._srgb8 = self._presenter = None
-        self.progressive = Progressive()
+        self.progressive = Progressive(max_samples, 0, motion_frame_ms)  # made first: _release closes it
         # the context and the scene's program first: a failure raises before any widget exists
         try:
             self._renderer = Renderer(scene, width=width, height=height, view=view, gl_backend=gl_backend, gpu=gpu)
@@ -110,6 +110,7 @@ class Viewer(RemoteFrameBuffer):
         super().__init__(css_width=f"{width}px", css_height=f"{height}px", resizable=True)
         self.quality = MOVING_QUALITY
         self._scene = scene
+        self._centre = _scene_centre(scene)  # the orbit's pivot, kept with the scene (get_frame reads it each frame)
         self._fly = FlyCamera.from_scene(scene.camera)
         self.view = view
         self.paused = paused
@@ -121,7 +122,6 @@ class Viewer(RemoteFrameBuffer):
         self._key_actions = KeyActions(  # `keys` is a traitlets name
             {k: v for k, v in ACTIONS.items() if k in NOTEBOOK_KEYS}
         )
-        self.progressive = Progressive(max_samples, 0, motion_frame_ms)
         self.inspection = Inspection()
         self.error = ""  # one line: why the last edit, view or inspect was refused
         self.frames = 0  # frames drawn
@@ -215,7 +215,7 @@ class Viewer(RemoteFrameBuffer):
     def edit(self, key: str, value: Any) -> None:
         """Change one scene value as the window's panel names it (`sphere[0].color`, `render.max_bounces`);
         a value the scene's rules refuse raises SceneError naming the key and leaves the scene as it was."""
-        self.use_scene(apply_edit(self._scene, key, tuple(value) if isinstance(value, list) else value))
+        self.use_scene(apply_edit(self._scene, key, from_json(value)))
 
     def use_scene(self, scene: Scene) -> None:
         """Draw `scene` from now on (the camera stays)."""
@@ -225,6 +225,7 @@ class Viewer(RemoteFrameBuffer):
             return
         self._renderer.set_scene(scene)
         self._scene = self._renderer.scene
+        self._centre = _scene_centre(self._scene)
         if not self.selection.valid_in(self._scene):
             self.selection = Selection()
         if self.panel is not None:
@@ -288,10 +289,11 @@ class Viewer(RemoteFrameBuffer):
         start, cost = self._clock(), time.perf_counter()
         dt = 0.0 if self._last_tick is None else start - self._last_tick
         self._last_tick = start
-        changed = self.controls.apply_motion(self._fly, dt, self.move_speed, _scene_centre(self._scene))
+        changed = self.controls.apply_motion(self._fly, dt, self.move_speed, self._centre)
         if self.controls.pointer is not None and not changed and self.paused:
             # a drag that paused: keep its last reduced frame on screen rather than start a full-size sample
-            # that would hold the kernel (226 ms at 800x500 on llvmpipe) while the next pointer move waits
+            # that would hold the kernel (226-757 ms at 800x500 on llvmpipe, by load: docs/performance.md) while
+            # the next pointer move waits
             return None
         self.progressive.adapt(self._frame_ms / 1000.0)  # the governor's input: what the last frame cost here
         if not self.paused:
