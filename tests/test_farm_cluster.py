@@ -5,13 +5,15 @@ folder (Ray's start-up, ~8-10 s here, is paid once) and shuts it down at the end
 turntable runs on 2 CPU workers; one worker is SIGKILLed mid-run: every frame must exist once, no
 temp file may be left, the frames must be bit-identical to a serial render, and the summary must
 count the retry.
+
+Deselected from the default run; CI runs it as its own step (.ci/run), where RAYTRACER_REQUIRE_RAY=1
+turns a missing Ray into a failure instead of a skip.
 """
 
 from __future__ import annotations
 
 import os
 import signal
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,13 +28,20 @@ FRAMES = 24
 
 @pytest.fixture(scope="session")
 def ray_cluster(tmp_path_factory):
-    ray = pytest.importorskip("ray")
+    try:
+        import ray
+    except ImportError:
+        message = "the cluster test needs Ray (pip install 'raytracer[ray]')"
+        if os.environ.get("RAYTRACER_REQUIRE_RAY") == "1":
+            pytest.fail(message)
+        pytest.skip(message)
     import raytracer.farm as farm
 
     folder = tmp_path_factory.mktemp("ray")
     init = {"num_cpus": 2, "_temp_dir": str(folder), "include_dashboard": False, "log_to_driver": False}
     assert farm._connect(ray, None, init)  # retries a start that timed out under load
-    assert Path(ray.get_runtime_context().get_node_id()) and any(folder.glob("session_*"))
+    node = ray.get_runtime_context().get_node_id()
+    assert isinstance(node, str) and node and any(folder.glob("session_*"))
     yield ray
     ray.shutdown()
 
