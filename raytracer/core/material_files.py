@@ -50,27 +50,28 @@ def gltf_json(data: bytes, file_type: str) -> tuple[dict, bytes | None]:
     return doc, binary
 
 
-def _gltf_image(doc: dict, binary: bytes | None, folder: str, index: int, what: str) -> tuple[bytes, str]:
-    import base64
-
+def _gltf_image(doc: dict, binary: bytes | None, folder: str, index: int, what: str,
+                buffers: dict) -> tuple[bytes, str]:
     images = doc.get("images", [])
     if not 0 <= index < len(images):
         raise SceneError(f"{what}: texture image {index} does not exist")
     img = images[index]
     if "bufferView" in img:
         view = doc["bufferViews"][img["bufferView"]]
-        buf = view.get("buffer", 0)
-        if buf != 0 or binary is None:
-            src = doc["buffers"][buf].get("uri", "")
-            raw = _uri_bytes(src, folder, what)
-        else:
-            raw = binary
+        raw = _gltf_buffer(doc, binary, folder, view.get("buffer", 0), what, buffers)
         start = view.get("byteOffset", 0)
         return raw[start : start + view["byteLength"]], f"image {index}"
     uri = img.get("uri", "")
-    if uri.startswith("data:"):
-        return base64.b64decode(uri.split(",", 1)[1]), f"image {index}"
-    return _uri_bytes(uri, folder, what), uri
+    return _uri_bytes(uri, folder, what), f"image {index}" if uri.startswith("data:") else uri
+
+
+def _gltf_buffer(doc: dict, binary: bytes | None, folder: str, buf: int, what: str, buffers: dict) -> bytes:
+    """The bytes of buffer `buf` (a GLB's own BIN chunk is buffer 0), read once into `buffers` for every image
+    and accessor that uses it."""
+    if buf not in buffers:
+        buffers[buf] = binary if buf == 0 and binary is not None else _uri_bytes(
+            doc["buffers"][buf].get("uri", ""), folder, what)
+    return buffers[buf]
 
 
 def _uri_bytes(uri: str, folder: str, what: str) -> bytes:
@@ -83,8 +84,11 @@ def _uri_bytes(uri: str, folder: str, what: str) -> bytes:
     return _read_file(path, f"{what}: texture {one_line(uri, 200)}")
 
 
-def gltf_materials(doc: dict, binary: bytes | None, folder: str, name: str, textures: list, files: list) -> list:
-    """Every glTF material as a FileMaterial (its texture decoded into `textures`)."""
+def gltf_materials(doc: dict, binary: bytes | None, folder: str, name: str, textures: list, files: list,
+                   buffers: dict | None = None) -> list:
+    """Every glTF material as a FileMaterial (its texture decoded into `textures`); `buffers`: the buffers read
+    so far (gltf_accessor's cache)."""
+    buffers = {} if buffers is None else buffers
     out = []
     image_layer: dict[int, int] = {}
     for i, m in enumerate(doc.get("materials", [])):
@@ -128,7 +132,7 @@ def gltf_materials(doc: dict, binary: bytes | None, folder: str, name: str, text
             wrap = (GLTF_WRAP.get(sampler.get("wrapS", 10497), 0), GLTF_WRAP.get(sampler.get("wrapT", 10497), 0))
             source = tex.get("source", -1)
             if source not in image_layer:
-                raw, label = _gltf_image(doc, binary, folder, source, what)
+                raw, label = _gltf_image(doc, binary, folder, source, what, buffers)
                 textures.append(decode_image(raw, f"{what}: texture {one_line(label, 200)}"))
                 files.append(label)
                 image_layer[source] = len(textures) - 1
@@ -142,11 +146,6 @@ def _gltf_primitives(doc: dict) -> list[dict]:
     """Each primitive trimesh makes a geometry of, in the order it adds them (meshes, then primitives, modes
     POINTS, LINES, TRIANGLES, TRIANGLE_STRIP; trimesh/exchange/gltf.py)."""
     return [p for m in doc.get("meshes", []) for p in m.get("primitives", []) if p.get("mode", 4) in (0, 1, 4, 5)]
-
-
-def _gltf_primitive_materials(doc: dict) -> list[int]:
-    """The material index (-1: none) of each primitive of _gltf_primitives."""
-    return [p.get("material", -1) for p in _gltf_primitives(doc)]
 
 
 _COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
@@ -163,17 +162,14 @@ def gltf_accessor(doc: dict, binary: bytes | None, folder: str, index: int, what
     dtype, scale = _COMPONENT_TYPES[acc["componentType"]]
     comps = _COMPONENTS[acc["type"]]
     view = doc["bufferViews"][acc["bufferView"]]
-    buf = view.get("buffer", 0)
-    if buf not in buffers:
-        buffers[buf] = binary if buf == 0 and binary is not None else _uri_bytes(
-            doc["buffers"][buf].get("uri", ""), folder, what)
+    raw = _gltf_buffer(doc, binary, folder, view.get("buffer", 0), what, buffers)
     size = np.dtype(dtype).itemsize
     stride = view.get("byteStride", size * comps)
     start = view.get("byteOffset", 0) + acc.get("byteOffset", 0)
     count = acc["count"]
-    if count and start + stride * (count - 1) + size * comps > len(buffers[buf]):
+    if count and start + stride * (count - 1) + size * comps > len(raw):
         raise SceneError(f"{what}: accessor {index} runs past the end of its buffer")
-    a = np.ndarray((count, comps), dtype, buffer=buffers[buf], offset=start, strides=(stride, size))
+    a = np.ndarray((count, comps), dtype, buffer=raw, offset=start, strides=(stride, size))
     return a.astype(np.float64) / scale
 
 
@@ -276,11 +272,25 @@ def mtllib(obj_text: str) -> list[str]:
     return names
 
 
-def names_only_resolver(folder: str, obj_text: str):
+def read_mtllibs(folder: str, obj_text: str, name: str) -> dict[str, str | SceneError]:
+    """The text of each mtllib of an OBJ by its name, each file read once (capped) for both trimesh's resolver
+    and read_look; one that cannot be read keeps its SceneError, which read_look raises (after trimesh's own)."""
+    texts: dict[str, str | SceneError] = {}
+    for lib in mtllib(obj_text):
+        if lib not in texts:
+            try:
+                mtl = _read_file(os.path.join(folder, lib), f"{name}: mtllib {one_line(lib, 200)}")
+                texts[lib] = mtl.decode("utf-8", errors="replace")
+            except SceneError as e:
+                texts[lib] = e
+    return texts
+
+
+def names_only_resolver(folder: str, obj_text: str, texts: dict[str, str | SceneError]):
     """A trimesh resolver for an OBJ that serves its first mtllib as the `newmtl` lines of all its mtllibs
-    alone: trimesh then only splits the faces by usemtl, keeping every material's name (its own MTL parser
-    drops all of a file's materials when one value does not parse, `Kd 0.5` for one), and decodes no texture
-    (mtl_materials reads the MTL and its textures itself)."""
+    alone (`texts`: read_mtllibs'): trimesh then only splits the faces by usemtl, keeping every material's name
+    (its own MTL parser drops all of a file's materials when one value does not parse, `Kd 0.5` for one), and
+    decodes no texture (mtl_materials reads the MTL and its textures itself)."""
     import trimesh
 
     libs = mtllib(obj_text)
@@ -291,10 +301,8 @@ def names_only_resolver(folder: str, obj_text: str):
                 return super().get(name)
             lines = []
             for lib in libs:
-                try:
-                    with open(os.path.join(folder or ".", lib), "rb") as f:
-                        text = f.read(64 * 2**20).decode("utf-8", errors="replace")
-                except OSError:
+                text = texts[lib]
+                if isinstance(text, SceneError):
                     continue  # mtllib's own error comes from read_look
                 lines += [ln.strip() for ln in text.splitlines() if ln.strip().lower().startswith("newmtl ")]
             return ("\n".join(lines) + "\n").encode()
@@ -306,11 +314,13 @@ def names_only_resolver(folder: str, obj_text: str):
 
 
 def read_look(parts: list, file_type: str, data: bytes, folder: str, name: str,
-              geometry_names: list[str] | None = None) -> ModelLook | None:
+              geometry_names: list[str] | None = None,
+              mtl_texts: dict[str, str | SceneError] | None = None) -> ModelLook | None:
     """The look of the trimesh geometries `parts` (in the order their triangles are concatenated), or None
     when the file has no colour information at all (no material, texture or vertex colour).
     `geometry_names`: the trimesh scene's geometry names in insertion order, so that a glTF part finds its
-    primitive (and material) by position, not by the material's name (unnamed or duplicate names)."""
+    primitive (and material) by position, not by the material's name (unnamed or duplicate names).
+    `mtl_texts`: an OBJ's MTL files as read_mtllibs read them for the resolver (None: read here)."""
     textures: list[np.ndarray] = []
     files: list[str] = []
     materials: list[FileMaterial] = []
@@ -320,16 +330,27 @@ def read_look(parts: list, file_type: str, data: bytes, folder: str, name: str,
     colors = np.ones((n_vertices, 3))
     has_uv = has_colors = False
     start = 0
+
+    def add_part(p, index: int) -> int:
+        """Part p's faces as material `index`, its uv and colours copied in; the first of its vertices."""
+        nonlocal start, has_uv, has_colors
+        face_material.append(np.full(len(p.faces), index))
+        first = start
+        start, part_uv, part_colors = _attributes(p, uv, colors, start, name, file_type == "ply")
+        has_uv |= part_uv
+        has_colors |= part_colors
+        return first
+
     if file_type in ("gltf", "glb"):
         doc, binary = gltf_json(data, file_type)
-        file_mats = gltf_materials(doc, binary, folder, name, textures, files)
+        buffers: dict = {}  # each buffer read once, for the images and COLOR_0 alike
+        file_mats = gltf_materials(doc, binary, folder, name, textures, files, buffers)
         used_by_name = {m.name: i for i, m in reversed(list(enumerate(file_mats)))}
         prims = _gltf_primitives(doc)
-        prim_mats = _gltf_primitive_materials(doc)
+        prim_mats = [prim.get("material", -1) for prim in prims]  # -1: none
         matched = geometry_names is not None and len(geometry_names) == len(prims)
         by_geometry = dict(zip(geometry_names, prim_mats, strict=True)) if matched else {}
         prim_of = dict(zip(geometry_names, prims, strict=True)) if matched else {}
-        buffers: dict = {}
         default = None
         for p in parts:
             mat = getattr(getattr(p, "visual", None), "material", None)
@@ -346,11 +367,7 @@ def read_look(parts: list, file_type: str, data: bytes, folder: str, name: str,
                     default = len(file_mats) + len(materials)
                     materials.append(FileMaterial("glTF default", (1.0, 1.0, 1.0), 1.0))
                 index = default
-            face_material.append(np.full(len(p.faces), index))
-            first = start
-            start = _attributes(p, uv, colors, start, name, file_type == "ply")
-            has_uv |= _has_uv(p)
-            has_colors |= _has_colors(p)
+            first = add_part(p, index)
             colour_0 = prim_of.get(geometry, {}).get("attributes", {}).get("COLOR_0")
             if colour_0 is not None:  # the file's linear floats: trimesh quantises them to 8 bits, or drops
                 c = gltf_accessor(doc, binary, folder, colour_0, name, buffers)  # them beside a material
@@ -363,11 +380,13 @@ def read_look(parts: list, file_type: str, data: bytes, folder: str, name: str,
     else:
         if file_type == "obj":
             text = data.decode("utf-8", errors="replace")
+            texts = read_mtllibs(folder, text, name) if mtl_texts is None else mtl_texts
             lib: dict[str, FileMaterial] = {}
             for lib_name in mtllib(text):
-                path = os.path.join(folder, lib_name)
-                mtl = _read_file(path, f"{name}: mtllib {one_line(lib_name, 200)}")
-                lib.update(mtl_materials(mtl.decode("utf-8", errors="replace"), folder, name, textures, files))
+                mtl = texts[lib_name]
+                if isinstance(mtl, SceneError):
+                    raise mtl
+                lib.update(mtl_materials(mtl, folder, name, textures, files))
         else:
             lib = {}
         index_of: dict[str, int] = {}
@@ -385,13 +404,9 @@ def read_look(parts: list, file_type: str, data: bytes, folder: str, name: str,
                     index_of[key] = len(materials)
                     materials.append(FileMaterial("(none)", None))
                 index = index_of[key]
-            face_material.append(np.full(len(p.faces), index))
-            first = start
-            start = _attributes(p, uv, colors, start, name, file_type == "ply")
+            first = add_part(p, index)
             su, sv, ou, ov = materials[index].uv_transform  # a part's vertices are its material's alone
             uv[first:start] = uv[first:start] * (su, sv) + (ou, ov)
-            has_uv |= _has_uv(p)
-            has_colors |= _has_colors(p)
         if not lib and not has_colors:
             return None
         if has_colors:  # vertex colours: rho = factor x colour, the factor 1 where the file has none
@@ -414,12 +429,14 @@ def _has_colors(p) -> bool:
     return c is not None and len(c) == len(p.vertices)
 
 
-def _attributes(p, uv: np.ndarray, colors: np.ndarray, start: int, name: str, srgb: bool) -> int:
-    """Copy part p's uv and linear vertex colours into the combined arrays at `start`."""
+def _attributes(p, uv: np.ndarray, colors: np.ndarray, start: int, name: str, srgb: bool) -> tuple[int, bool, bool]:
+    """Copy part p's uv and linear vertex colours into the combined arrays at `start`; the end of its
+    vertices, and whether it has uv and colours."""
     n = len(p.vertices)
-    if _has_uv(p):
+    has_uv, has_colors = _has_uv(p), _has_colors(p)
+    if has_uv:
         uv[start : start + n] = _check_uv(p.visual.uv, name)
-    if _has_colors(p):
+    if has_colors:
         visual = p.visual
         c = visual.vertex_colors if visual.kind == "vertex" else visual.vertex_attributes["color"]
         c = np.asarray(c)
@@ -427,4 +444,4 @@ def _attributes(p, uv: np.ndarray, colors: np.ndarray, start: int, name: str, sr
         # spec; they are read as 8-bit sRGB display values, the de-facto convention.
         c = c[:, :3].astype(np.float64) / (255.0 if c.dtype == np.uint8 else 1.0)
         colors[start : start + n] = srgb_decode(c * 255.0) if srgb else c
-    return start + n
+    return start + n, has_uv, has_colors

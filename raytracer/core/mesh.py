@@ -282,12 +282,15 @@ def _parse(
     from .material_files import read_look
 
     trimesh = _trimesh(name)
-    # OBJ: the resolver lets trimesh split faces by usemtl and keep uv (model_look reads the MTL itself)
+    # OBJ: the resolver lets trimesh split faces by usemtl and keep uv (material_files reads the MTL itself)
     resolver = trimesh.resolvers.FilePathResolver(folder or ".") if file_type in ("gltf", "obj") else None
+    mtl_texts = None
     if file_type == "obj":  # trimesh sees only the material names (material_files.mtl_materials reads the rest)
-        from .material_files import names_only_resolver
+        from .material_files import names_only_resolver, read_mtllibs
 
-        resolver = names_only_resolver(folder, _as_utf8(data).decode("utf-8", errors="replace"))
+        obj_text = _as_utf8(data).decode("utf-8", errors="replace")
+        mtl_texts = read_mtllibs(folder, obj_text, name)  # each MTL read once, for the resolver and read_look
+        resolver = names_only_resolver(folder, obj_text, mtl_texts)
     try:
         if file_type == "obj":  # text: as UTF-8, else byte for byte (its numbers are ASCII), so trimesh
             data = _as_utf8(data)  # never guesses the encoding (charset_normalizer, absent from a plain venv)
@@ -309,7 +312,7 @@ def _parse(
         if any(getattr(getattr(g, "_cache", None), "cache", {}).get("vertex_normals") is not None for g in parts):
             normals = np.concatenate([np.asarray(g.vertex_normals) for g in parts])
         names = list(loaded.geometry) if isinstance(loaded, trimesh.Scene) else None  # trimesh's primitive order
-        look = read_look(parts, file_type, data, folder, name, names)
+        look = read_look(parts, file_type, data, folder, name, names, mtl_texts)
         return vertices, faces, normals, look
     except SceneError:
         raise
