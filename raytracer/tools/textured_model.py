@@ -6,8 +6,6 @@ content: free to ship (see docs/materials.md).  The mesh benchmark's textured ro
 from __future__ import annotations
 
 import io
-import json
-import struct
 import sys
 from pathlib import Path
 
@@ -16,6 +14,7 @@ import numpy as np
 from ..core.image_io import srgb_decode
 from ..core.mesh import MeshGeometry
 from ..core.model_look import FileMaterial, ModelLook
+from .glb import GlbBuffer, glb_bytes
 from .models import teapot
 
 
@@ -49,53 +48,36 @@ def textured_teapot(n: int = 12, size: int = 512) -> MeshGeometry:
     return MeshGeometry(vertices, faces, look=look)
 
 
-def write_glb(geometry: MeshGeometry, path: Path, size: int = 512) -> None:
-    """The textured teapot as a GLB: two primitives (one per material), uv as glTF's (origin top left)."""
+def write_glb(geometry: MeshGeometry, path: Path) -> None:
+    """The textured teapot as a GLB: two primitives (one per material), uv as glTF's (origin top left), the
+    label texture at the size of the geometry's own."""
     from PIL import Image
 
+    from ..core.image_io import write_atomic
+
     look = geometry.look
-    blob, views, accessors, prims = b"", [], [], []
-
-    def add(a: np.ndarray, kind: str, comp: int, target: int | None = None) -> int:
-        nonlocal blob
-        data = np.ascontiguousarray(a).tobytes()
-        view = {"buffer": 0, "byteOffset": len(blob), "byteLength": len(data)}
-        views.append({**view, "target": target} if target else view)
-        blob += data + b"\0" * (-len(data) % 4)
-        acc = {"bufferView": len(views) - 1, "componentType": comp, "count": len(a), "type": kind}
-        if kind == "VEC3" and target == 34962:
-            acc["min"], acc["max"] = np.min(a, 0).tolist(), np.max(a, 0).tolist()
-        accessors.append(acc)
-        return len(accessors) - 1
-
+    buffer, prims = GlbBuffer(), []
     for k in range(len(look.materials)):
         f = geometry.faces[look.face_material == k]
         used, inverse = np.unique(f, return_inverse=True)
         uv = look.uv[used].copy()
         uv[:, 1] = 1.0 - uv[:, 1]  # glTF's v runs down from the top row
-        attributes = {"POSITION": add(geometry.vertices[used].astype(np.float32), "VEC3", 5126, 34962),
-                      "TEXCOORD_0": add(uv.astype(np.float32), "VEC2", 5126, 34962)}
-        indices = add(inverse.reshape(-1).astype(np.uint32), "SCALAR", 5125, 34963)
+        position = geometry.vertices[used].astype(np.float32)
+        attributes = {"POSITION": buffer.accessor(position, "VEC3", 5126, 34962),
+                      "TEXCOORD_0": buffer.accessor(uv.astype(np.float32), "VEC2", 5126, 34962)}
+        indices = buffer.accessor(inverse.reshape(-1).astype(np.uint32), "SCALAR", 5125, 34963)
         prims.append({"attributes": attributes, "indices": indices, "material": k})
-    buf = io.BytesIO()
-    Image.fromarray(label_texture(size)).save(buf, format="PNG")
-    png = buf.getvalue()
-    views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(png)})
-    blob += png + b"\0" * (-len(png) % 4)
+    png = io.BytesIO()
+    Image.fromarray(label_texture(look.textures[0].shape[0])).save(png, format="PNG")  # the geometry holds the decoded floats
+    image = buffer.view(png.getvalue())
     materials = [{"name": "label", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}},
                  {"name": "glaze", "pbrMetallicRoughness": {"baseColorFactor": [0.7, 0.08, 0.05, 1.0],
                                                              "metallicFactor": 0.2}}]
     doc = {"asset": {"version": "2.0", "generator": "raytracer.tools.textured_model"}, "scene": 0,
            "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}], "meshes": [{"name": "teapot", "primitives": prims}],
-           "materials": materials, "images": [{"bufferView": len(views) - 1, "mimeType": "image/png"}],
-           "textures": [{"source": 0}], "accessors": accessors, "bufferViews": views,
-           "buffers": [{"byteLength": len(blob)}]}
-    js = json.dumps(doc).encode()
-    js += b" " * (-len(js) % 4)
-    body = struct.pack("<II", len(js), 0x4E4F534A) + js + struct.pack("<II", len(blob), 0x004E4942) + blob
-    from ..core.image_io import write_atomic
-
-    write_atomic(str(path), struct.pack("<III", 0x46546C67, 2, 12 + len(body)) + body, "write_glb")
+           "materials": materials, "images": [{"bufferView": image, "mimeType": "image/png"}],
+           "textures": [{"source": 0}]}
+    write_atomic(str(path), glb_bytes(doc, buffer), "write_glb")
 
 
 def main(argv: list[str] | None = None) -> int:
