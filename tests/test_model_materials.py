@@ -29,7 +29,7 @@ SKY = Sky(zenith=(0.3, 0.5, 0.9), horizon=(0.8, 0.85, 0.9))
 
 
 def srgb(c8) -> np.ndarray:
-    """IEC 61966-2-1 decode, written out again here (independent of model_look.srgb_to_linear)."""
+    """IEC 61966-2-1 decode, written out again here (independent of image_io.srgb_decode)."""
     c = np.asarray(c8, float) / 255.0
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
@@ -214,6 +214,11 @@ def test_obj_kd_multiplies_map_kd_and_d_gives_transparency(tmp_path, capsys):
 
     (m,) = mesh_materials(mesh)
     assert m.ior == 1.33 and m.transparency == 0.0 and m.reflectivity == 0.0
+    # d: tau = 1 - d, Tr beside it ignored; the geometry itself, as Mesh refuses an open quad that is transparent
+    from raytracer.core.mesh import read_geometry
+
+    (glass,) = read_geometry(write_obj_quad(tmp_path, "newmtl a\nd 0.25\nTr 1\n", name="glass")).look.materials
+    assert glass.transparency == 0.75
 
 
 # --- vertex colours, per-primitive materials, overrides ---------------------------------------------
@@ -222,8 +227,9 @@ def test_obj_kd_multiplies_map_kd_and_d_gives_transparency(tmp_path, capsys):
 COLOURS = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]])
 
 
-def _barycentric_truth(p: np.ndarray) -> np.ndarray:
-    """The colour interpolated with barycentrics over faces (0, 1, 2) and (0, 2, 3) at points p (x, y)."""
+def _barycentric_truth(p: np.ndarray, colours: np.ndarray = COLOURS) -> np.ndarray:
+    """The colour interpolated with barycentrics over faces (0, 1, 2) and (0, 2, 3) at points p (x, y), `colours`
+    at the quad's corners."""
     out = np.zeros((len(p), 3))
     v = QUAD_V[:, :2].astype(float)
     for face in QUAD_F:
@@ -233,7 +239,7 @@ def _barycentric_truth(p: np.ndarray) -> np.ndarray:
         b1, b2 = lam[:, 0], lam[:, 1]
         b0 = 1 - b1 - b2
         on = (b0 >= -1e-9) & (b1 >= -1e-9) & (b2 >= -1e-9)
-        col = b0[:, None] * COLOURS[face[0]] + b1[:, None] * COLOURS[face[1]] + b2[:, None] * COLOURS[face[2]]
+        col = b0[:, None] * colours[face[0]] + b1[:, None] * colours[face[1]] + b2[:, None] * colours[face[2]]
         out[on] = col[on]
     return out
 
@@ -278,13 +284,7 @@ def test_ply_vertex_colours_are_srgb(tmp_path):
     scene = scene_of(Mesh(file=str(tmp_path / "vc.ply")))
     albedo = albedo_reference(scene).reshape(-1, 3)
     p, inside = quad_hits(scene)
-    COLOURS_SAVED = COLOURS.copy()
-    try:
-        COLOURS[:] = srgb(c8)
-        truth = _barycentric_truth(p[inside])
-    finally:
-        COLOURS[:] = COLOURS_SAVED
-    np.testing.assert_allclose(albedo[inside], truth, atol=1e-6)
+    np.testing.assert_allclose(albedo[inside], _barycentric_truth(p[inside], srgb(c8)), atol=1e-6)
 
 
 def two_material_glb(folder: Path) -> Path:
@@ -328,7 +328,6 @@ def test_gltf_materials_follow_the_primitive_not_the_name(tmp_path, names):
 
 
 def test_scene_keys_override_every_material_of_the_mesh(tmp_path):
-    (tmp_path / "tex.png").write_bytes(png_bytes(TEXELS8))
     textured_quad_glb(tmp_path)
     two_material_glb(tmp_path)
     (tmp_path / "s.toml").write_text(
@@ -469,6 +468,23 @@ def test_a_thin_pane_passes_the_sky_behind_unchanged_in_direction_times_1_minus_
     assert on.sum() > 0.5 * W * H
     np.testing.assert_allclose(image[on], truth[on], rtol=1e-9, atol=1e-12)
     assert np.abs(truth[on] - sky(d[on], sky_params)).max() > 1e-3  # the pane is visible: F matters
+
+
+def test_gltf_volume_attenuation_is_the_absorption_minus_ln_colour_over_distance(tmp_path):
+    """KHR_materials_volume: light keeps attenuationColor after attenuationDistance, so sigma = -ln(c) / d per
+    channel (Beer-Lambert), and thicknessFactor > 0 makes the material a volume, not thin-walled."""
+    from raytracer.core.mesh import read_geometry
+
+    colour, distance = [0.5, 0.25, 1.0], 2.0
+    mat = [{"name": "glass", "pbrMetallicRoughness": {"metallicFactor": 0.0},
+            "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0},
+                           "KHR_materials_volume": {"thicknessFactor": 1.0, "attenuationColor": colour,
+                                                    "attenuationDistance": distance}}}]
+    path = write_glb(tmp_path / "volume.glb", [{"v": QUAD_V, "f": QUAD_F, "material": 0}], mat)
+    (glass,) = read_geometry(path).look.materials  # the geometry: Mesh refuses an open quad with a volume
+    np.testing.assert_allclose(glass.absorption, -np.log(colour) / distance, rtol=1e-15, atol=0.0)
+    assert not glass.thin and glass.transparency == 1.0
+
 
 
 # --- GPU against the reference ---------------------------------------------------------------------------
