@@ -2,7 +2,8 @@
 // Texture lookup by hand (docs/model.md, "Textures"): bilinear on level 0 from four texelFetch reads, so no
 // implicit derivatives (undefined inside the trace loop) and no hardware weight quantisation; the same
 // arithmetic as the float64 twin, raytracer/reference/texture.py. Row 0 is the image file's top row, texel
-// centres are at (i + 0.5) / size, v = 0 at row 0. Shared by mesh textures and the environment map.
+// centres are at (i + 0.5) / size, v = 0 at row 0. bilinearLayer reads the mesh textures; the environment map
+// has its own envBilinear on a samplerBuffer (environment.glsl), and env_light.glsl shares only wrapTexel.
 // ============================================================================
 
 #define WRAP_REPEAT 0
