@@ -45,10 +45,9 @@ float envPdfUv(int i, int j, ivec2 size) {
          * (envConditional(i + 1, j) - envConditional(i, j)) * float(size.x);
 }
 
-// p_m(d) = p(u, v) / (2 pi^2 sin theta); 0 at the poles.
-float envPdf(vec3 d) {
+// p_m(d) = p(u, v) / (2 pi^2 sin theta) of the direction d whose (u, v) is uv = envUv(d); 0 at the poles.
+float envPdfAt(vec2 uv, vec3 d) {
     ivec2 size = gEnvSize[0];
-    vec2 uv = envUv(d);
     int i = wrapTexel(int(floor(uv.x * float(size.x))), size.x, WRAP_REPEAT);  // u = 1 is column 0
     int j = wrapTexel(int(floor(uv.y * float(size.y))), size.y, WRAP_CLAMP);
     float sinTheta = sqrt(max(0.0, 1.0 - d.y * d.y));  // the rotation is about y: theta is d's
@@ -93,10 +92,11 @@ rvec3 envIrradiance(rvec3 p, rvec3 nf, Spawn spawn) {
 #if ENV_STRATEGY != ENV_MAP
     float c2 = float(dot(nf, w2));
     if (c2 > 0.0) {
-        float weight = ENV_STRATEGY == ENV_MIS ? powerHeuristic(c2 / ENV_PI, envPdf(vec3(w2))) : 1.0;
+        vec2 uv2 = envUv(vec3(w2));  // once, for its pdf and its E (environment() would form it again)
+        float weight = ENV_STRATEGY == ENV_MIS ? powerHeuristic(c2 / ENV_PI, envPdfAt(uv2, vec3(w2))) : 1.0;
         gRayCount += 1.0;
         rvec3 T = shadowTransmittance(p, w2, real(ENV_SHADOW_DISTANCE), spawn);
-        E += T * environment(w2) * real(weight);
+        E += T * rvec3(gEnvRot[0].z * envBilinear(uv2)) * real(weight);
     }
 #endif
     return E;
