@@ -8,14 +8,22 @@ replaces rho whole (factor, texture and vertex colours).  `materials = "scene"` 
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
 from .model_look import WRAP_REPEAT
 
 MATERIAL_KEYS = ("color", "reflectivity", "transparency", "ior", "absorption")
-_DEFAULTS = {"color": (0.8, 0.8, 0.8), "reflectivity": 0.0, "transparency": 0.0, "ior": 1.5,
-             "absorption": (0.0, 0.0, 0.0)}
+
+
+@functools.cache
+def _defaults() -> dict[str, object]:
+    """Mesh's own defaults of the material keys (imported late: scene.Mesh resolves its materials here)."""
+    from .scene import Mesh
+
+    return {f.name: f.default for f in dataclasses.fields(Mesh) if f.name in MATERIAL_KEYS}
 
 
 @dataclass(frozen=True)
@@ -39,7 +47,7 @@ def overridden(mesh) -> frozenset[str]:
     differs from the default (a Mesh built in Python or edited with replace)."""
     keys = set(mesh.overrides)
     for key in MATERIAL_KEYS:
-        if tuple(_as_tuple(getattr(mesh, key))) != tuple(_as_tuple(_DEFAULTS[key])):
+        if tuple(_as_tuple(getattr(mesh, key))) != tuple(_as_tuple(_defaults()[key])):
             keys.add(key)
     return frozenset(keys)
 
@@ -103,9 +111,9 @@ def check_material(m: Material) -> str | None:
     return None
 
 
-def needs_closed(mesh) -> bool:
+def needs_closed(materials) -> bool:
     """A transparent material with a volume needs a closed mesh; thin-walled ones do not."""
-    return any(m.transparency > 0.0 and not m.thin for m in mesh_materials(mesh))
+    return any(m.transparency > 0.0 and not m.thin for m in materials)
 
 
 def material_lines(mesh) -> list[str]:

@@ -225,12 +225,13 @@ class Mesh:
         object.__setattr__(self, "overrides", tuple(sorted(overridden(self))) if uses_file(self) else ())
 
         if uses_file(self):
-            for m in mesh_materials(self):
+            materials = mesh_materials(self)  # resolved once, for their checks and the closedness rule
+            for m in materials:
                 if (problem := check_material(m)) is not None:
                     what = one_line(geometry.source or "the mesh", 300)
                     problem = f"{what}: material {one_line(m.name, 60)}: {problem}"
                     raise SceneError(f"Mesh.materials: {problem}", key="materials", problem=problem)
-            glass = needs_closed(self)
+            glass = needs_closed(materials)
         else:
             glass = self.transparency > 0.0
         if glass and (defect := geometry.closed_defect()) is not None:

@@ -16,13 +16,12 @@ from ..errors import SceneError
 
 
 def material_texels(world: MeshWorld, tris: np.ndarray) -> dict[str, np.ndarray]:
-    """uMeshTris with each slot's material in its third texel's w, uMeshMaterial (4 texels per material:
+    """(`tris`: mesh_texels' own copy of the triangles, written in place) uMeshTris with each slot's material in its third texel's w, uMeshMaterial (4 texels per material:
     (factor, k_r), (sigma_a, eta), (tau, smooth, thin, vertex colours), (layer, wrap u, wrap v, 0)) and
     uMeshAttribs (5 texels per slot: (uv0, uv1), (uv2, 0, 0), colour 0, 1, 2)."""
     table = world.materials
     assert table is not None
     order = world.bvh.order
-    tris = tris.copy()
     tris[:, 2, 3] = table.face_material[order]
     k = len(table.tau)
     material = np.zeros((k, 4, 4))
