@@ -19,11 +19,9 @@ MATERIAL_KEYS = ("color", "reflectivity", "transparency", "ior", "absorption")
 
 
 @functools.cache
-def _defaults() -> dict[str, object]:
-    """Mesh's own defaults of the material keys (imported late: scene.Mesh resolves its materials here)."""
-    from .scene import Mesh
-
-    return {f.name: f.default for f in dataclasses.fields(Mesh) if f.name in MATERIAL_KEYS}
+def _defaults(mesh_class: type) -> dict[str, object]:
+    """The material keys' defaults as scene.Mesh declares them (its class, passed in: scene imports this module)."""
+    return {f.name: f.default for f in dataclasses.fields(mesh_class) if f.name in MATERIAL_KEYS}
 
 
 @dataclass(frozen=True)
@@ -47,7 +45,7 @@ def overridden(mesh) -> frozenset[str]:
     differs from the default (a Mesh built in Python or edited with replace)."""
     keys = set(mesh.overrides)
     for key in MATERIAL_KEYS:
-        if tuple(_as_tuple(getattr(mesh, key))) != tuple(_as_tuple(_defaults()[key])):
+        if tuple(_as_tuple(getattr(mesh, key))) != tuple(_as_tuple(_defaults(type(mesh))[key])):
             keys.add(key)
     return frozenset(keys)
 
