@@ -16,10 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SceneError
+from . import model_look
 from .mesh import Progress
 from .mesh_bvh import MeshBVH, build_mesh_bvh
 from .mesh_materials import mesh_materials, uses_file
-from . import model_look
 from .model_look import ModelLook, resize_linear
 from .scene import Mesh, Scene
 

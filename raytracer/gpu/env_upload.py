@@ -13,7 +13,6 @@ shader uses is read from the same float32 values (differences of the CDF), so sa
 
 from __future__ import annotations
 
-
 import numpy as np
 from OpenGL import GL
 

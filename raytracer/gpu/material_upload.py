@@ -16,7 +16,8 @@ from ..errors import SceneError
 
 
 def material_texels(world: MeshWorld, tris: np.ndarray) -> dict[str, np.ndarray]:
-    """(`tris`: mesh_texels' own copy of the triangles, written in place) uMeshTris with each slot's material in its third texel's w, uMeshMaterial (4 texels per material:
+    """(`tris`: mesh_texels' own copy of the triangles, written in place) uMeshTris with each slot's material in
+    its third texel's w, uMeshMaterial (4 texels per material:
     (factor, k_r), (sigma_a, eta), (tau, smooth, thin, vertex colours), (layer, wrap u, wrap v, 0)) and
     uMeshAttribs (5 texels per slot: (uv0, uv1), (uv2, 0, 0), colour 0, 1, 2)."""
     table = world.materials

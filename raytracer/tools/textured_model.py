@@ -68,7 +68,8 @@ def write_glb(geometry: MeshGeometry, path: Path) -> None:
         indices = buffer.accessor(inverse.reshape(-1).astype(np.uint32), "SCALAR", 5125, 34963)
         prims.append({"attributes": attributes, "indices": indices, "material": k})
     png = io.BytesIO()
-    Image.fromarray(label_texture(look.textures[0].shape[0])).save(png, format="PNG")  # the geometry holds the decoded floats
+    # the geometry holds the decoded floats
+    Image.fromarray(label_texture(look.textures[0].shape[0])).save(png, format="PNG")
     image = buffer.view(png.getvalue())
     materials = [{"name": "label", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}},
                  {"name": "glaze", "pbrMetallicRoughness": {"baseColorFactor": [0.7, 0.08, 0.05, 1.0],
