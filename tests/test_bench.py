@@ -8,9 +8,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from raytracer.gpu.shader_source import BVH_MIN_SPHERES
+from raytracer.gpu.timer import paired_ratio
 from raytracer.tools import bench, bench_scenes
 
 from .util import assert_one_line_error
@@ -76,3 +78,20 @@ def test_an_unwritable_json_path_fails_before_measuring(tmp_path):
     )
     assert_one_line_error(result, 2, "rows.json", "--json", "does not exist")
     assert not missing.parent.exists()
+
+
+def test_the_paired_ratio_cancels_a_slow_phase_that_hits_both_series():
+    """Frames taken in turn: a phase in which the machine runs 3x slower scales both series' frames alike,
+    so the frame-by-frame ratios (1.1, 1.2, 1.05) stay, while the ratio of the medians moves to 1.05."""
+    times, base = np.array([11.0, 12.0, 10.5]), np.array([10.0, 10.0, 10.0])
+    slow = np.array([1.0, 3.0, 3.0])
+    assert paired_ratio(times, base) == pytest.approx((1.1, 1.075, 1.15))  # numpy's linear quartiles
+    assert paired_ratio(times * slow, base * slow) == pytest.approx(paired_ratio(times, base))
+    assert np.median(times * slow) / np.median(base * slow) == pytest.approx(1.05)
+
+
+def test_the_paired_ratio_wants_two_series_of_one_length():
+    with pytest.raises(ValueError, match="same nonzero length"):
+        paired_ratio(np.ones(3), np.ones(4))
+    with pytest.raises(ValueError, match="same nonzero length"):
+        paired_ratio(np.ones(0), np.ones(0))

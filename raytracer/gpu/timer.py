@@ -54,3 +54,14 @@ def time_interleaved(draws: list[Callable[[], None]], frames: int = 20, warmup: 
             if i >= warmup:
                 wall[k].append((time.perf_counter() - t0) * 1e3)
     return [np.array(w) for w in wall]
+
+
+def paired_ratio(times: np.ndarray, base: np.ndarray) -> tuple[float, float, float]:
+    """(median, first quartile, third quartile) of times[i] / base[i], frame by frame: the frames of two
+    interleaved series were taken in turn, so a slow phase of the machine that hits both cancels in each
+    ratio, where it would not in the ratio of the two medians."""
+    times, base = np.asarray(times, float), np.asarray(base, float)
+    if times.shape != base.shape or times.size == 0:
+        raise ValueError(f"paired_ratio: two series of the same nonzero length, not {times.shape} and {base.shape}")
+    q25, q50, q75 = np.quantile(times / base, [0.25, 0.5, 0.75])
+    return float(q50), float(q25), float(q75)

@@ -2,7 +2,8 @@
 
 - background: the default scene with its sky (the light-following gradient), with the plain gradient, and with
   the shipped map as a background only (light = false), timed interleaved frame by frame in one process
-  (target: the map at most 1.1x the gradient's frame time);
+  (target: the map at most 1.1x the gradient's frame time), with each case's ratio to the default sky both as
+  the ratio of medians and frame by frame (gpu/timer.paired_ratio: median and quartiles);
 - lit: scenes/environment.toml (light = true) at 1200 x 800: ms per sample pass of each sampling strategy
   (MIS, the map's sample alone, the cosine sample alone), then at a reduced size the RMSE against a converged
   image (MIS, CONVERGED_SPP samples) after the same wall time for each strategy: importance against cosine
@@ -46,7 +47,7 @@ def background_rows(frames: int) -> list[dict]:
     from ..core.fly_camera import FlyCamera
     from ..gpu.objects import RenderTarget
     from ..gpu.renderer import GpuRenderer
-    from ..gpu.timer import time_interleaved
+    from ..gpu.timer import paired_ratio, time_interleaved
 
     cases = background_cases()
     scene0 = cases[0][1]
@@ -58,16 +59,21 @@ def background_rows(frames: int) -> list[dict]:
         for r in renderers:
             r.prepare(camera, w, h)
         draws = [partial(r.draw, camera, lights, t) for r, t in zip(renderers, targets, strict=True)]
-        times = [float(np.median(ms)) for ms in time_interleaved(draws, frames)]
+        series = time_interleaved(draws, frames)
     finally:
         for r, t in zip(renderers, targets, strict=True):
             t.delete()
             r.delete()
     rows = []
-    for (label, _), ms in zip(cases, times, strict=True):
-        rows.append({"case": label, "width": w, "height": h, "median_ms": round(ms, 3),
-                     "vs_default": round(ms / times[0], 3), "vs_plain": round(ms / times[1], 3)})  # fmt: skip
-        print(f"  {label}: {ms:.1f} ms ({ms / times[0]:.3f}x the default sky)", file=sys.stderr)
+    for (label, _), ms in zip(cases, series, strict=True):
+        med = float(np.median(ms))
+        paired = paired_ratio(ms, series[0])  # frame by frame against the default sky: drift cancels
+        rows.append({"case": label, "width": w, "height": h, "median_ms": round(med, 3),
+                     "vs_default": round(med / float(np.median(series[0])), 3),
+                     "vs_plain": round(med / float(np.median(series[1])), 3),
+                     "vs_default_paired": [round(x, 3) for x in paired]})  # fmt: skip
+        print(f"  {label}: {med:.1f} ms ({paired[0]:.3f}x the default sky frame by frame, "
+              f"quartiles {paired[1]:.3f}-{paired[2]:.3f})", file=sys.stderr)  # fmt: skip
     return rows
 
 
@@ -126,8 +132,9 @@ def lit_rows(frames: int, width: int = 300, height: int = 200, budget_s: float |
                 GL.glFinish()
                 done, spent = 0, 0.0
                 ladder = []
-                t_eq = rows[0]["ladder"][-1]["seconds"] if rows else None  # MIS's (first) time: past it, no interpolation
-                for spp in _rungs(lambda: t_eq is not None and spent < t_eq):
+                t_eq = rows[0]["ladder"][-1]["seconds"] if rows else None  # MIS's (first) time: interpolate to it
+                # the generator asks between rungs of this strategy, so the closure reads this iteration's values
+                for spp in _rungs(lambda: t_eq is not None and spent < t_eq):  # noqa: B023
                     t = time.perf_counter()
                     _accumulate(program, camera, lights, target, done, spp - done)
                     GL.glFinish()
