@@ -145,6 +145,11 @@ class GpuRenderer:
         self._evict(keep=draws)
         return list(draws.values())
 
+    def tile_draws(self, camera: FlyCamera, width: int, height: int) -> list[tuple[TracerProgram, list[Rect]]]:
+        """What draw() would draw now: each program with its screen rectangles (for timing the tile
+        classes one by one, tests/env_cost.py --classes; call prepare() first so that none is missing)."""
+        return self._tile_draws(camera, width, height)
+
     def _evict(self, keep) -> None:
         """Delete the least recently drawn tile programs beyond MAX_TILE_PROGRAMS (a long session's
         still views would otherwise keep every class program they ever compiled)."""
