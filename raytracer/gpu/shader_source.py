@@ -103,6 +103,14 @@ def _glass_mask(spheres) -> int:
     return sum(1 << i for i, o in enumerate(spheres) if o.transparency > 0.0)
 
 
+def _dark_mask(objects) -> int:
+    """Bit i: object i shades nothing, its local weight (1 - tau)(1 - k) being 0 at every angle (tau = 1, or
+    k_r = 1 so that Schlick's k = 1); -1 past GLASS_MASK_BITS objects (the shader then reads the materials)."""
+    if len(objects) > GLASS_MASK_BITS:
+        return -1
+    return sum(1 << i for i, o in enumerate(objects) if getattr(o, "transparency", 0.0) == 1.0 or o.reflectivity == 1.0)
+
+
 @dataclass(frozen=True)
 class ShaderConfig:
     """What the ray-tracing shader is compiled for; hashable, so compiled programs can be cached.
@@ -128,6 +136,8 @@ class ShaderConfig:
     naive_intersect: bool = False
     view: int = 0  # index into VIEWS
     glass_mask: int = -1  # bit i: sphere i has transparency > 0; -1: not known at compile time
+    dark_spheres: int = -1  # bit i: sphere i shades nothing (transparency or reflectivity 1); -1: not known
+    dark_planes: int = -1  # the same for the planes
     # A class of screen tiles (screen_tiles.TileClass): the spheres / planes that primary and secondary
     # rays test (bit masks, -1: all), and whether the tree can shade glass.
     primary_spheres: int = -1
@@ -164,6 +174,8 @@ class ShaderConfig:
             double=double,
             bvh=len(s) > BVH_MIN_SPHERES and not double,
             glass_mask=_glass_mask(s),
+            dark_spheres=_dark_mask(s),
+            dark_planes=_dark_mask(p),
             meshes=bool(m),
             **environment_fields(scene),
             mesh_glass=any(o.transparency > 0.0 for o in (*m, *f)),
@@ -213,7 +225,8 @@ class ShaderConfig:
         d["VIEW"] = self.view
         d["DOUBLE_PRECISION"] = int(self.double)
         d["USE_BVH"] = int(self.bvh)
-        known = self.glass_mask >= 0 and not (self.counts_are_uniforms or self.bvh)
+        known = self.glass_mask >= 0 and self.dark_spheres >= 0 and self.dark_planes >= 0
+        known = known and not (self.counts_are_uniforms or self.bvh)
         d["KNOWN_GLASS"] = int(known)  # opaque spheres then compile to the cheap shadow test
         for key in _MASKS:
             d[key.upper()] = getattr(self, key)
@@ -221,6 +234,8 @@ class ShaderConfig:
         d["SHADES_SPHERES"] = int(self.spheres > 0 and (self.primary_spheres | self.child_spheres) != 0)
         d["SHADES_PLANES"] = int(self.planes > 0 and (self.primary_planes | self.child_planes) != 0)
         d["GLASS_MASK"] = self.glass_mask if known else 0
+        d["DARK_SPHERES"] = self.dark_spheres if known else 0  # integrator.glsl's shadesNothing
+        d["DARK_PLANES"] = self.dark_planes if known else 0
         d["HAS_MESHES"] = int(self.meshes)
         d["HAS_MESH_GLASS"] = int(self.meshes and self.mesh_glass and self.transparent)
         d["HAS_MESH_MATERIALS"] = int(self.meshes and self.mesh_materials)  # 0: the code compiles out

@@ -43,6 +43,27 @@ void branchWeights(Surface s, real dn, out real wLocal, out real wR, out real wT
     wT = s.tau * (1.0 - F);
 }
 
+// Whether a hit on primitive id shades nothing: its local weight (1-tau)(1-k) is 0 at every angle, for clear
+// glass (tau = 1) or a perfect mirror (k_r = 1, so Schlick's k = 1). A leaf ray (depth MAX_BOUNCES: it has no
+// children) that ends there adds nothing to L, so the search goes on without the shading pass it would take:
+// the same L to the bit, and in the glass of a deep tree many fewer passes (docs/performance.md).
+bool shadesNothing(int id) {
+#if KNOWN_GLASS
+    if (isSphere(id)) return ((DARK_SPHERES >> id) & 1) != 0;  // literals of ShaderConfig.dark_spheres
+#else
+    if (isSphere(id)) return sphereTau(id) == 1.0 || sphereColor(id).w == 1.0;
+#endif
+#if HAS_PLANES && KNOWN_GLASS
+    int j = id - SPHERE_CAP;
+    return j >= 0 && j < PLANE_COUNT && ((DARK_PLANES >> j) & 1) != 0;
+#elif HAS_PLANES
+    int j = id - SPHERE_CAP;
+    return j >= 0 && j < PLANE_COUNT && PLANE_COLOR(j).w == 1.0;
+#else
+    return false;
+#endif
+}
+
 // The tree is walked depth first: the reflected child continues in registers, a refracted
 // sibling waits on a small stack (at most one per depth), so opaque scenes need no stack.
 // Both children are formed with selects; only pushing a second one branches. Each iteration
@@ -130,7 +151,7 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
             haveNext = true;
         }
 #endif
-        // The next ray that hits a surface: the child, else the rays waiting on the stack in turn.
+        // The next ray to shade: the child, else the rays waiting on the stack in turn (a spent leaf is not).
         for (;;) {
 #if SHADES_GLASS
             if (!haveNext) {
@@ -148,8 +169,11 @@ rvec3 radiance(rvec3 ro, rvec3 rd) {
 #else
             gRayCount += 1.0;
 #endif
-            haveNext = h.id != NO_PRIM;
-            if (!haveNext) L += next.weight * sky(next.rd);
+            bool escapes = h.id == NO_PRIM;
+            bool spent = !escapes && next.depth == MAX_BOUNCES && shadesNothing(h.id);  // a leaf that adds nothing
+            if (spent) gMaxDepth = max(gMaxDepth, next.depth);  // as its pass would have
+            haveNext = !escapes && !spent;
+            if (escapes) L += next.weight * sky(next.rd);
 #if SHADES_GLASS
             if (haveNext || sp == 0) break;
 #else
