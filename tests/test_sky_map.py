@@ -45,10 +45,21 @@ def test_sun_disc_carries_its_radiance_times_its_solid_angle_and_the_ground_is_l
     energy = float((excess[:, 1] * d_omega[np.nonzero(near)[0]]).sum())
     want = sm.sun_radiance(elev, 2.5) * sm.SUN_SOLID_ANGLE
     assert abs(energy / want - 1) < 0.02, (energy, want)
-    # the ground below the horizon is albedo x horizontal irradiance / pi of the upper half
-    up = d[..., 1] > 0
-    e_h = np.einsum("hwc,hw,h->c", np.where(up[..., None], with_sun, 0), np.maximum(d[..., 1], 0), d_omega)
-    np.testing.assert_allclose(with_sun[~up][0], 0.25 * e_h / math.pi, rtol=1e-5)
+    # the ground below the horizon is albedo x E_h / pi, E_h the horizontal irradiance of the model itself (not of
+    # the map's texels): the sun's closed form L_sun Omega_sun sin(elevation), and the sky's radiance integrated
+    # by a midpoint rule on 1024 x 2048 cells in (cos theta, phi), a grid the tool does not use. The map holds the
+    # sun at texel centres up to half a texel (0.7 deg) from the disc's, so its cos theta is off by up to
+    # tan(theta_s) pi / 256 = 2 %, on a share of E_h under 0.75: 1.5 %.
+    z = (np.arange(1024) + 0.5) / 1024
+    phi = (np.arange(2048) + 0.5) / 2048 * 2 * math.pi
+    zz, pp = np.meshgrid(z, phi, indexing="ij")
+    dd = np.stack([np.sqrt(1 - zz**2) * np.cos(pp), zz, np.sqrt(1 - zz**2) * np.sin(pp)], axis=-1)
+    l_sky = sm.xyY_to_srgb(sm.sky_xyY(np.arccos(zz), np.arccos(np.clip(dd @ s, -1, 1)), 2.5, theta_s))
+    e_sky = np.einsum("abc,ab->c", l_sky / sm.RADIANCE_UNIT, zz) * (2 * math.pi / 2048) / 1024
+    e_sun = sm.sun_radiance(elev, 2.5) * sm.SUN_SOLID_ANGLE * math.sin(math.radians(elev))
+    assert np.all(e_sun / (e_sky + e_sun) < 0.75)
+    ground, want = with_sun[d[..., 1] < 0], 0.25 * (e_sky + e_sun) / math.pi
+    assert np.all(np.abs(ground / want - 1) <= 1.5e-2), (ground[0], want)
 
 
 def test_the_shipped_map_is_the_tools_output_and_the_scene_loads():
