@@ -46,4 +46,5 @@ def test_a_map_within_the_drivers_limit_renders(tmp_path):
     scene, out = _scene(tmp_path, 16, 8, False), tmp_path / "x.npy"
     r = run("--scene", str(scene), "--output", str(out), *SMALL, code=_SMALL_LIMIT)
     assert r.returncode == 0, r.stderr
-    assert np.allclose(np.load(out)[0, 0], 0.5, rtol=1e-2)  # the background is the map (RGBE rounds 0.5 exactly)
+    # the background is the map: RGBE holds 0.5 exactly and the bilinear weights of a constant sum to 1 (float32)
+    assert np.allclose(np.load(out), 0.5, rtol=1e-6, atol=0.0)
