@@ -13,10 +13,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from raytracer.core.environment import EnvironmentMap
+from raytracer.core.environment import STRATEGY_COSINE, STRATEGY_MAP, STRATEGY_MIS, EnvironmentMap
 from raytracer.core.scene import Camera, Plane, Render, Scene, Sky, Sphere
 from raytracer.reference import integrator
-from raytracer.reference.env_light import STRATEGY_COSINE, STRATEGY_MAP, STRATEGY_MIS, pdf_direction, sample_map
+from raytracer.reference.env_light import pdf_direction, sample_map
 from raytracer.reference.environment import EnvFrame
 from raytracer.reference.texture import WRAP_CLAMP, WRAP_REPEAT, bilinear
 from raytracer.reference.world import world_at

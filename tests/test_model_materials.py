@@ -486,7 +486,6 @@ def test_gltf_volume_attenuation_is_the_absorption_minus_ln_colour_over_distance
     assert not glass.thin and glass.transparency == 1.0
 
 
-
 # --- GPU against the reference ---------------------------------------------------------------------------
 
 

@@ -24,6 +24,11 @@ import numpy as np
 
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 / sRGB primaries
 
+# Image-based lighting's samples (ShaderConfig.env_strategy, env_light.glsl's ENV_*, reference/env_light.py)
+STRATEGY_MIS = 0  # both samples, power heuristic (the default)
+STRATEGY_MAP = 1  # the map's sample alone
+STRATEGY_COSINE = 2  # the cosine sample alone
+
 
 def rotation_cos_sin(rotation: float) -> tuple[float, float]:
     """(cos r, sin r) of [sky] rotation r in degrees, in float64: what Ry(-r) is formed from, on the host for the

@@ -41,7 +41,8 @@ def to_srgb8(linear: np.ndarray, exposure: float = 0.0, tone_map: str = "clamp")
     return np.floor(srgb_encode(np.nan_to_num(shown, nan=0.0)) * 255.0 + 0.5).astype(np.uint8)
 
 
-def _png_bytes(image: np.ndarray, exposure: float = 0.0, tone_map: str = "clamp") -> bytes:
+def png_bytes(image: np.ndarray, exposure: float = 0.0, tone_map: str = "clamp") -> bytes:
+    """The PNG of linear `image` (H, W, 3) after exposure and the tone curve, sRGB-encoded: what a .png holds."""
     from PIL import Image
 
     buf = io.BytesIO()
@@ -69,7 +70,7 @@ def _exr_bytes(image: np.ndarray) -> bytes:
     return exr_bytes(image)
 
 
-_LINEAR_ENCODERS = {".npy": _npy_bytes, ".pfm": _pfm_bytes, ".exr": _exr_bytes}  # .png: _png_bytes (display)
+_LINEAR_ENCODERS = {".npy": _npy_bytes, ".pfm": _pfm_bytes, ".exr": _exr_bytes}  # .png: png_bytes (display)
 
 
 def check_output_path(
@@ -135,7 +136,7 @@ def write_image(
     Returns the bytes written (the file is exactly these: the rename is atomic)."""
     p = check_output_path(path, flag)
     suffix = p.suffix.lower()
-    data = _png_bytes(image, exposure, tone_map) if suffix == ".png" else _LINEAR_ENCODERS[suffix](image)
+    data = png_bytes(image, exposure, tone_map) if suffix == ".png" else _LINEAR_ENCODERS[suffix](image)
     write_atomic(p, data, flag)
     return data
 

@@ -97,18 +97,21 @@ MAX_ARRAY_SPHERES = 256  # spheres that fit the uniform arrays (the float64 vari
 _MASKS = ("primary_spheres", "primary_planes", "child_spheres", "child_planes")
 
 
-def _glass_mask(spheres) -> int:
-    if len(spheres) > GLASS_MASK_BITS:
+def _bits(objects, test) -> int:
+    """Bit i set where test(objects[i]); -1 past GLASS_MASK_BITS objects (the shader then reads the materials)."""
+    if len(objects) > GLASS_MASK_BITS:
         return -1
-    return sum(1 << i for i, o in enumerate(spheres) if o.transparency > 0.0)
+    return sum(1 << i for i, o in enumerate(objects) if test(o))
+
+
+def _glass_mask(spheres) -> int:
+    return _bits(spheres, lambda o: o.transparency > 0.0)
 
 
 def _dark_mask(objects) -> int:
     """Bit i: object i shades nothing, its local weight (1 - tau)(1 - k) being 0 at every angle (tau = 1, or
-    k_r = 1 so that Schlick's k = 1); -1 past GLASS_MASK_BITS objects (the shader then reads the materials)."""
-    if len(objects) > GLASS_MASK_BITS:
-        return -1
-    return sum(1 << i for i, o in enumerate(objects) if getattr(o, "transparency", 0.0) == 1.0 or o.reflectivity == 1.0)
+    k_r = 1 so that Schlick's k = 1; a plane has no tau)."""
+    return _bits(objects, lambda o: getattr(o, "transparency", 0.0) == 1.0 or o.reflectivity == 1.0)
 
 
 @dataclass(frozen=True)
@@ -149,7 +152,7 @@ class ShaderConfig:
     mesh_glass: bool = False  # some mesh is transparent: shadow rays sum crossings instead of any-hit
     env_map: bool = False  # [sky] image: the environment map is the sky (HAS_ENV_MAP)
     env_light: bool = False  # [sky] light: image-based lighting of diffuse surfaces (HAS_ENV_LIGHT)
-    env_strategy: int = 0  # its samples: 0 both by MIS, 1 the map's alone, 2 the cosine one alone (benchmark)
+    env_strategy: int = 0  # its samples (core.environment.STRATEGY_*): 0 MIS, 1 the map's, 2 the cosine one
     mesh_materials: bool = False  # some mesh has its file's materials, textures or vertex colours (issue #27)
     mesh_smooth: bool = False  # some mesh is smooth: its shadow rays start from the terminator offset
 

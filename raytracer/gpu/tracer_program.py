@@ -7,13 +7,12 @@ from dataclasses import asdict, replace
 import numpy as np
 from OpenGL import GL
 
-from ..core.environment import rotation_cos_sin
+from ..core.environment import STRATEGY_COSINE, rotation_cos_sin
 from ..core.fly_camera import FlyCamera
 from ..core.pruning import prune_weight
 from ..core.rules import VIEWS
 from ..core.scene import Scene, Vec3
 from ..core.schedule import Sampling
-from ..reference.env_light import STRATEGY_COSINE
 from .env_upload import ENV_UNIFORMS, EnvTextureCache, EnvTextures
 from .env_upload import UNITS as ENV_UNITS
 from .mesh_upload import MATERIAL_TEXTURE_UNIT, MeshBufferCache, MeshBuffers

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..api import _image as _linear  # the API's check of an image argument
-from ..core.image_io import _png_bytes, to_srgb8, write_image
+from ..core.image_io import png_bytes, to_srgb8, write_image
 from ..errors import UserError, path_argument
 
 
@@ -27,10 +27,10 @@ class Image:
         return to_srgb8(self.array)
 
     def _repr_png_(self) -> bytes:
-        return _png_bytes(self.array)  # the bytes of the PNG the CLI writes
+        return png_bytes(self.array)  # the bytes of the PNG the CLI writes
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write by suffix as raytracer.save_image does (.png, .npy, .pfm), atomically."""
+        """Write by suffix as raytracer.save_image does (.png, .npy, .pfm, .exr), atomically."""
         write_image(path_argument("Image.save", path), self.array, flag="Image.save")
 
     def __repr__(self) -> str:

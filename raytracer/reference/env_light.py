@@ -20,16 +20,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.environment import SamplingTables
+from ..core.environment import STRATEGY_MAP, STRATEGY_MIS, SamplingTables
 from .environment import EnvFrame, env_uv, environment, texel_of, uv_to_dir
 from .query import shadow_transmittance
 from .sampling import cosine_direction
 from .surface import Surface, spawn_origin
 from .vectors import dot
 
-STRATEGY_MIS = 0  # both samples, power heuristic (the default; ShaderConfig.env_strategy)
-STRATEGY_MAP = 1  # the map's sample alone
-STRATEGY_COSINE = 2  # the cosine sample alone
 SHADOW_DISTANCE = 1e30  # a segment to the sky: as far as the shader's NO_HIT
 
 

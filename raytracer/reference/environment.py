@@ -24,7 +24,7 @@ class EnvFrame:
     cos_r: float
     sin_r: float
     light: bool
-    strategy: int = 0  # image-based lighting's samples: env_light.STRATEGY_MIS (0), _MAP (1), _COSINE (2)
+    strategy: int = 0  # image-based lighting's samples: core.environment.STRATEGY_MIS (0), _MAP (1), _COSINE (2)
 
     @classmethod
     def of(cls, sky) -> EnvFrame | None:

@@ -19,9 +19,9 @@ from functools import partial
 
 import numpy as np
 
+from ..core.environment import STRATEGY_COSINE, STRATEGY_MAP, STRATEGY_MIS
 from ..core.loader import load_scene
 from ..core.scene import Scene
-from ..reference.env_light import STRATEGY_COSINE, STRATEGY_MAP, STRATEGY_MIS
 from ..resources import DEFAULT_SCENE, SCENE_DIR
 from . import bench_scenes as bs
 

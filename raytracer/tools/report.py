@@ -25,12 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.environment import STRATEGY_COSINE, STRATEGY_MAP, STRATEGY_MIS
 from ..core.image_io import write_atomic
 from ..core.rules import MAX_BOUNCES, MAX_SEED
 from ..core.scene import Scene
 from ..errors import GLEnvironmentError, UserError, report
 from ..gl import add_gl_flags
-from ..reference.env_light import STRATEGY_COSINE, STRATEGY_MAP, STRATEGY_MIS
 from .compare import image_metrics
 from .report_farm import add_farm_arguments, check_farm_arguments
 
